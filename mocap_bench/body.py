@@ -1,0 +1,259 @@
+"""The articulated body model: shape from height, forward/inverse kinematics, projection.
+
+The paper models the body as truncated cones (trunk, limbs, feet) plus a sphere head
+(paper §1, Fig. 3), with sagittal joint rotations only.  Walking parallel to the image
+plane, the camera sees the model orthographically in profile, so forward kinematics is a
+chain of 2D rotations in image space:
+
+* trunk upright: ``neck = pelvis + (0, -L_trunk)``, head above the neck;
+* a segment at absolute angle ``a`` (from the downward vertical, positive ahead in the
+  walking direction ``dir``, DESIGN.md §2) points along ``(dir * sin a, cos a)`` in image
+  coordinates (y down);
+* absolute angles from the joint angles: ``thigh = hip``, ``shank = hip - knee``,
+  ``foot = ankle + shank + 90``, ``upperarm = shoulder``, ``forearm = shoulder + elbow``.
+
+Segment lengths and radii are fixed fractions of the body height ``H`` taken from the
+anthropometric table of Winter (2009), *Biomechanics and Motor Control of Human Movement*,
+4th ed., Fig. 4.1 (segment lengths as fractions of height): hip-joint height 0.530 H,
+knee 0.285 H, ankle 0.039 H, shoulder 0.818 H, chin 0.870 H, upper arm 0.186 H,
+forearm 0.146 H, hand 0.108 H, foot length 0.152 H.  Radii (half the visible profile
+width) are rounded from the same source's widths and Drillis & Contini (1966) depths.
+
+Everything is vectorized over a leading axis of postures: (N, 12) in, (N, 17, 2) out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .pose import ANGLE_IDX, IDX, KP, KEYPOINT_NAMES
+
+# Winter (2009) Fig. 4.1 and the choices documented above, as fractions of height.
+_FRACTIONS = {
+    "trunk": 0.840 - 0.530,     # pelvis (hip-joint centre) to neck (top of trunk)
+    "shoulder_drop": 0.030,     # shoulder joint below the neck point
+    "neck": 0.030,              # neck point to the bottom of the head sphere
+    "head_radius": 0.065,       # chin 0.870 H, top of head 1.0 H
+    "thigh": 0.530 - 0.285,
+    "shank": 0.285 - 0.039,
+    "foot": 0.110,              # ankle joint to toe tip (0.152 H heel to toe)
+    "upper_arm": 0.186,
+    "forearm": 0.146 + 0.5 * 0.108,  # the wrist keypoint sits at the middle of the hand
+}
+
+_RADII = {  # (proximal, distal) half widths seen in profile, fractions of height
+    "trunk": (0.075, 0.080),
+    "upper_arm": (0.032, 0.025),
+    "forearm": (0.024, 0.017),
+    "thigh": (0.055, 0.036),
+    "shank": (0.036, 0.024),
+    "foot": (0.030, 0.016),
+}
+
+
+@dataclass(frozen=True)
+class BodyShape:
+    """Segment lengths and radii of one body, in pixels.
+
+    Parameters
+    ----------
+    height : float
+        Standing body height in pixels (sole to top of head).
+    scales : dict
+        Optional per-segment multipliers of the Winter proportions (1.0 = average body);
+        the synthetic walker uses them to randomize proportions, the tracker keeps 1.0.
+    """
+
+    height: float
+    trunk: float
+    shoulder_drop: float
+    neck: float
+    head_radius: float
+    thigh: float
+    shank: float
+    foot: float
+    upper_arm: float
+    forearm: float
+    radii: dict
+
+    @classmethod
+    def from_height(cls, height: float, scales: dict | None = None) -> "BodyShape":
+        """Anthropometric body of the given height (Winter 2009), optionally rescaled."""
+        if not np.isfinite(height) or height <= 0:
+            raise ValueError(f"body height must be positive, got {height}")
+        s = scales or {}
+        lengths = {k: v * height * s.get(k, 1.0) for k, v in _FRACTIONS.items()}
+        radii = {k: (r0 * height * s.get(k + "_r", 1.0), r1 * height * s.get(k + "_r", 1.0))
+                 for k, (r0, r1) in _RADII.items()}
+        return cls(height=float(height), radii=radii, **lengths)
+
+    def scaled(self, factor: float) -> "BodyShape":
+        """The same body, every length multiplied by ``factor`` (e.g. a working scale)."""
+        lengths = {k: getattr(self, k) * factor for k in _FRACTIONS}
+        radii = {k: (a * factor, b * factor) for k, (a, b) in self.radii.items()}
+        return replace(self, height=self.height * factor, radii=radii, **lengths)
+
+    @property
+    def hip_height(self) -> float:
+        """Height of the hip-joint centre above the sole when standing straight."""
+        return self.thigh + self.shank + self.radii["foot"][0]
+
+
+# Segments drawn for the model: name, proximal keypoint, distal keypoint, radius key.
+SEGMENTS: tuple[tuple[str, str, str, str], ...] = (
+    ("trunk", "pelvis", "neck", "trunk"),
+    ("l_upper_arm", "l_shoulder", "l_elbow", "upper_arm"),
+    ("l_forearm", "l_elbow", "l_wrist", "forearm"),
+    ("r_upper_arm", "r_shoulder", "r_elbow", "upper_arm"),
+    ("r_forearm", "r_elbow", "r_wrist", "forearm"),
+    ("l_thigh", "l_hip", "l_knee", "thigh"),
+    ("l_shank", "l_knee", "l_ankle", "shank"),
+    ("l_foot", "l_ankle", "l_toe", "foot"),
+    ("r_thigh", "r_hip", "r_knee", "thigh"),
+    ("r_shank", "r_knee", "r_ankle", "shank"),
+    ("r_foot", "r_ankle", "r_toe", "foot"),
+)
+SEGMENT_NAMES = tuple(s[0] for s in SEGMENTS)
+
+
+def direction_vectors(abs_deg: np.ndarray, direction: int) -> np.ndarray:
+    """Unit image vectors of segments at absolute angles (DESIGN.md §2).
+
+    ``abs = atan2(dir * dx, dy)`` inverted: ``(dx, dy) = (dir * sin a, cos a)``.
+    (...,) degrees in, (..., 2) out.
+    """
+    a = np.radians(abs_deg)
+    return np.stack([direction * np.sin(a), np.cos(a)], axis=-1)
+
+
+def absolute_angles(vec: np.ndarray, direction: int) -> np.ndarray:
+    """Absolute segment angle in degrees of image vectors (..., 2): ``atan2(dir dx, dy)``."""
+    return np.degrees(np.arctan2(direction * vec[..., 0], vec[..., 1]))
+
+
+def wrap180(a: np.ndarray) -> np.ndarray:
+    """Wrap angles in degrees to [-180, 180)."""
+    return (np.asarray(a) + 180.0) % 360.0 - 180.0
+
+
+def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> np.ndarray:
+    """The 17 keypoints of postures: (N, 12) -> (N, 17, 2) pixels.
+
+    Parameters
+    ----------
+    posture : (N, 12) array
+        ``x, y`` of the pelvis in pixels, then the ten angles in degrees (contract order).
+    shape : BodyShape
+        Segment lengths in pixels.
+    direction : int
+        +1 walking toward +x in the image, -1 toward -x.
+    """
+    p = np.atleast_2d(np.asarray(posture, dtype=float))
+    n = p.shape[0]
+    out = np.empty((n, len(KEYPOINT_NAMES), 2))
+    pelvis = p[:, :2]
+    up = np.array([0.0, -1.0])
+    neck = pelvis + up * shape.trunk
+    out[:, KP["pelvis"]] = pelvis
+    out[:, KP["neck"]] = neck
+    out[:, KP["head"]] = neck + up * (shape.neck + shape.head_radius)
+    shoulder = neck - up * shape.shoulder_drop
+    q = p[:, 2:]
+    for side in "lr":
+        sh = q[:, ANGLE_IDX[f"{side}_shoulder"]]
+        el = q[:, ANGLE_IDX[f"{side}_elbow"]]
+        hip = q[:, ANGLE_IDX[f"{side}_hip"]]
+        kn = q[:, ANGLE_IDX[f"{side}_knee"]]
+        an = q[:, ANGLE_IDX[f"{side}_ankle"]]
+        elbow = shoulder + shape.upper_arm * direction_vectors(sh, direction)
+        wrist = elbow + shape.forearm * direction_vectors(sh + el, direction)
+        shank_abs = hip - kn
+        knee = pelvis + shape.thigh * direction_vectors(hip, direction)
+        ankle = knee + shape.shank * direction_vectors(shank_abs, direction)
+        toe = ankle + shape.foot * direction_vectors(an + shank_abs + 90.0, direction)
+        for name, val in (("shoulder", shoulder), ("elbow", elbow), ("wrist", wrist),
+                          ("hip", pelvis), ("knee", knee), ("ankle", ankle), ("toe", toe)):
+            out[:, KP[f"{side}_{name}"]] = val
+    return out
+
+
+def keypoints_to_posture(kps: np.ndarray, direction: int) -> np.ndarray:
+    """Inverse kinematics: (N, 17, 2) keypoints -> (N, 12) postures (DESIGN.md §2).
+
+    Only directions are used, so any body size works; ``(x, y)`` is the pelvis keypoint.
+    """
+    k = np.asarray(kps, dtype=float)
+    if k.ndim == 2:
+        k = k[None]
+    out = np.empty((k.shape[0], 12))
+    out[:, :2] = k[:, KP["pelvis"]]
+
+    def seg(a: str, b: str) -> np.ndarray:
+        return absolute_angles(k[:, KP[b]] - k[:, KP[a]], direction)
+
+    for side in "lr":
+        ua = seg(f"{side}_shoulder", f"{side}_elbow")
+        fa = seg(f"{side}_elbow", f"{side}_wrist")
+        th = seg(f"{side}_hip", f"{side}_knee")
+        sh = seg(f"{side}_knee", f"{side}_ankle")
+        ft = seg(f"{side}_ankle", f"{side}_toe")
+        out[:, IDX[f"{side}_shoulder"]] = ua
+        out[:, IDX[f"{side}_elbow"]] = wrap180(fa - ua)
+        out[:, IDX[f"{side}_hip"]] = th
+        out[:, IDX[f"{side}_knee"]] = wrap180(th - sh)
+        out[:, IDX[f"{side}_ankle"]] = wrap180(ft - sh - 90.0)
+    return out
+
+
+def near_side(direction: int) -> str:
+    """Side facing the camera: walking toward +x the right side is near (DESIGN.md §2)."""
+    return "r" if direction > 0 else "l"
+
+
+def depth_order(direction: int) -> tuple[str, ...]:
+    """Segment names from farthest to nearest, for painter's-algorithm drawing.
+
+    Far arm, far leg, trunk (with head), near leg, near arm: the far limbs are hidden by
+    the trunk and by the near limbs, as the paper's self-occlusion handling requires.
+    """
+    near = near_side(direction)
+    far = "l" if near == "r" else "r"
+    return (f"{far}_upper_arm", f"{far}_forearm", f"{far}_thigh", f"{far}_shank",
+            f"{far}_foot", "trunk", "head", f"{near}_thigh", f"{near}_shank",
+            f"{near}_foot", f"{near}_upper_arm", f"{near}_forearm")
+
+
+@dataclass(frozen=True)
+class Projection:
+    """The model's outline in the image for N postures.
+
+    quads : (N, S, 4, 2) corners of each truncated-cone segment (order of ``SEGMENTS``),
+        counter-clockwise-consistent: proximal-left, distal-left, distal-right, proximal-right.
+    ends : (N, S, 2, 2) proximal and distal centres; radii : (S, 2) proximal/distal radii.
+    head_center : (N, 2); head_radius : float.
+    """
+
+    quads: np.ndarray
+    ends: np.ndarray
+    radii: np.ndarray
+    head_center: np.ndarray
+    head_radius: float
+
+
+def project(posture: np.ndarray, shape: BodyShape, direction: int) -> Projection:
+    """Project every segment of N postures to image quads and the head to a disc."""
+    kps = forward_keypoints(posture, shape, direction)
+    p0 = np.stack([kps[:, KP[a]] for _, a, _, _ in SEGMENTS], axis=1)
+    p1 = np.stack([kps[:, KP[b]] for _, _, b, _ in SEGMENTS], axis=1)
+    radii = np.array([shape.radii[r] for *_, r in SEGMENTS])
+    axis = p1 - p0
+    length = np.linalg.norm(axis, axis=-1, keepdims=True)
+    u = axis / np.maximum(length, 1e-9)
+    nrm = np.stack([-u[..., 1], u[..., 0]], axis=-1)
+    r0 = radii[None, :, 0, None]
+    r1 = radii[None, :, 1, None]
+    quads = np.stack([p0 + nrm * r0, p1 + nrm * r1, p1 - nrm * r1, p0 - nrm * r0], axis=2)
+    return Projection(quads=quads, ends=np.stack([p0, p1], axis=2), radii=radii,
+                      head_center=kps[:, KP["head"]], head_radius=shape.head_radius)

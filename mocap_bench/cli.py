@@ -1,0 +1,81 @@
+"""The ``mocap-bench`` command line (DESIGN.md §4): argument parsing only.
+
+Each sub-command calls into the library; a :class:`MocapError` (bad input) becomes one
+line on stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import MocapError
+
+
+def _size(s: str) -> tuple[int, int]:
+    try:
+        w, h = s.lower().split("x")
+        return int(w), int(h)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must be WxH, e.g. 384x288, got '{s}'") from None
+
+
+def cmd_synth(a: argparse.Namespace) -> int:
+    from .synth.sequence import SynthSettings, synthesize
+
+    st = SynthSettings(seed=a.seed, direction=a.direction, size=a.size, fps=a.fps,
+                       occluder=a.occluder, cycles=a.cycles, max_frames=a.frames)
+    meta = synthesize(a.motion, a.out, st)
+    print(f"wrote {a.out}: {meta['frames']} frames {meta['size'][0]}x{meta['size'][1]} "
+          f"@ {meta['fps']:g} fps, direction {meta['direction']:+d}, "
+          f"body {meta['body_height_px']:.0f} px, from {meta['source_motion']}")
+    return 0
+
+
+def cmd_demo(a: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    return run_demo(Path(a.out))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="mocap-bench",
+        description="Markerless monocular gait capture (Ning, Wang, Hu & Tan): "
+                    "joint angles, velocities and a 3D avatar from a side-view walking video.")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("demo", help="the main job on the shipped data")
+    p.add_argument("--out", default="demo_out", help="output folder (default demo_out)")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("synth", help="render a synthetic walking sequence with ground truth")
+    p.add_argument("motion", help="C3D, DeepMimic JSON, BVH or posture.csv")
+    p.add_argument("--out", required=True, help="sequence folder to write")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--direction", choices=["left", "right"], default="right")
+    p.add_argument("--size", type=_size, default=(384, 288), help="WxH (default 384x288)")
+    p.add_argument("--fps", type=float, default=25.0)
+    p.add_argument("--occluder", action="store_true", help="something passes in front")
+    p.add_argument("--cycles", type=int, default=None, help="loops of a one-cycle clip")
+    p.add_argument("--frames", type=int, default=None, help="at most this many frames")
+    p.set_defaults(func=cmd_synth)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = build_parser()
+    a = ap.parse_args(argv)
+    try:
+        return int(a.func(a) or 0)
+    except MocapError as e:
+        print(f"mocap-bench {a.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"mocap-bench {a.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

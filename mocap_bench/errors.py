@@ -1,0 +1,9 @@
+"""One exception type for every user-facing failure.
+
+The command line catches :class:`MocapError` and prints its message as one line on stderr
+with a non-zero exit status; nothing else should reach the user as a traceback.
+"""
+
+
+class MocapError(Exception):
+    """A failure caused by the input (bad file, wrong format, nobody in view...)."""

@@ -1,0 +1,146 @@
+"""posture.csv and joints2d.csv (DESIGN.md §3): the contract tables.
+
+``posture.csv``: ``frame,time_s,status,x,y,phase,<10 angles>,<10 angles>_vel``; unknown
+values are empty fields.  ``joints2d.csv``: ``frame,<keypoint>_x,<keypoint>_y,...``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MocapError
+from ..pose import ANGLE_NAMES, KEYPOINT_NAMES
+from .atomic import write_text
+
+POSTURE_HEADER: tuple[str, ...] = (("frame", "time_s", "status", "x", "y", "phase")
+                                   + ANGLE_NAMES + tuple(a + "_vel" for a in ANGLE_NAMES))
+JOINTS_HEADER: tuple[str, ...] = ("frame",) + tuple(
+    f"{k}_{c}" for k in KEYPOINT_NAMES for c in "xy")
+STATUSES = ("init", "tracking", "lost", "gt")
+
+
+@dataclass
+class PostureTable:
+    """The contents of a posture.csv: per frame, NaN where a value is unknown."""
+
+    frame: np.ndarray      # (N,) int
+    time_s: np.ndarray     # (N,)
+    status: list           # N strings
+    xy: np.ndarray         # (N, 2)
+    phase: np.ndarray      # (N,)
+    angles: np.ndarray     # (N, 10) degrees
+    velocities: np.ndarray  # (N, 10) degrees / second
+
+    @property
+    def posture(self) -> np.ndarray:
+        """(N, 12) postures ``(x, y, angles)``."""
+        return np.hstack([self.xy, self.angles])
+
+    @property
+    def fps(self) -> float:
+        dt = np.diff(self.time_s)
+        dt = dt[np.isfinite(dt) & (dt > 0)]
+        return float(1.0 / np.median(dt)) if dt.size else float("nan")
+
+
+def _fmt(v: float, digits: int) -> str:
+    return "" if not np.isfinite(v) else f"{v:.{digits}f}"
+
+
+def write_posture_csv(path: str | Path, t: PostureTable) -> None:
+    """Write a posture.csv atomically."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(POSTURE_HEADER)
+    for i in range(len(t.frame)):
+        w.writerow([int(t.frame[i]), _fmt(t.time_s[i], 4), t.status[i],
+                    _fmt(t.xy[i, 0], 2), _fmt(t.xy[i, 1], 2), _fmt(t.phase[i], 2)]
+                   + [_fmt(v, 3) for v in t.angles[i]] + [_fmt(v, 2) for v in t.velocities[i]])
+    write_text(path, buf.getvalue())
+
+
+def _read_rows(path: Path, header: tuple[str, ...]) -> list[list[str]]:
+    if not path.is_file():
+        raise MocapError(f"{path}: no such file")
+    try:
+        rows = list(csv.reader(path.read_text().splitlines()))
+    except (UnicodeDecodeError, csv.Error):
+        raise MocapError(f"{path}: not a CSV text file") from None
+    if not rows or tuple(h.strip() for h in rows[0]) != header:
+        raise MocapError(f"{path}: header does not match the contract ({header[0]},{header[1]},...)")
+    body = [r for r in rows[1:] if r]
+    if not body:
+        raise MocapError(f"{path}: no rows")
+    bad = [i + 2 for i, r in enumerate(body) if len(r) != len(header)]
+    if bad:
+        raise MocapError(f"{path}: line {bad[0]} has the wrong number of fields")
+    return body
+
+
+def _floats(rows: list[list[str]], cols: slice, path: Path) -> np.ndarray:
+    try:
+        return np.array([[float(v) if v.strip() else np.nan for v in r[cols]] for r in rows])
+    except ValueError:
+        raise MocapError(f"{path}: a value is not a number") from None
+
+
+def read_posture_csv(path: str | Path) -> PostureTable:
+    """Read a posture.csv (contract header required)."""
+    path = Path(path)
+    rows = _read_rows(path, POSTURE_HEADER)
+    num = _floats(rows, slice(0, 2), path)
+    vals = _floats(rows, slice(3, None), path)
+    status = [r[2].strip() for r in rows]
+    unknown = sorted(set(status) - set(STATUSES))
+    if unknown:
+        raise MocapError(f"{path}: unknown status '{unknown[0]}'")
+    if np.isnan(num[:, 0]).any():
+        raise MocapError(f"{path}: frame numbers must be present")
+    return PostureTable(num[:, 0].astype(int), num[:, 1], status, vals[:, 0:2], vals[:, 2],
+                        vals[:, 3:13], vals[:, 13:23])
+
+
+def write_joints_csv(path: str | Path, frames: np.ndarray, kps: np.ndarray) -> None:
+    """Write a joints2d.csv atomically: frames (N,), keypoints (N, 17, 2)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(JOINTS_HEADER)
+    flat = kps.reshape(len(frames), -1)
+    for f, row in zip(frames, flat):
+        w.writerow([int(f)] + [_fmt(v, 2) for v in row])
+    write_text(path, buf.getvalue())
+
+
+def read_joints_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a joints2d.csv: frames (N,), keypoints (N, 17, 2) with NaN for unknown."""
+    path = Path(path)
+    rows = _read_rows(path, JOINTS_HEADER)
+    v = _floats(rows, slice(0, None), path)
+    return v[:, 0].astype(int), v[:, 1:].reshape(len(rows), len(KEYPOINT_NAMES), 2)
+
+
+def velocities(angles: np.ndarray, fps: float, window: int = 5) -> np.ndarray:
+    """Angular velocity (deg/s) as a smoothed central derivative.
+
+    A Savitzky-Golay first derivative (quadratic, ``window`` frames) over runs of known
+    values; frames next to a gap fall back to shorter differences, unknown stays NaN.
+    """
+    from scipy.signal import savgol_filter
+
+    a = np.asarray(angles, dtype=float)
+    out = np.full_like(a, np.nan)
+    for j in range(a.shape[1]):
+        idx = np.flatnonzero(np.isfinite(a[:, j]))
+        if idx.size < 2:
+            continue
+        for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+            if len(r) >= window:
+                out[r, j] = savgol_filter(a[r, j], window, 2, deriv=1) * fps
+            elif len(r) >= 2:
+                out[r, j] = np.gradient(a[r, j]) * fps
+    return out

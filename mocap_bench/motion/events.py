@@ -1,0 +1,61 @@
+"""Gait events and gait phase from joint angles alone.
+
+Foot strike is taken, after Zeni, Richards & Higginson (2008, Gait & Posture 27:710),
+as the instant the foot is farthest ahead of the pelvis.  With the body model's segment
+proportions the foot's forward offset from the pelvis is a pure function of the hip and
+knee angles: ``thigh * sin(hip) + shank * sin(hip - knee)``; body size cancels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from ..pose import ANGLE_IDX
+
+
+def ankle_forward(angles: np.ndarray, side: str) -> np.ndarray:
+    """Forward offset of the ankle from the hip, in leg lengths (Winter proportions)."""
+    hip = np.radians(angles[:, ANGLE_IDX[f"{side}_hip"]])
+    knee = np.radians(angles[:, ANGLE_IDX[f"{side}_knee"]])
+    return 0.245 * np.sin(hip) + 0.246 * np.sin(hip - knee)
+
+
+def foot_strikes(angles: np.ndarray, fps: float, side: str = "l",
+                 min_period_s: float = 0.6) -> np.ndarray:
+    """Frame indices (float, sub-frame by parabolic fit) of foot strikes of one side."""
+    f = ankle_forward(angles, side)
+    if not np.all(np.isfinite(f)):
+        return np.array([])
+    peaks, _ = find_peaks(f, distance=max(1, int(min_period_s * fps)),
+                          prominence=0.3 * (np.ptp(f) + 1e-12))
+    out = []
+    for p in peaks:
+        if 0 < p < len(f) - 1:
+            a, b, c = f[p - 1], f[p], f[p + 1]
+            den = a - 2 * b + c
+            out.append(p + (0.5 * (a - c) / den if abs(den) > 1e-12 else 0.0))
+        else:
+            out.append(float(p))
+    return np.asarray(out)
+
+
+def phase_from_strikes(n: int, strikes: np.ndarray, period_frames: float | None = None) -> np.ndarray:
+    """Gait phase in [0, 100) per frame: 0 at each left foot strike, linear in between.
+
+    Before the first and after the last strike the phase is extrapolated with the
+    neighbouring cycle's period (or ``period_frames``).  NaN when no strike is known.
+    """
+    s = np.asarray(strikes, dtype=float)
+    if s.size == 0:
+        return np.full(n, np.nan)
+    if s.size == 1:
+        if period_frames is None:
+            return np.full(n, np.nan)
+        s = np.array([s[0], s[0] + period_frames])
+    ext = np.concatenate([[s[0] - (s[1] - s[0]) * k for k in range(int(n / (s[1] - s[0])) + 2, 0, -1)],
+                          s,
+                          [s[-1] + (s[-1] - s[-2]) * k for k in range(1, int(n / (s[-1] - s[-2])) + 3)]])
+    t = np.arange(n, dtype=float)
+    k = np.searchsorted(ext, t, side="right") - 1
+    return (100.0 * (t - ext[k]) / (ext[k + 1] - ext[k])) % 100.0

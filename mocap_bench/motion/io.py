@@ -1,0 +1,51 @@
+"""Load any supported motion file into a MotionSequence, choosing the reader by content."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MocapError
+from .sequence import MotionSequence
+
+FORMATS = "C3D (.c3d), DeepMimic JSON (.txt/.json), BVH (.bvh), posture.csv (.csv)"
+
+
+def read_posture_motion(path: str | Path) -> MotionSequence:
+    """A posture.csv as a MotionSequence (root = pelvis pixels, y up, no z)."""
+    from ..io.tables import read_posture_csv
+
+    t = read_posture_csv(path)
+    fps = t.fps
+    if not np.isfinite(fps):
+        raise MocapError(f"{path}: time_s does not give a frame rate")
+    root = np.c_[t.xy[:, 0], -t.xy[:, 1], np.zeros(len(t.xy))]
+    return MotionSequence(t.angles, fps, f"{Path(path).name} (posture.csv)", root=root)
+
+
+def load_motion(path: str | Path) -> MotionSequence:
+    """Read a walk from C3D, DeepMimic, BVH or posture.csv."""
+    p = Path(path)
+    if not p.exists():
+        raise MocapError(f"{p}: no such file")
+    if p.is_dir():
+        cand = [p / "gt_posture.csv", p / "posture.csv"]
+        for c in cand:
+            if c.is_file():
+                return read_posture_motion(c)
+        raise MocapError(f"{p}: a folder without posture.csv or gt_posture.csv")
+    head = p.read_bytes()[:64]
+    suffix = p.suffix.lower()
+    if suffix == ".c3d":
+        from .c3d import read_c3d
+        return read_c3d(p)
+    if suffix == ".bvh" or head.lstrip().upper().startswith(b"HIERARCHY"):
+        from .bvh import read_bvh
+        return read_bvh(p)
+    if suffix == ".csv":
+        return read_posture_motion(p)
+    if suffix in (".txt", ".json") or head.lstrip().startswith(b"{"):
+        from .deepmimic import read_deepmimic
+        return read_deepmimic(p)
+    raise MocapError(f"{p}: unsupported motion format (expected {FORMATS})")

@@ -1,0 +1,124 @@
+"""Draw one synthetic person from its 17 keypoints: clothes, skin, shoes, hair.
+
+The skeleton comes from the ground-truth keypoints (so that ``gt_joints2d.csv`` lies on
+the drawn body); everything else -- limb thickness profiles, the chest and hips, the
+shoes, hands, neck, face and hair -- belongs to this renderer alone.  The far limbs are
+drawn first and darker, as in a real side view.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..pose import KP
+from .appearance import Appearance
+from .raster import Canvas
+
+# limb radii as fractions of body height (proximal, distal), not the tracker's table
+_R = {
+    "thigh": (0.062, 0.040), "shank": (0.040, 0.026), "upper_arm": (0.034, 0.027),
+    "forearm": (0.027, 0.020), "shoe": 0.027, "hand": 0.024, "neck": 0.026,
+    "pelvis": 0.085, "waist": 0.074, "chest": 0.088,
+}
+FOOT_RADIUS = _R["shoe"]
+"""Shoe radius / body height: the sole is this far below the foot axis."""
+
+
+def _shade(c, k: float) -> np.ndarray:
+    return np.asarray(c, float) * k
+
+
+def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
+                frame_size: tuple[int, int], supersample: int = 3
+                ) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
+    """Render a person; return RGB (h, w, 3) float, alpha (h, w), and the top-left corner.
+
+    Only a crop around the person is rendered (at ``supersample`` times the resolution,
+    then area-averaged), so the cost does not depend on the frame size.
+    """
+    H = height
+    rs = app.radius_scale
+    pad = 0.12 * H
+    lo = np.floor(np.nanmin(kps, axis=0) - pad).astype(int)
+    hi = np.ceil(np.nanmax(kps, axis=0) + pad).astype(int)
+    W, Hf = frame_size
+    lo = np.maximum(lo, 0)
+    hi = np.minimum(hi, [W, Hf])
+    if np.any(hi - lo < 2):
+        return np.zeros((1, 1, 3)), np.zeros((1, 1)), (0, 0)
+    w, h = (hi - lo)
+    cv = Canvas(lo[0], lo[1], w * supersample, h * supersample, supersample)
+    k = {n: kps[i] for n, i in KP.items()}
+    near = "r" if direction > 0 else "l"
+    far = "l" if near == "r" else "r"
+    fwd = np.array([direction, 0.0])
+
+    def leg(s: str, dark: float) -> None:
+        trousers = _shade(app.trousers, dark)
+        skin = _shade(app.skin, dark)
+        cv.capsule(k[f"{s}_hip"], k[f"{s}_knee"], _R["thigh"][0] * H * rs,
+                   _R["thigh"][1] * H * rs, trousers)
+        cv.capsule(k[f"{s}_knee"], k[f"{s}_ankle"], _R["shank"][0] * H * rs,
+                   _R["shank"][1] * H * rs, skin if app.shorts else trousers)
+        if app.shorts:  # short trouser leg over the knee
+            mid = k[f"{s}_hip"] + 0.8 * (k[f"{s}_knee"] - k[f"{s}_hip"])
+            cv.capsule(k[f"{s}_hip"], mid, _R["thigh"][0] * H * rs * 1.05,
+                       _R["thigh"][1] * H * rs * 1.15, trousers)
+        ankle, toe = k[f"{s}_ankle"], k[f"{s}_toe"]
+        heel = ankle - 0.3 * (toe - ankle)
+        shoe = _shade(app.shoes, dark)
+        cv.capsule(heel, toe, FOOT_RADIUS * H, FOOT_RADIUS * H * 0.8, shoe, shade=0.3)
+        cv.capsule(ankle, ankle + 0.3 * (toe - ankle), FOOT_RADIUS * H * 1.05,
+                   FOOT_RADIUS * H * 0.9, shoe, shade=0.3)
+
+    def arm(s: str, dark: float) -> None:
+        shirt = _shade(app.shirt, dark)
+        skin = _shade(app.skin, dark)
+        sh, el, wr = k[f"{s}_shoulder"], k[f"{s}_elbow"], k[f"{s}_wrist"]
+        cv.capsule(sh, el, _R["upper_arm"][0] * H * rs, _R["upper_arm"][1] * H * rs,
+                   shirt if app.long_sleeves else skin)
+        if not app.long_sleeves:
+            mid = sh + 0.55 * (el - sh)
+            cv.capsule(sh, mid, _R["upper_arm"][0] * H * rs * 1.15,
+                       _R["upper_arm"][1] * H * rs * 1.2, shirt)
+        cv.capsule(el, wr, _R["forearm"][0] * H * rs, _R["forearm"][1] * H * rs,
+                   shirt if app.long_sleeves else skin)
+        cv.disc(wr + 0.35 * (wr - el) / max(np.linalg.norm(wr - el), 1e-9) * _R["hand"] * H * 2,
+                _R["hand"] * H, skin)
+
+    def trunk_and_head() -> None:
+        pel, neck, head = k["pelvis"], k["neck"], k["head"]
+        up = neck - pel
+        waist = pel + 0.45 * up
+        chest = pel + 0.78 * up
+        r = H * rs
+        cv.capsule(pel, waist, _R["pelvis"] * r, _R["waist"] * r, app.trousers)
+        cv.capsule(waist - 0.05 * up, chest, _R["waist"] * r, _R["chest"] * r, app.shirt)
+        cv.capsule(chest, neck - 0.02 * up, _R["chest"] * r, _R["chest"] * r * 0.7, app.shirt)
+        cv.capsule(neck - 0.03 * up, head, _R["neck"] * H, _R["neck"] * H, app.skin, shade=0.3)
+        hr = np.linalg.norm(head - neck) * 0.62
+        hair = np.asarray(app.hair, float)
+        back = -fwd
+        if app.hair_style == "long":
+            cv.capsule(head + back * 0.35 * hr, neck + back * 0.5 * hr + 0.4 * up * 0,
+                       0.75 * hr, 0.55 * hr, hair, shade=0.25)
+        if app.hair_style == "bun":
+            cv.disc(head + back * 0.95 * hr + np.array([0, -0.55 * hr]), 0.42 * hr, hair)
+        big = 1.22 if app.hair_style == "curly" else 1.06
+        cv.ellipse(head + back * 0.14 * hr + np.array([0, -0.12 * hr]), big * hr,
+                   big * hr * 1.02, hair, shade=0.25)
+        cv.ellipse(head + fwd * 0.10 * hr + np.array([0, 0.08 * hr]), 0.93 * hr, 1.0 * hr,
+                   app.skin, shade=0.3)
+        cv.disc(head + fwd * 0.95 * hr + np.array([0, 0.12 * hr]), 0.16 * hr, app.skin)  # nose
+        cv.disc(head + fwd * 0.55 * hr + np.array([0, -0.1 * hr]), 0.09 * hr, (40, 30, 30))
+
+    arm(far, 0.72)
+    leg(far, 0.75)
+    trunk_and_head()
+    leg(near, 1.0)
+    arm(near, 1.0)
+    rgb = cv2.resize(cv.rgb, (int(w), int(h)), interpolation=cv2.INTER_AREA)
+    alpha = cv2.resize(cv.alpha, (int(w), int(h)), interpolation=cv2.INTER_AREA)
+    # rgb is premultiplied by alpha (paint() composites "over" from black): frame = bg (1 - a) + rgb
+    return rgb, alpha, (int(lo[0]), int(lo[1]))

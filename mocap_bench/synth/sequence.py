@@ -1,0 +1,167 @@
+"""``mocap-bench synth``: render a walk into a sequence folder (DESIGN.md §3).
+
+The folder holds ``video.mp4``, ``background.png``, ``gt_posture.csv``,
+``gt_joints2d.csv`` and ``meta.json``.  Everything is written to a temporary folder
+first and moved in at the end, so an interrupted run leaves no half-written sequence.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ..body import BodyShape, forward_keypoints
+from ..errors import MocapError
+from ..io.tables import PostureTable, velocities, write_joints_csv, write_posture_csv
+from ..motion.events import foot_strikes, phase_from_strikes
+from ..motion.io import load_motion
+from ..motion.sequence import MotionSequence
+from ..motion.variation import add_arm_swing, loop_cycles
+from ..pose import KP
+from .appearance import random_appearance
+from .person import FOOT_RADIUS, draw_person
+from .scene import apply_shadow, camera, make_background, make_occluder, vignette_map
+from .trajectory import walk_trajectory
+
+
+@dataclass
+class SynthSettings:
+    """Options of one synthetic sequence (the ``synth`` command's flags)."""
+
+    seed: int = 0
+    direction: str = "right"          # "right": toward +x (dir = +1); "left": dir = -1
+    size: tuple[int, int] = (384, 288)
+    fps: float = 25.0
+    occluder: bool = False
+    cycles: int | None = None          # loops of a one-cycle clip (default: enough to cross)
+    height_frac: float | None = None   # body height / image height (default U(0.5, 0.6))
+    max_frames: int | None = None
+
+
+def standing_height(shape: BodyShape) -> float:
+    """Sole-to-crown height of the synthetic body (its shoes included)."""
+    return (shape.thigh + shape.shank + FOOT_RADIUS * shape.height + shape.trunk
+            + shape.neck + 2 * shape.head_radius)
+
+
+def _prepare_motion(seq: MotionSequence, st: SynthSettings, rng: np.random.Generator,
+                    need_s: float) -> MotionSequence:
+    if not seq.covered[[2, 3, 4, 7, 8, 9]].all():
+        raise MocapError(f"{seq.source}: the walker needs both legs (hip, knee, ankle)")
+    if np.isnan(seq.angles[:, seq.covered]).any():
+        raise MocapError(f"{seq.source}: motion has missing (NaN) frames")
+    seq = add_arm_swing(seq)
+    if seq.loop:
+        cycles = st.cycles or int(np.ceil(need_s / seq.duration)) + 1
+        seq = loop_cycles(seq, max(1, cycles), rng)
+    elif st.cycles:
+        raise MocapError("--cycles loops a one-cycle clip; this motion is not a looping clip")
+    return seq.resampled(st.fps)
+
+
+def synthesize(motion: str | Path | MotionSequence, out: str | Path,
+               st: SynthSettings = SynthSettings()) -> dict:
+    """Render a synthetic walking sequence; returns its meta dictionary."""
+    seq = motion if isinstance(motion, MotionSequence) else load_motion(motion)
+    W, Himg = st.size
+    if W < 64 or Himg < 64:
+        raise MocapError(f"--size {W}x{Himg} is too small (at least 64x64)")
+    if not (1.0 <= st.fps <= 240.0):
+        raise MocapError(f"--fps {st.fps} out of range (1 to 240)")
+    direction = {"right": 1, "left": -1}.get(st.direction)
+    if direction is None:
+        raise MocapError(f"--direction must be left or right, got {st.direction}")
+    rng = np.random.default_rng(st.seed)
+    app = random_appearance(rng)
+    frac = st.height_frac or float(rng.uniform(0.5, 0.6))
+    nominal = frac * Himg / 0.99
+    shape = BodyShape.from_height(nominal, scales=app.scales)
+    body_h = standing_height(shape)
+    ground_y = float(Himg * rng.uniform(0.9, 0.95))
+    margin = 0.04 * W
+    half_w = 0.33 * body_h
+    cross_px = W - 2 * margin - 2 * half_w
+    if cross_px <= 0:
+        raise MocapError(f"--size {W}x{Himg}: the person does not fit across the frame")
+    need_s = cross_px / (0.55 * body_h) + 1.0  # generous: at least ~0.55 heights per second
+    seq = _prepare_motion(seq, st, rng, need_s)
+    travel, pel_h, speed = walk_trajectory(seq.angles, shape, st.fps, FOOT_RADIUS * shape.height)
+    n_cross = int(cross_px / speed * st.fps)
+    if st.max_frames:
+        n_cross = min(n_cross, st.max_frames)
+    start = int(rng.integers(0, max(1, seq.n_frames - n_cross)))
+    n = min(n_cross, seq.n_frames - start)
+    if n < 10:
+        raise MocapError(f"{seq.source}: motion too short to render a walk ({n} frames)")
+    angles = seq.angles[start:start + n]
+    travel = travel[start:start + n] - travel[start]
+    pel_h = pel_h[start:start + n]
+    x0 = margin + half_w if direction > 0 else W - margin - half_w
+    xy = np.c_[x0 + direction * travel, ground_y - pel_h]
+    post = np.hstack([xy, angles])
+    kps = forward_keypoints(post, shape, direction)
+    strikes = foot_strikes(angles, st.fps, "l")
+    phase = phase_from_strikes(n, strikes)
+    bg = make_background(rng, W, Himg, ground_y)
+    occ = make_occluder(rng, W, Himg, xy[:, 0], body_h, ground_y, direction) if st.occluder else None
+    blur = float(rng.uniform(0.4, 0.9))
+    noise = float(rng.uniform(2.0, 5.0))
+    vig = vignette_map(W, Himg, float(rng.uniform(0.0, 0.25)))
+    occluded = []
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise MocapError(f"{out}: exists and is not a folder")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".synth-", dir=out.parent))
+    try:
+        vw = cv2.VideoWriter(str(tmp / "video.mp4"), cv2.VideoWriter_fourcc(*"mp4v"),
+                             st.fps, (W, Himg))
+        if not vw.isOpened():
+            raise MocapError("OpenCV cannot write mp4v video on this machine")
+        for i in range(n):
+            img = bg.copy()
+            feet = kps[i, [KP["l_toe"], KP["r_toe"], KP["l_ankle"], KP["r_ankle"]], 0]
+            apply_shadow(img, (feet.min(), feet.max()), ground_y, body_h)
+            rgb, alpha, (ox, oy) = draw_person(kps[i], shape.height, direction, app, (W, Himg))
+            h, w = alpha.shape
+            roi = img[oy:oy + h, ox:ox + w]
+            roi[:] = roi * (1 - alpha[..., None]) + rgb
+            if occ is not None:
+                occ.draw(img, i)
+                a, b = occ.span(i)
+                px = kps[i, :, 0]
+                if b > px.min() and a < px.max():
+                    occluded.append(i)
+            frame = camera(img, rng, blur, noise, vig)
+            vw.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+        vw.release()
+        clean = camera(bg, rng, blur, noise * 0.5, vig)
+        cv2.imwrite(str(tmp / "background.png"), cv2.cvtColor(clean, cv2.COLOR_RGB2BGR))
+        frames = np.arange(n)
+        table = PostureTable(frames, frames / st.fps, ["gt"] * n, xy, phase, angles,
+                             velocities(angles, st.fps))
+        write_posture_csv(tmp / "gt_posture.csv", table)
+        write_joints_csv(tmp / "gt_joints2d.csv", frames, kps)
+        meta = {
+            "fps": st.fps, "size": [W, Himg], "direction": direction,
+            "body_height_px": round(body_h, 2), "frames": n, "seed": st.seed,
+            "source_motion": seq.source, "source_start_frame": start,
+            "ground_y": round(ground_y, 2), "speed_px_s": round(speed, 2),
+            "occluder_frames": occluded,
+            "appearance": {k: v for k, v in asdict(app).items() if k != "extra"},
+            "generator": "mocap-bench synth",
+        }
+        (tmp / "meta.json").write_text(json.dumps(meta, indent=1))
+        out.mkdir(parents=True, exist_ok=True)
+        for f in ("video.mp4", "background.png", "gt_posture.csv", "gt_joints2d.csv", "meta.json"):
+            os.replace(tmp / f, out / f)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return meta

@@ -1,0 +1,71 @@
+#!/usr/bin/env python
+"""Contact sheet of a sequence folder or a video: evenly spaced frames in a grid.
+
+    python scripts/contact_sheet.py DIR_OR_VIDEO [--out sheet.png] [--n 12] [--cols 4]
+        [--skeleton gt|est|none] [--crop]
+
+With a synthetic sequence folder, ``--skeleton gt`` draws gt_joints2d.csv over the
+frames; with a track output folder beside a video (``--video``), ``--skeleton est``
+draws joints2d.csv.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from mocap_bench.draw import contact_sheet, draw_skeleton  # noqa: E402
+from mocap_bench.errors import MocapError  # noqa: E402
+from mocap_bench.io.tables import read_joints_csv  # noqa: E402
+from mocap_bench.video import iter_frames, open_video  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("src")
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--video", default=None, help="video when SRC is a track output folder")
+    ap.add_argument("--n", type=int, default=12)
+    ap.add_argument("--cols", type=int, default=4)
+    ap.add_argument("--skeleton", choices=["gt", "est", "none"], default="none")
+    ap.add_argument("--first", type=int, default=0)
+    ap.add_argument("--last", type=int, default=None)
+    ap.add_argument("--width", type=int, default=384, help="tile width in pixels")
+    a = ap.parse_args(argv)
+    try:
+        src = Path(a.src)
+        video = Path(a.video) if a.video else (src / "video.mp4" if src.is_dir() else src)
+        _, info = open_video(video)
+        last = a.last if a.last is not None else max(info.frames - 1, a.first)
+        pick = np.unique(np.linspace(a.first, last, a.n).round().astype(int))
+        kps = None
+        if a.skeleton != "none":
+            f = src / ("gt_joints2d.csv" if a.skeleton == "gt" else "joints2d.csv")
+            frames, k = read_joints_csv(f)
+            kps = dict(zip(frames.tolist(), k))
+        tiles, labels = [], []
+        want = set(pick.tolist())
+        for i, img in iter_frames(video, int(pick[0]), int(pick[-1]) + 1):
+            if i not in want:
+                continue
+            if kps is not None and i in kps:
+                draw_skeleton(img, kps[i], thickness=max(1, info.height // 250))
+            s = a.width / img.shape[1]
+            tiles.append(cv2.resize(img, None, fx=s, fy=s, interpolation=cv2.INTER_AREA))
+            labels.append(f"frame {i}")
+        out = Path(a.out) if a.out else (src if src.is_dir() else src.parent) / "contact_sheet.png"
+        cv2.imwrite(str(out), contact_sheet(tiles, a.cols, labels))
+        print(out)
+        return 0
+    except MocapError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

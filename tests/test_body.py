@@ -1,0 +1,76 @@
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from mocap_bench.body import (BodyShape, SEGMENT_NAMES, depth_order, forward_keypoints,
+                              keypoints_to_posture, project)
+from mocap_bench.pose import KP, angle_limits
+
+LIM = angle_limits()
+
+
+def postures(n):
+    unit = arrays(np.float64, (n, 12), elements=st.floats(0, 1, allow_nan=False))
+    return unit.map(lambda u: np.hstack([u[:, :2] * 400, LIM[:, 0] + u[:, 2:] * (LIM[:, 1] - LIM[:, 0])]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(postures(8), st.sampled_from([1, -1]), st.floats(40, 2000))
+def test_forward_inverse_round_trip(p, direction, height):
+    shape = BodyShape.from_height(height)
+    k = forward_keypoints(p, shape, direction)
+    back = keypoints_to_posture(k, direction)
+    assert np.allclose(back, p, atol=1e-6)
+
+
+@settings(max_examples=30, deadline=None)
+@given(postures(4), st.sampled_from([1, -1]))
+def test_segment_lengths_are_rigid(p, direction):
+    shape = BodyShape.from_height(170.0)
+    k = forward_keypoints(p, shape, direction)
+    d = lambda a, b: np.linalg.norm(k[:, KP[a]] - k[:, KP[b]], axis=1)
+    assert np.allclose(d("l_hip", "l_knee"), shape.thigh)
+    assert np.allclose(d("r_knee", "r_ankle"), shape.shank)
+    assert np.allclose(d("l_ankle", "l_toe"), shape.foot)
+    assert np.allclose(d("r_elbow", "r_wrist"), shape.forearm)
+
+
+def test_conventions_of_design_section_2():
+    shape = BodyShape.from_height(100.0)
+    p = np.zeros((1, 12))
+    p[0, 2 + 2] = 30.0   # l_hip flexed 30 deg
+    for direction in (1, -1):
+        k = forward_keypoints(p, shape, direction)[0]
+        knee = k[KP["l_knee"]] - k[KP["l_hip"]]
+        assert np.sign(knee[0]) == direction       # knee ahead in the walking direction
+        assert knee[1] > 0                          # below the hip (y down)
+        toe = k[KP["r_toe"]] - k[KP["r_ankle"]]     # neutral ankle: foot level, pointing ahead
+        assert abs(toe[1]) < 1e-9 and np.sign(toe[0]) == direction
+        assert k[KP["head"]][1] < k[KP["neck"]][1] < k[KP["pelvis"]][1]
+    # knee flexion puts the shank behind the thigh line
+    p2 = np.zeros((1, 12))
+    p2[0, 2 + 8] = 40.0  # r_knee
+    k = forward_keypoints(p2, shape, 1)[0]
+    assert (k[KP["r_ankle"]] - k[KP["r_knee"]])[0] < 0
+
+
+def test_anthropometric_proportions():
+    s = BodyShape.from_height(1.0)
+    top = s.trunk + s.neck + 2 * s.head_radius + s.hip_height
+    assert 0.97 < top < 1.03  # sole to crown is the body height
+    assert abs(s.thigh - 0.245) < 1e-9 and abs(s.upper_arm - 0.186) < 1e-9
+
+
+def test_projection_quads_and_depth_order():
+    shape = BodyShape.from_height(150.0)
+    p = np.array([[100, 100, 10, 20, 15, 30, 0, -10, 5, -5, 10, 5.0]])
+    pr = project(p, shape, 1)
+    assert pr.quads.shape == (1, len(SEGMENT_NAMES), 4, 2)
+    i = SEGMENT_NAMES.index("l_thigh")
+    w0 = np.linalg.norm(pr.quads[0, i, 0] - pr.quads[0, i, 3])
+    assert np.isclose(w0, 2 * shape.radii["thigh"][0])
+    order = depth_order(1)
+    assert order.index("l_thigh") < order.index("trunk") < order.index("r_thigh")
+    assert depth_order(-1).index("r_upper_arm") < depth_order(-1).index("trunk")
+    assert set(order) == set(SEGMENT_NAMES) | {"head"}

@@ -1,0 +1,133 @@
+import json
+
+import numpy as np
+import pytest
+
+from mocap_bench.body import BodyShape
+from mocap_bench.errors import MocapError
+from mocap_bench.io.bvh import STYLES, write_bvh
+from mocap_bench.io.tables import (PostureTable, read_posture_csv, velocities,
+                                   write_posture_csv)
+from mocap_bench.motion.c3d import read_c3d, read_pig_angles
+from mocap_bench.motion.deepmimic import read_deepmimic
+from mocap_bench.motion.io import load_motion
+from mocap_bench.pose import ANGLE_IDX
+
+
+@pytest.fixture(scope="module")
+def c3d(assets):
+    return read_c3d(assets / "treadmill_events.c3d")
+
+
+def test_c3d_angles_match_plug_in_gait(c3d, assets):
+    pig = read_pig_angles(assets / "treadmill_events.c3d")
+    assert c3d.fps == 100.0 and c3d.n_frames == pig.shape[0]
+    assert not c3d.covered[ANGLE_IDX["l_shoulder"]]  # no arm markers
+    d = np.abs(c3d.angles - pig)
+    for s in "lr":
+        assert np.nanmean(d[:, ANGLE_IDX[f"{s}_knee"]]) < 2.0
+        assert np.nanmean(d[:, ANGLE_IDX[f"{s}_ankle"]]) < 3.0
+        # hip differs by the pelvic tilt (PiG measures it from the pelvis), a near-constant offset
+        hd = c3d.angles[:, ANGLE_IDX[f"{s}_hip"]] - pig[:, ANGLE_IDX[f"{s}_hip"]]
+        assert np.std(hd) < 2.0 and -12 < np.mean(hd) < 0
+
+
+def test_c3d_events(c3d):
+    fs = c3d.events["l_foot_strike"]
+    assert len(fs) == 11 and len(c3d.events["r_foot_strike"]) == 11
+    assert 1.05 < np.median(np.diff(fs)) < 1.2
+
+
+@pytest.mark.parametrize("name", ["humanoid3d_walk.txt", "0walk_forward.txt"])
+def test_deepmimic_clips(assets, name):
+    m = read_deepmimic(assets / "deepmimic" / name)
+    assert m.loop and 29 < m.fps < 31 and m.covered.all()
+    knee = m.angles[:, ANGLE_IDX["l_knee"]]
+    assert 50 < knee.max() < 90 and -5 < knee.min() < 15  # swing flexion ~60-70 deg
+    assert 1.0 < m.root[-1, 0] - m.root[0, 0] < 1.4      # ~1.2 m forward travel
+
+
+@pytest.mark.parametrize("style", sorted(STYLES))
+def test_bvh_round_trip_all_naming_styles(tmp_path, assets, style):
+    m = read_deepmimic(assets / "deepmimic" / "0walk_forward.txt")
+    f = tmp_path / f"walk_{style}.bvh"
+    write_bvh(f, m.angles, m.root, m.fps, BodyShape.from_height(1.7), style)
+    b = load_motion(f)
+    assert abs(b.fps - m.fps) < 0.01
+    assert np.abs(b.angles - m.angles).max() < 0.01
+
+
+def test_bvh_walking_along_another_axis(tmp_path, assets):
+    """A BVH whose character walks along +x with a yawed root is still read in its sagittal plane."""
+    m = read_deepmimic(assets / "deepmimic" / "0walk_forward.txt")
+    f = tmp_path / "walk.bvh"
+    write_bvh(f, m.angles, m.root, m.fps, BodyShape.from_height(1.7))
+    lines = f.read_text().splitlines()
+    i = lines.index("MOTION") + 3
+    rows = []
+    for ln in lines[i:]:
+        v = np.array(ln.split(), float)
+        x, z = v[0], v[2]
+        v[0], v[2] = z, -x            # travel along +x instead of +z
+        v[5] = 90.0                   # Yrotation of the root: face +x
+        rows.append(" ".join(f"{t:.4f}" for t in v))
+    f.write_text("\n".join(lines[:i] + rows) + "\n")
+    b = load_motion(f)
+    assert np.abs(b.angles - m.angles).max() < 0.05
+
+
+def test_posture_csv_round_trip(tmp_path):
+    n = 20
+    rng = np.random.default_rng(0)
+    ang = rng.normal(0, 20, (n, 10))
+    ang[3, 2] = np.nan
+    t = PostureTable(np.arange(n), np.arange(n) / 25, ["tracking"] * n, rng.uniform(0, 300, (n, 2)),
+                     np.linspace(0, 99, n), ang, velocities(ang, 25.0))
+    write_posture_csv(tmp_path / "posture.csv", t)
+    r = read_posture_csv(tmp_path / "posture.csv")
+    assert np.allclose(r.angles, ang, atol=1e-3, equal_nan=True)
+    assert r.status == t.status and abs(r.fps - 25) < 1e-6
+    line = (tmp_path / "posture.csv").read_text().splitlines()[4]
+    assert ",," in line  # unknown value left empty
+    m = load_motion(tmp_path / "posture.csv")
+    assert m.angles.shape == (n, 10)
+
+
+def test_velocities_of_a_known_signal():
+    t = np.arange(100) / 50.0
+    a = np.tile(30 * np.sin(2 * np.pi * t)[:, None], (1, 10))
+    v = velocities(a, 50.0)
+    true = 30 * 2 * np.pi * np.cos(2 * np.pi * t)
+    assert np.abs(v[5:-5, 0] - true[5:-5]).max() < 2.0
+
+
+@pytest.mark.parametrize("content,suffix", [
+    (b"\x00\x01garbage" * 50, ".c3d"),
+    (b"HIERARCHY\nROOT Hips\n{\n OFFSET 0 0", ".bvh"),
+    (b"{\"Frames\": [[0.03, 1, 2]]}", ".txt"),
+    (b"not,a,posture\n1,2,3\n", ".csv"),
+    (b"plain words", ".xyz"),
+])
+def test_bad_motion_files_raise_one_clear_error(tmp_path, content, suffix):
+    f = tmp_path / ("bad" + suffix)
+    f.write_bytes(content)
+    with pytest.raises(MocapError) as e:
+        load_motion(f)
+    assert "\n" not in str(e.value) and str(f.name) in str(e.value)
+
+
+def test_deepmimic_with_nan_is_rejected(tmp_path, assets):
+    d = json.loads((assets / "deepmimic" / "0walk_forward.txt").read_text())
+    d["Frames"][3][10] = float("nan")
+    f = tmp_path / "nan.txt"
+    f.write_text(json.dumps(d))
+    with pytest.raises(MocapError, match="NaN"):
+        load_motion(f)
+
+
+def test_bvh_without_legs_is_rejected(tmp_path):
+    f = tmp_path / "arm.bvh"
+    f.write_text("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n"
+                 " End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.04\n0 0 0\n0 0 0\n")
+    with pytest.raises(MocapError, match="leg joints"):
+        load_motion(f)

@@ -1,0 +1,122 @@
+import json
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from mocap_bench.io.tables import JOINTS_HEADER, POSTURE_HEADER, read_joints_csv, read_posture_csv
+from mocap_bench.pose import KEYPOINT_NAMES
+from mocap_bench.video import iter_frames
+
+FILES = ("video.mp4", "background.png", "gt_posture.csv", "gt_joints2d.csv", "meta.json")
+
+
+@pytest.mark.parametrize("which", ["synth_right", "synth_left"])
+def test_folder_has_the_contract_files(request, which):
+    d = request.getfixturevalue(which)
+    for f in FILES:
+        assert (d / f).is_file(), f
+    assert (d / "gt_posture.csv").read_text().splitlines()[0] == ",".join(POSTURE_HEADER)
+    assert (d / "gt_joints2d.csv").read_text().splitlines()[0] == ",".join(JOINTS_HEADER)
+    meta = json.loads((d / "meta.json").read_text())
+    for k in ("fps", "size", "direction", "body_height_px", "source_motion"):
+        assert k in meta
+    post = read_posture_csv(d / "gt_posture.csv")
+    assert set(post.status) == {"gt"} and len(post.frame) == meta["frames"]
+    n_video = sum(1 for _ in iter_frames(d / "video.mp4"))
+    assert n_video == meta["frames"] >= 40
+    assert np.nanmin(post.phase) >= 0 and np.nanmax(post.phase) < 100
+    assert not np.isnan(post.angles).any()
+    x = post.xy[:, 0]
+    assert np.sign(x[-1] - x[0]) == meta["direction"]
+
+
+def _foreground(frame, bg):
+    diff = np.abs(cv2.GaussianBlur(frame, (5, 5), 0).astype(int)
+                  - cv2.GaussianBlur(bg, (5, 5), 0).astype(int)).max(axis=2)
+    return diff > 25
+
+
+@pytest.mark.parametrize("which", ["synth_right", "synth_left"])
+def test_gt_keypoints_lie_on_the_drawn_body(request, which):
+    d = request.getfixturevalue(which)
+    meta = json.loads((d / "meta.json").read_text())
+    bg = cv2.imread(str(d / "background.png"))
+    frames, kps = read_joints_csv(d / "gt_joints2d.csv")
+    occ = meta["occluder_frames"]
+    occluded = set(range(occ[0] - 10, occ[-1] + 11)) if occ else set()  # the panel nearby
+    on, off, total = np.zeros(len(KEYPOINT_NAMES)), 0, 0
+    n = 0
+    for i, img in iter_frames(d / "video.mp4"):
+        if i in occluded or i % 3:
+            continue
+        fg = _foreground(img, bg)
+        n += 1
+        for j, (x, y) in enumerate(kps[i]):
+            xi, yi = int(round(x)), int(round(y))
+            on[j] += fg[yi - 1:yi + 2, xi - 1:xi + 2].mean() > 0.5
+        # control: points half a body height in front of the head are background
+        h = meta["body_height_px"]
+        cx = int(kps[i, 0, 0] + meta["direction"] * 0.5 * h)
+        cy = int(kps[i, 0, 1])
+        if 0 <= cx < fg.shape[1]:
+            off += fg[cy - 1:cy + 2, cx - 1:cx + 2].mean() > 0.5
+            total += 1
+    frac = on / n
+    assert frac.min() > 0.85, dict(zip(KEYPOINT_NAMES, frac.round(2)))
+    assert off <= 0.1 * max(total, 1)
+
+
+def test_occluder_frames_are_recorded(synth_left):
+    meta = json.loads((synth_left / "meta.json").read_text())
+    occ = meta["occluder_frames"]
+    assert 3 <= len(occ) <= 15 and occ == list(range(occ[0], occ[-1] + 1))
+
+
+def test_proportions_differ_per_seed(tmp_path, assets):
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    a = synthesize(assets / "deepmimic/0walk_forward.txt", tmp_path / "a", SynthSettings(seed=1, max_frames=12))
+    b = synthesize(assets / "deepmimic/0walk_forward.txt", tmp_path / "b", SynthSettings(seed=2, max_frames=12))
+    sa, sb = a["appearance"]["scales"], b["appearance"]["scales"]
+    assert sa != sb and all(0.9 <= v <= 1.1 for v in list(sa.values()) + list(sb.values()))
+
+
+def test_size_and_fps_options(tmp_path, assets):
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    m = synthesize(assets / "deepmimic/humanoid3d_walk.txt", tmp_path / "big",
+                   SynthSettings(seed=5, size=(768, 576), fps=30, max_frames=15))
+    img = next(iter_frames(tmp_path / "big" / "video.mp4"))[1]
+    assert img.shape == (576, 768, 3) and m["fps"] == 30
+    assert 0.45 * 576 < m["body_height_px"] < 0.65 * 576
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "mocap_bench.cli", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_cli_help_and_synth(tmp_path, assets):
+    r = run_cli("--help")
+    assert r.returncode == 0 and "synth" in r.stdout
+    r = run_cli("synth", str(assets / "deepmimic/0walk_forward.txt"), "--out", str(tmp_path / "s"),
+                "--frames", "10", "--direction", "left")
+    assert r.returncode == 0, r.stderr
+    assert all((tmp_path / "s" / f).is_file() for f in FILES)
+
+
+@pytest.mark.parametrize("args", [
+    ["synth", "missing.c3d", "--out", "X"],
+    ["synth", "{assets}/deepmimic/0walk_forward.txt", "--out", "X", "--size", "10x10"],
+    ["synth", "{assets}/treadmill_events.c3d", "--out", "X", "--cycles", "3"],
+])
+def test_cli_bad_input_one_line_no_traceback(tmp_path, assets, args):
+    args = [a.replace("{assets}", str(assets)).replace("X", str(tmp_path / "out")) for a in args]
+    r = run_cli(*args)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert not (tmp_path / "out").exists()
+    assert not list(tmp_path.glob(".synth-*"))
