@@ -33,6 +33,30 @@ def cmd_synth(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_learn(a: argparse.Namespace) -> int:
+    from .assets import asset
+    from .motion.io import load_motion
+    from .motion.model import learn_model
+    from .motion.normative import compare, load_band
+
+    seqs = [load_motion(m) for m in a.motion]
+    model = learn_model(seqs, bin_width=a.bin_width)
+    model.save(a.out)
+    print(f"wrote {a.out}: T={model.T}, {int(model.n_cycles.sum())} cycles (x2 mirrored)")
+    for s, p, n in zip(model.sources, model.periods, model.n_cycles):
+        print(f"  {s}: period {p:.3f} s, {n} cycles")
+    band = load_band(asset("Schwartz2008.json"))
+    for r in compare(model.mean, band):
+        print(f"  normative {r.joint:5s}: {100 * r.inside:5.1f} % of the cycle inside "
+              f"Schwartz 2008 mean+-1SD, RMS to centre {r.rms:5.1f} deg")
+    if a.plots:
+        from .motion.plots import fig1_plots
+
+        for p in fig1_plots(model, seqs, a.plots, band):
+            print(f"  figure {p}")
+    return 0
+
+
 def cmd_demo(a: argparse.Namespace) -> int:
     from .demo import run_demo
 
@@ -49,6 +73,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="the main job on the shipped data")
     p.add_argument("--out", default="demo_out", help="output folder (default demo_out)")
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("learn", help="learn the walking motion model (paper §2)")
+    p.add_argument("motion", nargs="+", help="training walks (PATH or PATH@START:END seconds); "
+                   "the first is the phase reference")
+    p.add_argument("--out", required=True, help="model .npz to write")
+    p.add_argument("--plots", default=None, help="folder for the Fig. 1 plots")
+    p.add_argument("--bin-width", type=float, default=5.0, help="constraint bin width, degrees")
+    p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("synth", help="render a synthetic walking sequence with ground truth")
     p.add_argument("motion", help="C3D, DeepMimic JSON, BVH or posture.csv")

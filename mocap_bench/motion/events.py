@@ -13,6 +13,11 @@ from scipy.signal import find_peaks
 
 from ..pose import ANGLE_IDX
 
+ZENI_LAG = 0.027
+"""Foot strike follows the ankle's most-forward instant by 2.7 % of the cycle: measured on
+the shipped C3D against its own foot-strike events (30 ms at a 1.13 s stride, both sides;
+``scripts/check_periods.py`` prints it)."""
+
 
 def ankle_forward(angles: np.ndarray, side: str) -> np.ndarray:
     """Forward offset of the ankle from the hip, in leg lengths (Winter proportions)."""
@@ -22,8 +27,12 @@ def ankle_forward(angles: np.ndarray, side: str) -> np.ndarray:
 
 
 def foot_strikes(angles: np.ndarray, fps: float, side: str = "l",
-                 min_period_s: float = 0.6) -> np.ndarray:
-    """Frame indices (float, sub-frame by parabolic fit) of foot strikes of one side."""
+                 min_period_s: float = 0.6, lag: float = ZENI_LAG) -> np.ndarray:
+    """Frame indices (float, sub-frame by parabolic fit) of foot strikes of one side.
+
+    The ankle-most-forward instant plus ``lag`` cycles (:data:`ZENI_LAG`); pass
+    ``lag=0`` for the raw Zeni instant.
+    """
     f = ankle_forward(angles, side)
     if not np.all(np.isfinite(f)):
         return np.array([])
@@ -37,7 +46,9 @@ def foot_strikes(angles: np.ndarray, fps: float, side: str = "l",
             out.append(p + (0.5 * (a - c) / den if abs(den) > 1e-12 else 0.0))
         else:
             out.append(float(p))
-    return np.asarray(out)
+    out = np.asarray(out)
+    period = np.median(np.diff(out)) if len(out) > 1 else 1.13 * fps
+    return out + lag * period
 
 
 def phase_from_strikes(n: int, strikes: np.ndarray, period_frames: float | None = None) -> np.ndarray:

@@ -25,7 +25,19 @@ def read_posture_motion(path: str | Path) -> MotionSequence:
 
 
 def load_motion(path: str | Path) -> MotionSequence:
-    """Read a walk from C3D, DeepMimic, BVH or posture.csv."""
+    """Read a walk from C3D, DeepMimic, BVH or posture.csv.
+
+    ``PATH@START:END`` (seconds, either may be empty) keeps only that time slice, e.g.
+    ``treadmill_events.c3d@0:8`` -- how the default model holds part of a recording out.
+    """
+    spec = str(path)
+    if "@" in spec and not Path(spec).exists():
+        base, _, rng = spec.rpartition("@")
+        try:
+            a, b = (float(v) if v.strip() else None for v in rng.split(":"))
+        except ValueError:
+            raise MocapError(f"{spec}: a time slice is written PATH@START:END in seconds") from None
+        return load_motion(base).sliced(a, b)
     p = Path(path)
     if not p.exists():
         raise MocapError(f"{p}: no such file")

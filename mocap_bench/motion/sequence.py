@@ -68,6 +68,20 @@ class MotionSequence:
     def times(self) -> np.ndarray:
         return np.arange(self.n_frames) / self.fps
 
+    def sliced(self, start_s: float | None, end_s: float | None) -> "MotionSequence":
+        """The frames with ``start_s <= t < end_s`` (seconds); events shifted to match."""
+        t = self.times()
+        a = -np.inf if start_s is None else start_s
+        b = np.inf if end_s is None else end_s
+        keep = (t >= a - 1e-9) & (t < b - 1e-9)
+        if keep.sum() < 2:
+            raise MocapError(f"{self.source}: the slice {start_s}:{end_s} s holds no frames")
+        t0 = t[keep][0]
+        ev = {k: v[(v >= t0) & (v < t[keep][-1] + 1e-9)] - t0 for k, v in self.events.items()}
+        root = None if self.root is None else self.root[keep]
+        tag = f"@{'' if start_s is None else f'{start_s:g}'}:{'' if end_s is None else f'{end_s:g}'}"
+        return MotionSequence(self.angles[keep], self.fps, self.source + tag, root, ev, False)
+
     def resampled(self, fps: float) -> "MotionSequence":
         """The same motion at another frame rate (cubic B-spline per joint, paper §2.1).
 

@@ -1,0 +1,185 @@
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mocap_bench.errors import MocapError
+from mocap_bench.motion.cycles import (circular_phase, estimate_period, fill_short_gaps,
+                                       resample_cycles)
+from mocap_bench.motion.model import FORMAT_VERSION, MotionModel, learn_model
+from mocap_bench.motion.normative import compare, load_band
+from mocap_bench.motion.sequence import MotionSequence
+from mocap_bench.pose import ANGLE_IDX
+
+
+def template(phase01: np.ndarray) -> np.ndarray:
+    """A gait-like cycle (10 joints) as harmonics of the phase in [0, 1); right = left + 1/2."""
+    out = np.zeros((len(phase01), 10))
+    for side, off in (("l", 0.0), ("r", 0.5)):
+        p = 2 * np.pi * (phase01 + off)
+        out[:, ANGLE_IDX[f"{side}_hip"]] = 10 + 20 * np.cos(p)
+        out[:, ANGLE_IDX[f"{side}_knee"]] = 25 + 20 * np.cos(2 * (p - 4.2)) * 0.5 + 25 * np.cos(p - 4.4)
+        out[:, ANGLE_IDX[f"{side}_ankle"]] = 3 + 8 * np.sin(2 * p)
+        out[:, ANGLE_IDX[f"{side}_shoulder"]] = -8 * np.cos(p)
+        out[:, ANGLE_IDX[f"{side}_elbow"]] = 20 + 6 * np.cos(p + 0.3)
+    return out
+
+
+def walk(period, phase0, seconds=8.0, fps=100.0, noise=0.0, seed=0, source="synthetic"):
+    t = np.arange(int(seconds * fps)) / fps
+    a = template((t / period + phase0) % 1.0)
+    a += noise * np.random.default_rng(seed).standard_normal(a.shape)
+    return MotionSequence(a, fps, source)
+
+
+@pytest.mark.parametrize("period", [0.9, 1.07, 1.31])
+@pytest.mark.parametrize("fps", [30.0, 100.0])
+def test_period_within_one_percent(period, fps):
+    s = walk(period, 0.13, fps=fps, noise=0.5)
+    est = estimate_period(s.angles, s.fps)
+    assert abs(est - period) / period < 0.01
+
+
+@pytest.mark.parametrize("shift", [0, 7, 33, 64, 99])
+def test_phase_recovered_exactly(shift):
+    T = 100
+    ref = template(np.arange(T) / T)
+    x = np.roll(ref, -shift, axis=0)  # x[t] = ref[t + shift]... so aligning x needs -shift
+    b = circular_phase(x, ref)
+    assert (b + shift) % T == 0
+
+
+def test_learned_mean_recovers_template_across_periods_and_phases():
+    ref = walk(1.0, 0.0, seconds=4.0)
+    others = [walk(0.93, 0.21, noise=0.3, seed=1), walk(1.17, 0.62, noise=0.3, seed=2)]
+    m = learn_model([ref] + others)
+    assert np.allclose(m.periods, [1.0, 0.93, 1.17], rtol=0.01)
+    # the learned mean is the template up to the global phase origin (foot strike): find it
+    T = m.T
+    tpl = template(np.arange(T) / T)
+    errs = [np.abs(np.roll(tpl, -k, axis=0) - m.mean).mean() for k in range(T)]
+    assert min(errs) < 0.6  # degrees: the noise and resampling only
+    assert np.argsort(errs)[1] in ((np.argmin(errs) + d) % T for d in (-1, 1))  # one clear peak
+    # left/right symmetry: right = left half a cycle later
+    assert np.allclose(m.mean[:, 7], np.roll(m.mean[:, 2], -50), atol=0.5)
+
+
+def test_phase_zero_is_left_foot_strike_on_real_data(assets):
+    from mocap_bench.motion.events import ankle_forward
+    from mocap_bench.motion.io import load_motion
+
+    m = learn_model([load_motion(assets / "treadmill_events.c3d"),
+                     load_motion(assets / "deepmimic/humanoid3d_walk.txt")])
+    # the ankle is most forward just before foot strike (2.7 % of the cycle)
+    assert np.argmax(ankle_forward(m.mean, "l")) in (96, 97, 98)
+
+
+def test_conditionals_and_intervals():
+    m = learn_model([walk(1.0, 0.0, noise=0.5), walk(1.1, 0.4, noise=0.5, seed=3)])
+    c = m.conditionals["hip->knee"]
+    assert np.all(np.diff(c.centres) == 5.0) and np.all(c.std >= 1.0)
+    mu, sd = c(np.array([-100.0, 500.0]))  # clamped to the learned range
+    assert np.all(np.isfinite(mu)) and np.all(np.isfinite(sd))
+    lo, hi = m.intervals[ANGLE_IDX["l_hip"]]
+    assert lo <= 10 - 20 - 1 and hi >= 10 + 20 + 1 and hi - lo < 40 + 2 * 5 + 4
+    clamped = m.clamp(np.full((3, 10), 1000.0))
+    assert np.all(clamped == m.intervals[:, 1])
+    mean, sd = m.conditional_phase(1, 0, np.array([m.mean[10, ANGLE_IDX["l_hip"]]]), np.array([10.0]))
+    assert abs(mean[0] - m.mean[10, ANGLE_IDX["l_knee"]]) < 1e-6 and sd[0] >= 1.0
+
+
+def test_save_load_round_trip_and_bad_files(tmp_path):
+    m = learn_model([walk(1.0, 0.0)])
+    f = tmp_path / "m.npz"
+    m.save(f)
+    with np.load(f, allow_pickle=False) as z:
+        assert {"names", "T", "means", "stds", "intervals", "sources", "format_version"} <= set(z.files)
+    m2 = MotionModel.load(f)
+    assert np.allclose(m2.mean, m.mean) and m2.sources == m.sources
+    assert np.allclose(m2.conditionals["knee->ankle"].mean, m.conditionals["knee->ankle"].mean)
+    (tmp_path / "corrupt.npz").write_bytes(b"PK\x03\x04 broken")
+    with pytest.raises(MocapError, match="not a readable"):
+        MotionModel.load(tmp_path / "corrupt.npz")
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))
+    with pytest.raises(MocapError, match="not a mocap-bench motion model"):
+        MotionModel.load(tmp_path / "other.npz")
+    d = m.to_arrays()
+    d["format_version"] = np.array(FORMAT_VERSION + 1)
+    np.savez(tmp_path / "newer.npz", **d)
+    with pytest.raises(MocapError, match="newer"):
+        MotionModel.load(tmp_path / "newer.npz")
+    with pytest.raises(MocapError, match="no such"):
+        MotionModel.load(tmp_path / "missing.npz")
+
+
+def test_nan_gaps_short_filled_long_rejected():
+    s = walk(1.0, 0.0)
+    a = s.angles.copy()
+    a[100:105, 3] = np.nan
+    filled = fill_short_gaps(a, 10)
+    assert np.isfinite(filled).all() and np.abs(filled[100:105, 3] - s.angles[100:105, 3]).max() < 2
+    a[200:260, 2] = np.nan
+    with pytest.raises(MocapError, match="gap of 60"):
+        learn_model([MotionSequence(a, 100.0, "gappy")])
+
+
+@pytest.mark.parametrize("make,msg", [
+    (lambda: walk(1.0, 0.0, seconds=0.7), "too short|shorter"),
+    (lambda: MotionSequence(np.full((500, 10), 12.0), 100.0, "flat"), "constant"),
+    (lambda: MotionSequence(np.random.default_rng(0).normal(0, 10, (800, 10)), 100.0, "noise"),
+     "not periodic|shorter"),
+    (lambda: MotionSequence(np.full((500, 10), np.nan), 100.0, "empty"), "no known joints"),
+])
+def test_bad_training_signals(make, msg):
+    with pytest.raises(MocapError, match=msg):
+        learn_model([make()])
+
+
+def test_arms_from_partial_sources():
+    legs = walk(1.0, 0.0)
+    legs.angles[:, [0, 1, 5, 6]] = np.nan
+    full = walk(1.1, 0.3, seconds=5)
+    m = learn_model([legs, full])
+    assert np.isfinite(m.mean).all()
+    with pytest.raises(MocapError, match="covers"):
+        learn_model([legs])
+
+
+def test_default_model_and_normative_report(assets):
+    m = MotionModel.load(assets / "model_default.npz")
+    assert m.T == 100 and any("c3d" in s.lower() for s in m.sources)
+    assert not any("0walk_forward" in s for s in m.sources)  # held out
+    rows = compare(m.mean, load_band(assets / "Schwartz2008.json"))
+    assert [r.joint for r in rows] == ["hip", "knee", "ankle"]
+    for r in rows:
+        assert 0.0 <= r.inside <= 1.0 and r.rms < 15.0
+
+
+def test_default_model_is_rebuilt_deterministically(tmp_path, assets):
+    from mocap_bench.motion.io import load_motion
+
+    sys.path.insert(0, str(assets.parent / "scripts"))
+    from build_default_model import TRAINING
+
+    m = learn_model([load_motion(assets / t) for t in TRAINING])
+    shipped = MotionModel.load(assets / "model_default.npz")
+    assert np.allclose(m.mean, shipped.mean) and np.allclose(m.std, shipped.std)
+
+
+def test_cli_learn_with_plots(tmp_path, assets):
+    r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "learn",
+                        str(assets / "treadmill_events.c3d@0:8"),
+                        str(assets / "deepmimic/humanoid3d_walk.txt"),
+                        "--out", str(tmp_path / "m.npz"), "--plots", str(tmp_path / "plots")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "normative knee" in r.stdout
+    names = sorted(p.name for p in (tmp_path / "plots").glob("*.png"))
+    assert names == ["fig1a_knee_raw.png", "fig1b_thigh.png", "fig1c_knee.png",
+                     "fig1d_elbow_shoulder.png"]
+    r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "learn",
+                        str(assets / "treadmill_events.c3d"), "--out", str(tmp_path / "legs.npz")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "legs.npz").exists()
