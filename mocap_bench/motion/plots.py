@@ -21,6 +21,18 @@ def _plt():
     return plt
 
 
+def _finish(plt, fig, ax, path: Path, xlabel: str, ylabel: str, title: str) -> Path:
+    """Label, legend, save and close one figure."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def fig1_plots(model: MotionModel, seqs: list[MotionSequence], out: str | Path,
                band: dict | None = None) -> list[Path]:
     """Write fig1a_knee_raw.png, fig1b_thigh.png, fig1c_knee.png, fig1d_elbow_shoulder.png."""
@@ -36,14 +48,9 @@ def fig1_plots(model: MotionModel, seqs: list[MotionSequence], out: str | Path,
         t = s.times()
         n = min(len(t), int(3.5 * s.fps))
         ax.plot(t[:n], k[:n], lw=1.2, label=s.source)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("left knee flexion (deg)")
-    ax.set_title("Fig. 1(a): raw knee curves -- different periods and phases")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    paths.append(out / "fig1a_knee_raw.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_finish(plt, fig, ax, out / "fig1a_knee_raw.png", "time (s)",
+                         "left knee flexion (deg)",
+                         "Fig. 1(a): raw knee curves -- different periods and phases"))
 
     for tag, j, title in (("fig1b_thigh", "l_hip", "left thigh (hip flexion)"),
                           ("fig1c_knee", "l_knee", "left knee flexion")):
@@ -56,14 +63,9 @@ def fig1_plots(model: MotionModel, seqs: list[MotionSequence], out: str | Path,
             b = band[j[2:]]
             ax.fill_between(np.arange(100), b[:, 0], b[:, 1], color="C3", alpha=0.15,
                             label="Schwartz 2008 free speed +- 1 SD")
-        ax.set_xlabel("gait cycle (%), 0 = left foot strike")
-        ax.set_ylabel("degrees")
-        ax.set_title(f"Fig. 1({tag[4]}): {title}")
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        paths.append(out / f"{tag}.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+        paths.append(_finish(plt, fig, ax, out / f"{tag}.png",
+                             "gait cycle (%), 0 = left foot strike", "degrees",
+                             f"Fig. 1({tag[4]}): {title}"))
 
     c = model.conditionals["shoulder->elbow"]
     fig, ax = plt.subplots(figsize=(6, 3.5))
@@ -76,12 +78,7 @@ def fig1_plots(model: MotionModel, seqs: list[MotionSequence], out: str | Path,
     ax.fill_between(c.centres, c.mean - c.std, c.mean + c.std, color="C2", alpha=0.3,
                     label="p(elbow | shoulder): mean +- std per bin")
     ax.plot(c.centres, c.mean, color="C2", lw=2)
-    ax.set_xlabel("shoulder flexion (deg)")
-    ax.set_ylabel("elbow flexion (deg)")
-    ax.set_title("Fig. 1(d): elbow given shoulder constraint")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    paths.append(out / "fig1d_elbow_shoulder.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_finish(plt, fig, ax, out / "fig1d_elbow_shoulder.png",
+                         "shoulder flexion (deg)", "elbow flexion (deg)",
+                         "Fig. 1(d): elbow given shoulder constraint"))
     return paths
