@@ -49,7 +49,7 @@ _RADII = {  # (proximal, distal) half widths seen in profile, fractions of heigh
     "forearm": (0.024, 0.017),
     "thigh": (0.055, 0.036),
     "shank": (0.036, 0.024),
-    "foot": (0.030, 0.016),
+    "foot": (0.026, 0.021),
 }
 
 

@@ -152,6 +152,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
         meta = {
             "fps": st.fps, "size": [W, Himg], "direction": direction,
             "body_height_px": round(body_h, 2), "frames": n, "seed": st.seed,
+            "nominal_height_px": round(shape.height, 4),
             "source_motion": seq.source, "source_start_frame": start,
             "ground_y": round(ground_y, 2), "speed_px_s": round(speed, 2),
             "occluder_frames": occluded,

@@ -1,0 +1,77 @@
+"""Background models for a static camera.
+
+With no background image given, :func:`median_background` takes the per-pixel temporal
+median of frames sampled evenly over the video: a walker crossing the frame covers any
+one pixel for a small fraction of the time, so the median is the empty scene.  For long
+or changing scenes (lighting drifts, things that stop) :class:`AdaptiveBackground` wraps
+OpenCV's MOG2 mixture model as the fallback.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ..errors import MocapError
+from ..video import iter_frames, open_video
+
+
+def scale_frame(frame: np.ndarray, scale: float) -> np.ndarray:
+    """Resize a frame by ``scale``.
+
+    Bilinear down to half size (cheap, and the camera's own blur limits aliasing);
+    area averaging for stronger reductions, where bilinear would alias.
+    """
+    if abs(scale - 1.0) < 1e-6:
+        return frame
+    interp = cv2.INTER_AREA if scale < 0.5 else cv2.INTER_LINEAR
+    return cv2.resize(frame, None, fx=scale, fy=scale, interpolation=interp)
+
+
+def median_background(video: str | Path, scale: float = 1.0, samples: int = 40,
+                      start: int = 0, stop: int | None = None) -> np.ndarray:
+    """Temporal median of ``samples`` frames spread over the video, at ``scale``."""
+    _, info = open_video(video)
+    n = info.frames if info.frames > 0 else 10_000
+    stop = n if stop is None else min(stop, n)
+    want = set(np.linspace(start, max(start, stop - 1), samples).round().astype(int).tolist())
+    frames = [scale_frame(f, scale) for i, f in iter_frames(video, start, stop) if i in want]
+    if len(frames) < 3:
+        raise MocapError(f"{video}: too few frames ({len(frames)}) to estimate a background")
+    return np.median(np.stack(frames), axis=0).astype(np.uint8)
+
+
+def load_background(path: str | Path, size: tuple[int, int] | None = None) -> np.ndarray:
+    """Read a background image (BGR), optionally checking it matches the video size."""
+    p = Path(path)
+    if not p.is_file():
+        raise MocapError(f"{p}: no such background image")
+    img = cv2.imread(str(p), cv2.IMREAD_COLOR)
+    if img is None:
+        raise MocapError(f"{p}: not a readable image")
+    if size is not None and (img.shape[1], img.shape[0]) != tuple(size):
+        raise MocapError(f"{p}: background is {img.shape[1]}x{img.shape[0]}, "
+                         f"the video is {size[0]}x{size[1]}")
+    return img
+
+
+class AdaptiveBackground:
+    """MOG2 background model (OpenCV) for scenes the median cannot describe.
+
+    ``update(frame)`` returns the foreground mask (uint8 0/255, shadows removed) and
+    keeps learning; ``background()`` is the model's current background image.
+    """
+
+    def __init__(self, history: int = 300, var_threshold: float = 25.0):
+        self.mog = cv2.createBackgroundSubtractorMOG2(history=history,
+                                                      varThreshold=var_threshold,
+                                                      detectShadows=True)
+
+    def update(self, frame: np.ndarray, rate: float = -1.0) -> np.ndarray:
+        m = self.mog.apply(frame, learningRate=rate)
+        return np.where(m == 255, 255, 0).astype(np.uint8)  # 127 marks shadows
+
+    def background(self) -> np.ndarray:
+        return self.mog.getBackgroundImage()

@@ -1,0 +1,277 @@
+"""Choosing and following the walker's blob among everything that moves.
+
+Fragments of one person (a head split from the body by a dark collar, a hand) are
+grouped by labelling a vertically dilated copy of the mask.  During start-up every blob
+is followed as a candidate; the walker is the candidate that, over ``confirm`` frames,
+is person-shaped (taller than wide), fully inside the frame and moving steadily
+sideways -- a person jumping on the spot or a tree swaying is not.  Once chosen, the
+walker is followed by a constant-velocity prediction with a size gate, so that another
+person passing by (the real video's second man at frame ~190) does not hijack it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+
+@dataclass
+class Blob:
+    """One connected foreground group (pixel coordinates of the mask it came from)."""
+
+    x0: int
+    y0: int
+    x1: int       # exclusive
+    y1: int
+    area: int
+    cx: float
+    cy: float
+    label: int | tuple[int, ...]
+
+    @property
+    def w(self) -> int:
+        return self.x1 - self.x0
+
+    @property
+    def h(self) -> int:
+        return self.y1 - self.y0
+
+
+def find_blobs(mask: np.ndarray, min_area: int, join_px: int = 4,
+               offset: tuple[int, int] = (0, 0)) -> tuple[list[Blob], "BlobLabels"]:
+    """Foreground groups of a 0/1 mask with at least ``min_area`` pixels, and their labels.
+
+    Grouping runs at half resolution (a 2x2 max-pool of the mask, dilated vertically by
+    ``join_px`` so that a head or hand split from the body joins it); each group's
+    area and centroid count the original pixels of the pooled mask.  ``offset`` (x, y)
+    is where ``mask`` sits in the frame: blob coordinates are frame coordinates.
+    """
+    ox, oy = offset
+    H, W = mask.shape
+    small = cv2.resize(mask, ((W + 1) // 2, (H + 1) // 2), interpolation=cv2.INTER_AREA) > 0
+    small = small.astype(np.uint8)
+    kx, ky = max(1, join_px // 4), max(1, join_px)
+    k = cv2.getStructuringElement(cv2.MORPH_RECT, (2 * kx + 1, 2 * ky + 1))
+    joined = cv2.dilate(small, k)
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(joined, connectivity=8)
+    labels = BlobLabels(lab, small, offset)
+    blobs: list[Blob] = []
+    if n <= 1:
+        return blobs, labels
+    ys, xs = np.nonzero(small)
+    lv = lab[ys, xs]
+    area = np.bincount(lv, minlength=n) * 4
+    sx = np.bincount(lv, weights=xs, minlength=n)
+    sy = np.bincount(lv, weights=ys, minlength=n)
+    h2, w2 = small.shape
+    for L in np.flatnonzero(area >= min_area):
+        if L == 0:
+            continue
+        x, y, w, h, _ = stats[L]
+        # the dilation grew the group's box by the kernel's half sizes (except at borders)
+        x0 = x + kx if x > 0 else x
+        y0 = y + ky if y > 0 else y
+        x1 = x + w - kx if x + w < w2 else x + w
+        y1 = y + h - ky if y + h < h2 else y + h
+        c = area[L] / 4
+        blobs.append(Blob(int(2 * x0) + ox, int(2 * y0) + oy, int(min(W, 2 * max(x1, x0 + 1))) + ox,
+                          int(min(H, 2 * max(y1, y0 + 1))) + oy, int(area[L]),
+                          float(2 * sx[L] / c + 0.5) + ox, float(2 * sy[L] / c + 0.5) + oy, int(L)))
+    return blobs, labels
+
+
+@dataclass
+class BlobLabels:
+    """Half-resolution group labels; :meth:`mask_of` gives one group's full-resolution mask."""
+
+    lab: np.ndarray
+    small: np.ndarray
+    offset: tuple[int, int] = (0, 0)
+
+    def mask_of(self, blob: Blob, full: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
+        """0/1 mask of ``blob``'s pixels of the full-resolution mask ``full`` inside ``box``.
+
+        ``full`` and the labels cover the same region (at ``offset``); ``box`` is in frame
+        coordinates and is clipped to that region (outside: no pixels).
+        """
+        ox, oy = self.offset
+        bx0, by0, bx1, by1 = box
+        H, W = full.shape
+        x0, y0 = max(0, bx0 - ox), max(0, by0 - oy)
+        x1, y1 = min(W, bx1 - ox), min(H, by1 - oy)
+        out = np.zeros((by1 - by0, bx1 - bx0), np.uint8)
+        if x1 <= x0 or y1 <= y0:
+            return out
+        labels = blob.label if isinstance(blob.label, tuple) else (blob.label,)
+        sub = np.isin(self.lab[y0 // 2:(y1 + 1) // 2 + 1, x0 // 2:(x1 + 1) // 2 + 1], labels)
+        up = np.repeat(np.repeat(sub, 2, axis=0), 2, axis=1)
+        sy_, sx_ = y0 - 2 * (y0 // 2), x0 - 2 * (x0 // 2)
+        up = up[sy_:sy_ + (y1 - y0), sx_:sx_ + (x1 - x0)]
+        out[y0 + oy - by0:y1 + oy - by0, x0 + ox - bx0:x1 + ox - bx0] = full[y0:y1, x0:x1] & up
+        return out
+
+
+def _union(parts: list[Blob]) -> Blob:
+    """One blob made of several groups (area-weighted centroid, joint box, all labels)."""
+    if len(parts) == 1:
+        return parts[0]
+    area = sum(b.area for b in parts)
+    labels: tuple[int, ...] = ()
+    for b in parts:
+        labels += b.label if isinstance(b.label, tuple) else (b.label,)
+    return Blob(min(b.x0 for b in parts), min(b.y0 for b in parts), max(b.x1 for b in parts),
+                max(b.y1 for b in parts), area, sum(b.cx * b.area for b in parts) / area,
+                sum(b.cy * b.area for b in parts) / area, labels)
+
+
+@dataclass
+class _Track:
+    blobs: list = field(default_factory=list)
+    frames: list = field(default_factory=list)
+    misses: int = 0
+
+
+class BlobFollower:
+    """Pick the walker's blob at start-up and follow it frame to frame.
+
+    Parameters
+    ----------
+    frame_size : (width, height) of the masks.
+    confirm : frames a candidate needs before it can be chosen.
+    max_misses : frames the walker may vanish (occlusion) before it is declared lost.
+    expected_height : the walker's height estimated at set-up; smaller candidates (people
+        farther away) are not chosen.
+    """
+
+    def __init__(self, frame_size: tuple[int, int], confirm: int = 6, max_misses: int = 8,
+                 min_height_frac: float = 0.12, expected_height: float | None = None):
+        self.W, self.H = frame_size
+        self.confirm = confirm
+        self.max_misses = max_misses
+        self.min_h = min_height_frac * self.H
+        if expected_height:  # the set-up's estimate of the walker's height (same pixels)
+            self.min_h = max(self.min_h, 0.6 * expected_height)
+        self.tracks: list[_Track] = []
+        self.walker: _Track | None = None
+        self.vx = 0.0
+        self.vy = 0.0
+        self.height = 0.0
+        self.frame = -1
+
+    # -- helpers --------------------------------------------------------------------------
+    def _person_like(self, b: Blob) -> bool:
+        return b.h >= self.min_h and b.h >= 0.9 * b.w
+
+    def _inside(self, b: Blob) -> bool:
+        m = 2
+        return b.x0 > m and b.x1 < self.W - m and b.y0 > m
+
+    def _score(self, t: _Track) -> float:
+        """Steady sideways motion of a confirmed person-like candidate (0 = not eligible)."""
+        bs = t.blobs[-self.confirm:]
+        if len(bs) < self.confirm or t.misses:
+            return 0.0
+        if not all(self._person_like(b) and self._inside(b) for b in bs):
+            return 0.0
+        dx = np.diff([b.cx for b in bs])
+        hs = np.array([b.h for b in bs])
+        if np.any(np.sign(dx) != np.sign(dx.sum())) or abs(dx.mean()) < 0.012 * hs.mean():
+            return 0.0  # a walker covers > 1 % of her height per frame, always the same way
+        if dx.std() > 0.6 * abs(dx.mean()):
+            return 0.0  # ... at a steady pace (arms waved on the spot are not)
+        if abs(bs[-1].cy - bs[0].cy) > 0.06 * hs.mean():
+            return 0.0  # ... and at a steady height (jumping or crouching is not walking)
+        if hs.std() > 0.15 * hs.mean():
+            return 0.0
+        return abs(dx.mean()) * hs.mean()
+
+    def predicted(self) -> tuple[float, float]:
+        b = self.walker.blobs[-1]
+        k = self.walker.misses + 1
+        return b.cx + self.vx * k, b.cy + self.vy * k
+
+    # -- main -----------------------------------------------------------------------------
+    def update(self, blobs: list[Blob]) -> Blob | None:
+        """Feed one frame's blobs; return the walker's blob (None while choosing or lost)."""
+        self.frame += 1
+        if self.walker is not None:
+            return self._follow(blobs)
+        self._associate(blobs)
+        best = max(self.tracks, key=self._score, default=None)
+        if best is not None and self._score(best) > 0:
+            self.walker = best
+            bs = best.blobs[-self.confirm:]
+            self.vx = float(np.mean(np.diff([b.cx for b in bs])))
+            self.vy = 0.0
+            self.height = float(np.median([b.h for b in bs]))
+            self.tracks = []
+            return best.blobs[-1]
+        return None
+
+    def _associate(self, blobs: list[Blob]) -> None:
+        used = set()
+        for t in self.tracks:
+            last = t.blobs[-1]
+            cand = [(np.hypot(b.cx - last.cx, b.cy - last.cy) / max(last.h, 1), i)
+                    for i, b in enumerate(blobs) if i not in used]
+            cand = [c for c in cand if c[0] < 0.5]
+            if cand:
+                _, i = min(cand)
+                used.add(i)
+                t.blobs.append(blobs[i])
+                t.frames.append(self.frame)
+                t.misses = 0
+            else:
+                t.misses += 1
+        self.tracks = [t for t in self.tracks if t.misses <= 2]
+        for i, b in enumerate(blobs):
+            if i not in used:
+                self.tracks.append(_Track([b], [self.frame]))
+
+    def _follow(self, blobs: list[Blob]) -> Blob | None:
+        """The walker = the union of the groups that overlap her predicted box.
+
+        A person often falls apart into several groups where her clothes match the
+        background; merging what lies inside the predicted box keeps her whole.  The
+        union must sit near the prediction and be at least half her height.
+        """
+        px, py = self.predicted()
+        h = self.height
+        last = self.walker.blobs[-1]
+        hw = 0.5 * max(last.w, 0.3 * h) + 0.15 * h
+        bx0, bx1 = px - hw, px + hw
+        by0, by1 = py - 0.65 * h, py + 0.65 * h
+        parts = []
+        for b in blobs:
+            ix = max(0.0, min(b.x1, bx1) - max(b.x0, bx0))
+            iy = max(0.0, min(b.y1, by1) - max(b.y0, by0))
+            if ix * iy >= 0.5 * b.w * b.h:
+                parts.append(b)
+        best = _union(parts) if parts else None
+        ok = best is not None and best.h >= 0.5 * h and \
+            np.hypot(best.cx - px, best.cy - py) < 0.6 * h
+        if not ok:
+            self.walker.misses += 1
+            if self.walker.misses > self.max_misses:
+                self.walker = None
+                self.tracks = []
+            return None
+        k = self.walker.misses + 1
+        self.vx = 0.7 * self.vx + 0.3 * (best.cx - last.cx) / k
+        self.vy = 0.7 * self.vy + 0.3 * (best.cy - last.cy) / k
+        if best.h > 0.7 * h and self._inside(best):  # partial views do not shrink the walker
+            self.height = 0.9 * h + 0.1 * best.h
+        self.walker.blobs.append(best)
+        self.walker.misses = 0
+        return best
+
+    @property
+    def direction(self) -> int:
+        """+1 when the walker moves toward +x."""
+        return 1 if self.vx >= 0 else -1
+
+    @property
+    def lost(self) -> bool:
+        return self.walker is None

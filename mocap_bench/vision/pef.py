@@ -1,0 +1,344 @@
+"""The Pose Evaluation Function (paper §3.3, eq. 8), vectorized over particles.
+
+    PEF = v * exp(-(a * E_b + (1 - a) * E_r) / s^2)
+
+evaluated for a whole particle set of one limb at once, (N, 12) postures in and (N,)
+log-PEF out, the rest of the body held at its current estimate.
+
+* **Region error E_r** (model region vs silhouette, both directions).  Points sampled
+  inside each of the limb's cones (a fixed (u, v) grid in the cone's own coordinates)
+  look up the silhouette and the *residual* silhouette -- the part that the rest of
+  the body's model does not already explain.  ``outside`` = model area off the
+  silhouette, ``covered`` = residual area the limb explains; with ``R`` the residual
+  area within the limb's reach and ``A`` the limb's area,
+  ``E_r = (outside + R - covered) / (A + R)`` in [0, 1].
+* **Boundary error E_b** (model contour vs Sobel edges).  Points sampled on the cones'
+  long sides and distal cap look up the distance transform of the edge map (a chamfer
+  distance), truncated at ``tau``, and compare the model's normal with the gradient
+  orientation of the nearest edge (oriented chamfer matching); ``E_b`` = mean cost over
+  the *visible* contour points.  Self-occlusion: a contour point covered by a body part
+  drawn in front of the limb (trunk, head and the near limbs for a far limb, per
+  ``body.depth_order``) is not visible and does not count.
+* The radial term ``exp(-E / s^2)`` is returned as its log, ``-E / s^2`` (``v`` only
+  scales every weight alike).  ``a`` is larger for the arms, whose thin silhouettes
+  overlap the trunk and carry less region evidence.
+
+All lookups are bilinear (OpenCV remap over all particles' points at once): no Python
+loop over particles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..body import SEGMENTS, SEGMENT_NAMES, BodyShape, depth_order, forward_keypoints
+from ..pose import KP, LIMBS
+from .features import FrameFeatures
+
+SEG_P0 = np.array([KP[a] for _, a, _, _ in SEGMENTS])
+SEG_P1 = np.array([KP[b] for _, _, b, _ in SEGMENTS])
+
+LIMB_SEGMENTS: dict[str, tuple[str, ...]] = {
+    "l_arm": ("l_upper_arm", "l_forearm"), "r_arm": ("r_upper_arm", "r_forearm"),
+    "l_leg": ("l_thigh", "l_shank", "l_foot"), "r_leg": ("r_thigh", "r_shank", "r_foot"),
+}
+
+
+@dataclass(frozen=True)
+class PefParams:
+    """Weights of eq. 8.  ``a``: boundary weight per limb kind; ``s2``: the radial width."""
+
+    a_arm: float = 0.7
+    a_leg: float = 0.5
+    a_body: float = 0.4
+    s2: float = 0.02
+    tau_frac: float = 0.035      # chamfer truncation as a fraction of body height
+    ku: int = 6                  # interior samples along a cone
+    kv: int = 4                  # interior samples across a cone
+    kc: int = 7                  # contour samples along each side
+    orient: float = 0.6          # weight of edge-orientation agreement in the contour cost
+
+    def a_for(self, limb: str) -> float:
+        return self.a_arm if limb.endswith("arm") else self.a_leg if limb.endswith("leg") else self.a_body
+
+
+@dataclass
+class Template:
+    """Where the sample points sit, in each cone's (u along, v across) coordinates."""
+
+    seg: np.ndarray          # (S,) indices into SEGMENTS of the region/contour segments
+    iu: np.ndarray           # (Ki,) interior u
+    iv: np.ndarray           # (Ki,) interior v (fraction of the local radius)
+    cu: np.ndarray           # (Kc,) contour u
+    cv: np.ndarray           # (Kc,) contour v (+-1 sides)
+    cap: np.ndarray          # (Kc,) contour points on the distal cap: angle, NaN for sides
+
+
+_TEMPLATES: dict = {}
+
+
+def _template(segments: tuple[str, ...], p: PefParams) -> Template:
+    key = (segments, p.ku, p.kv, p.kc)
+    if key not in _TEMPLATES:
+        _TEMPLATES[key] = make_template(segments, p)
+    return _TEMPLATES[key]
+
+
+def make_template(segments: tuple[str, ...], p: PefParams) -> Template:
+    seg = np.array([SEGMENT_NAMES.index(s) for s in segments])
+    u = (np.arange(p.ku) + 0.5) / p.ku
+    v = np.linspace(-0.75, 0.75, p.kv)
+    iu, iv = (a.ravel() for a in np.meshgrid(u, v, indexing="ij"))
+    su = np.linspace(0.08, 0.92, p.kc)
+    cu = np.concatenate([su, su, np.ones(3)])
+    cv = np.concatenate([np.ones(p.kc), -np.ones(p.kc), np.zeros(3)])
+    cap = np.concatenate([np.full(2 * p.kc, np.nan), np.radians([-50.0, 0.0, 50.0])])
+    return Template(seg, iu, iv, cu, cv, cap)
+
+
+@dataclass
+class LimbContext:
+    """What one limb's PEF needs from the rest of the body in this frame.
+
+    ``imaps`` stacks the silhouette and the residual silhouette (the part the rest of
+    the model leaves unexplained); ``cmaps`` the edge distance, the doubled-angle
+    orientation (cos, sin) and the occlusion by parts in front of the limb.  Both are
+    padded by one pixel holding the values of "outside the crop".
+    """
+
+    limb: str
+    template: Template
+    imaps: np.ndarray        # (h + 2, w + 2, 2) float32: sil, residual
+    cmaps: np.ndarray        # (h + 2, w + 2, 4) float32: dt, cos 2t, sin 2t, occlusion
+    R: float                 # residual area within the limb's reach (working px^2)
+    a: float
+    head: bool = False       # evaluate the head disc too (whole-body PEF)
+
+    @property
+    def residual(self) -> np.ndarray:
+        return self.imaps[1:-1, 1:-1, 1]
+
+    @property
+    def occlusion(self) -> np.ndarray:
+        return self.cmaps[1:-1, 1:-1, 3]
+
+
+_FAR = 1.0e3  # edge distance outside the crop
+
+
+def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray]:
+    h, w = feats.shape
+    im = np.zeros((h + 2, w + 2, 2), np.float32)
+    im[1:-1, 1:-1, 0] = feats.sil
+    im[1:-1, 1:-1, 1] = residual
+    cm = np.zeros((h + 2, w + 2, 4), np.float32)
+    cm[..., 0] = _FAR
+    cm[1:-1, 1:-1, 0] = feats.dt
+    cm[1:-1, 1:-1, 1] = feats.c2
+    cm[1:-1, 1:-1, 2] = feats.s2
+    cm[1:-1, 1:-1, 3] = occlusion
+    return im, cm
+
+
+def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape,
+            segments: list[str]) -> np.ndarray:
+    """Fill the model's cones (and joint discs) of the named segments, uint8 0/1."""
+    m = np.zeros(shape_hw, np.uint8)
+    for name in segments:
+        if name == "head":
+            c = kps[KP["head"]]
+            cv2.circle(m, (int(round(c[0] * 16)), int(round(c[1] * 16))),
+                       int(round(shape_w.head_radius * 16)), 1, -1, cv2.LINE_8, 4)
+            continue
+        i = SEGMENT_NAMES.index(name)
+        p0, p1 = kps[SEG_P0[i]], kps[SEG_P1[i]]
+        r0, r1 = shape_w.radii[SEGMENTS[i][3]]
+        d = p1 - p0
+        L = np.hypot(*d)
+        if L < 1e-6:
+            continue
+        n = np.array([-d[1], d[0]]) / L
+        quad = np.array([p0 + n * r0, p1 + n * r1, p1 - n * r1, p0 - n * r0])
+        cv2.fillConvexPoly(m, np.round(quad * 16).astype(np.int32), 1, cv2.LINE_8, 4)
+        cv2.circle(m, (int(round(p1[0] * 16)), int(round(p1[1] * 16))), int(round(r1 * 16)),
+                   1, -1, cv2.LINE_8, 4)
+    return m
+
+
+def to_working(postures: np.ndarray, feats: FrameFeatures) -> np.ndarray:
+    """Postures in video pixels -> postures whose (x, y) are crop pixels."""
+    p = np.array(postures, dtype=float, copy=True)
+    p[..., :2] = feats.to_crop(p[..., :2])
+    return p
+
+
+def limb_context(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, direction: int,
+                 limb: str, p: PefParams = PefParams()) -> LimbContext:
+    """Context of ``limb`` with the rest of the body at posture ``base`` (video pixels)."""
+    return frame_contexts(feats, base, shape, direction, (limb,), p)[limb]
+
+
+def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, direction: int,
+                   limbs: tuple[str, ...] = tuple(LIMB_SEGMENTS), p: PefParams = PefParams()
+                   ) -> dict[str, LimbContext]:
+    """Contexts of several limbs for one frame, sharing the kinematics and the rasters.
+
+    For each limb: the residual silhouette (silhouette minus the model of every other
+    part), the occlusion mask (the parts drawn in front of it, ``body.depth_order``), and
+    the residual area within its reach.
+    """
+    shape_w = shape.scaled(feats.scale)
+    kps = forward_keypoints(to_working(base[None], feats), shape_w, direction)[0]
+    order = depth_order(direction)
+    masks = {s: _raster(feats.shape, kps, shape_w, [s]) for s in order}
+    h, w = feats.shape
+    out = {}
+    for limb in limbs:
+        own = LIMB_SEGMENTS[limb]
+        rest = np.zeros(feats.shape, np.uint8)
+        for s in order:
+            if s not in own:
+                rest |= masks[s]
+        occl = np.zeros(feats.shape, np.uint8)
+        for s in order[max(order.index(s) for s in own) + 1:]:
+            occl |= masks[s]
+        residual = feats.sil * (1 - rest)
+        root = kps[KP[LIMBS[limb][0]]]
+        reach = 1.1 * {"arm": shape_w.upper_arm + shape_w.forearm,
+                       "leg": shape_w.thigh + shape_w.shank + shape_w.foot}[limb[2:]]
+        x0, x1 = int(max(0, root[0] - reach)), int(min(w, root[0] + reach + 1))
+        y0, y1 = int(max(0, root[1] - reach)), int(min(h, root[1] + reach + 1))
+        R = float(residual[y0:y1, x0:x1].sum()) if x1 > x0 and y1 > y0 else 0.0
+        im, cm = _stack(feats, residual, occl)
+        out[limb] = LimbContext(limb, _template(own, p), im, cm, R, p.a_for(limb))
+    return out
+
+
+def body_context(feats: FrameFeatures, direction: int, p: PefParams = PefParams()
+                 ) -> LimbContext:
+    """Context of the whole body for the global-position search: all cones and the head."""
+    near = "r" if direction > 0 else "l"
+    segs = tuple(s for s in SEGMENT_NAMES if s == "trunk" or s.startswith(near)
+                 or s.endswith(("thigh", "shank", "foot")))
+    im, cm = _stack(feats, feats.sil, np.zeros_like(feats.sil))
+    return LimbContext("body", _template(segs, p), im, cm, float(feats.sil.sum()), p.a_body,
+                       head=True)
+
+
+def _gather_xy(maps: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Bilinear values of padded (h + 2, w + 2, C) ``maps`` at crop points (x, y) (..., K).
+
+    Points outside the crop land on the padding (replicated outward), which holds the
+    "outside" values.  Sub-pixel lookups keep the PEF smooth: a one-degree turn of a
+    thigh moves the knee about half a working pixel, which nearest-pixel lookups would
+    not see.  OpenCV's ``remap`` does the interpolation (1/32-pixel precision).
+    """
+    lead = x.shape
+    k = lead[-1]
+    mx = (x.reshape(-1, k) + 1.0).astype(np.float32, copy=False)
+    my = (y.reshape(-1, k) + 1.0).astype(np.float32, copy=False)
+    out = cv2.remap(maps, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return out.reshape(lead + (maps.shape[2],))
+
+
+def _contour_cost(g: np.ndarray, nx: np.ndarray, ny: np.ndarray, tau: float, orient: float
+                  ) -> np.ndarray:
+    """Oriented truncated chamfer cost in [0, 1] of contour points with unit normals.
+
+    ``1 - (1 - min(d, tau) / tau) * ((1 - orient) + orient * cos^2(normal, gradient))``:
+    a point costs nothing only on an edge whose gradient is parallel to the model's
+    normal; clutter and internal edges at the wrong angle attract it less.
+    """
+    d = np.minimum(g[..., 0], tau) / tau
+    if orient <= 0:
+        return d
+    c2, s2 = g[..., 1], g[..., 2]
+    align = 0.5 * (1.0 + c2 * (nx * nx - ny * ny) + s2 * (2.0 * nx * ny))
+    return 1.0 - (1.0 - d) * ((1.0 - orient) + orient * align)
+
+
+def _coefficients(t: Template, radii: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Per-segment sample coefficients: a point is ``p0 + U d + (Al d + Be d_perp) / L``.
+
+    Interior points have ``Al = 0`` and ``Be = v r(u)``; contour points on the sides
+    ``Be = +-r(u)``, on the distal cap ``U = 1`` and ``(Al, Be) = r1 (cos, sin)``.
+    Returns Ui, Bi (S, Ki) and Uc, Ac, Bc (S, Kc), float32.
+    """
+    r0, r1 = radii[:, :1], radii[:, 1:]
+    ri = r0 + t.iu[None] * (r1 - r0)
+    Ui = np.broadcast_to(t.iu[None], ri.shape)
+    Bi = t.iv[None] * ri
+    rc = r0 + t.cu[None] * (r1 - r0)
+    cap = np.isfinite(t.cap)
+    Ac = np.where(cap[None], r1 * np.cos(np.nan_to_num(t.cap))[None], 0.0)
+    Bc = np.where(cap[None], r1 * np.sin(np.nan_to_num(t.cap))[None], t.cv[None] * rc)
+    Uc = np.broadcast_to(t.cu[None], rc.shape)
+    f = np.float32
+    return Ui.astype(f), Bi.astype(f), Uc.astype(f), Ac.astype(f), Bc.astype(f)
+
+
+def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
+                shape: BodyShape, direction: int, p: PefParams = PefParams()
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """E_b and E_r (each (N,), in [0, 1]) for N postures in video pixels."""
+    shape_w = shape.scaled(feats.scale)
+    post = to_working(np.atleast_2d(postures), feats)
+    kps = forward_keypoints(post, shape_w, direction).astype(np.float32)
+    t = ctx.template
+    p0 = kps[:, SEG_P0[t.seg]]                     # (N, S, 2)
+    d = kps[:, SEG_P1[t.seg]] - p0
+    radii = np.array([shape_w.radii[SEGMENTS[i][3]] for i in t.seg])  # (S, 2)
+    L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)    # (N, S)
+    Ui, Bi, Uc, Ac, Bc = _coefficients(t, radii)
+    x0, y0 = p0[..., 0, None], p0[..., 1, None]
+    dx, dy = d[..., 0, None], d[..., 1, None]
+    ex, ey = dx / np.maximum(L[..., None], 1e-6), dy / np.maximum(L[..., None], 1e-6)
+    # interior samples -> silhouette and residual
+    ix = x0 + Ui * dx - Bi * ey
+    iy = y0 + Ui * dy + Bi * ex
+    gi = _gather_xy(ctx.imaps, ix, iy)
+    area = L * (radii[None, :, 0] + radii[None, :, 1])   # (N, S)
+    wgt = (area / len(t.iu))[..., None]
+    outside = np.sum(wgt * (1.0 - gi[..., 0]), axis=(1, 2))
+    covered = np.sum(wgt * gi[..., 1], axis=(1, 2))
+    A = area.sum(axis=1)
+    # contour samples -> oriented chamfer, visibility
+    ox = Ac * ex - Bc * ey
+    oy = Ac * ey + Bc * ex
+    gc = _gather_xy(ctx.cmaps, x0 + Uc * dx + ox, y0 + Uc * dy + oy)
+    rho = np.sqrt(Ac ** 2 + Bc ** 2) + 1e-9
+    tau = p.tau_frac * shape_w.height
+    cost = _contour_cost(gc, ox / rho, oy / rho, tau, p.orient)
+    vis = 1.0 - gc[..., 3]
+    eb_num = np.sum(vis * cost, axis=(1, 2))
+    eb_den = np.sum(vis, axis=(1, 2))
+    if ctx.head:
+        hc = kps[:, KP["head"]]
+        hr = shape_w.head_radius
+        ang = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+        ring = np.stack([np.cos(ang), np.sin(ang)], -1).astype(np.float32)
+        offs = np.concatenate([[[0.0, 0.0]], 0.45 * hr * ring, 0.8 * hr * ring]).astype(np.float32)
+        gh = _gather_xy(ctx.imaps, hc[:, None, 0] + offs[None, :, 0], hc[:, None, 1] + offs[None, :, 1])
+        ha = np.pi * hr ** 2
+        outside += ha * (1 - gh[..., 0]).mean(1)
+        covered += ha * gh[..., 1].mean(1)
+        A = A + ha
+        go = _gather_xy(ctx.cmaps, hc[:, None, 0] + hr * ring[None, :, 0],
+                        hc[:, None, 1] + hr * ring[None, :, 1])
+        hd = _contour_cost(go, ring[None, :, 0], ring[None, :, 1], tau, p.orient)
+        eb_num += hd.sum(1)
+        eb_den += hd.shape[1]
+    e_r = np.clip((outside + ctx.R - np.minimum(covered, ctx.R)) / (A + ctx.R), 0.0, 1.0)
+    e_b = np.where(eb_den >= 3, eb_num / np.maximum(eb_den, 1e-9), 0.5)
+    return e_b.astype(float), e_r.astype(float)
+
+
+def log_pef(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray, shape: BodyShape,
+            direction: int, p: PefParams = PefParams()) -> np.ndarray:
+    """log PEF (eq. 8) of N postures: ``-(a E_b + (1 - a) E_r) / s^2``, shape (N,)."""
+    e_b, e_r = limb_errors(feats, ctx, postures, shape, direction, p)
+    return -(ctx.a * e_b + (1.0 - ctx.a) * e_r) / p.s2

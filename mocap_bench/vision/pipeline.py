@@ -1,0 +1,146 @@
+"""From a video to per-frame evidence: background, working scale, the walker's blob, features.
+
+Set-up (once per video): the background (given, or the temporal median of sampled
+frames) at an analysis scale; the walker's height from the person-like blobs of those
+same sampled frames, which fixes the working scale (features.WORK_HEIGHT pixels per body
+height); the background at the working scale.  Then :meth:`FramePipeline.frames`
+streams the video one frame at a time (never the whole video in memory) and yields an
+:class:`Observation` per frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+import cv2
+import numpy as np
+
+from ..errors import MocapError
+from ..video import iter_frames, open_video
+from .background import load_background, median_background, scale_frame
+from .blobs import Blob, BlobFollower, find_blobs
+from .features import FrameFeatures, crop_box, extract_features, working_scale
+from .silhouette import SilhouetteParams, foreground_mask
+
+
+@dataclass
+class Observation:
+    """One frame's evidence.  ``feats``/``blob`` are None while no walker is followed."""
+
+    index: int
+    frame: np.ndarray                 # the input frame (BGR, video pixels)
+    feats: FrameFeatures | None
+    blob: Blob | None                 # in working-scale pixels
+    scale: float                      # video -> working
+    mask: np.ndarray | None = None    # full working-scale foreground (all blobs)
+
+    def blob_video(self) -> tuple[float, float, float, float] | None:
+        """The walker's bbox (x0, y0, x1, y1) in video pixels."""
+        if self.blob is None:
+            return None
+        b = self.blob
+        return (b.x0 / self.scale, b.y0 / self.scale, b.x1 / self.scale, b.y1 / self.scale)
+
+
+def estimate_walker_height(frames: list[np.ndarray], bg: np.ndarray,
+                           p: SilhouetteParams = SilhouetteParams()) -> float | None:
+    """Median height (pixels of these frames) of the tallest person-like blob per frame."""
+    H = bg.shape[0]
+    hs = []
+    for f in frames:
+        blobs, _ = find_blobs(foreground_mask(f, bg, p), min_area=int(0.002 * bg.size / 3))
+        ok = [b.h for b in blobs if b.h >= 0.12 * H and b.h >= 1.15 * b.w
+              and b.x0 > 1 and b.x1 < bg.shape[1] - 1]
+        if ok:
+            hs.append(max(ok))
+    return float(np.median(hs)) if len(hs) >= 2 else None
+
+
+class FramePipeline:
+    """Stream a video as Observations of one walker.
+
+    Parameters
+    ----------
+    video : path of the input video.
+    background : optional background image path (otherwise estimated from the video).
+    keep_mask : also return each frame's full foreground mask (for logging and overlays).
+    """
+
+    def __init__(self, video: str | Path, background: str | Path | None = None,
+                 sil_params: SilhouetteParams = SilhouetteParams(), keep_mask: bool = False,
+                 samples: int = 40):
+        self.video = Path(video)
+        _, self.info = open_video(self.video)
+        self.sil_params = sil_params
+        self.keep_mask = keep_mask
+        W, H = self.info.width, self.info.height
+        s0 = min(1.0, 400.0 / H)
+        bg_full = load_background(background, (W, H)) if background else None
+        if bg_full is not None:
+            bg0 = scale_frame(bg_full, s0)
+        else:
+            bg0 = median_background(self.video, s0, samples)
+        n = self.info.frames if self.info.frames > 0 else samples
+        pick = set(np.linspace(0, max(0, n - 1), min(samples, max(n, 1))).round().astype(int).tolist())
+        sampled = [scale_frame(f, s0) for i, f in iter_frames(self.video) if i in pick]
+        h0 = estimate_walker_height(sampled, bg0, sil_params)
+        if h0 is None:
+            raise MocapError(f"{self.video}: nobody found walking in the video "
+                             "(no person-sized moving blob)")
+        self.body_height_guess = h0 / s0
+        self.scale = working_scale(self.body_height_guess)
+        if bg_full is not None:
+            self.bg = scale_frame(bg_full, self.scale)
+        elif self.scale > 1.05 * s0:
+            self.bg = median_background(self.video, self.scale, samples)
+        else:
+            self.bg = scale_frame(bg0, self.scale / s0)
+        self.size_w = (self.bg.shape[1], self.bg.shape[0])
+        self.min_area = int(0.0015 * self.size_w[0] * self.size_w[1])
+
+    def new_follower(self) -> BlobFollower:
+        return BlobFollower(self.size_w, expected_height=self.body_height_guess * self.scale)
+
+    def observe(self, index: int, frame: np.ndarray, follower: BlobFollower,
+                margin: float = 0.15) -> Observation:
+        """Evidence of one frame.
+
+        While the walker is followed, the silhouette and blobs are computed only in a
+        window around its predicted position (DESIGN.md §6: work on a crop around the
+        person); otherwise on the whole frame.
+        """
+        fw = scale_frame(frame, self.scale)
+        if fw.shape[:2] != self.bg.shape[:2]:
+            fw = cv2.resize(fw, self.size_w, interpolation=cv2.INTER_LINEAR)
+        W, H = self.size_w
+        if follower.walker is not None:
+            px, py = follower.predicted()
+            h = follower.height
+            rx0, rx1 = int(max(0, px - 0.9 * h)), int(min(W, px + 0.9 * h))
+            ry0, ry1 = int(max(0, py - 0.9 * h)), int(min(H, py + 0.9 * h))
+        else:
+            rx0, ry0, rx1, ry1 = 0, 0, W, H
+        if rx1 - rx0 < 8 or ry1 - ry0 < 8:
+            rx0, ry0, rx1, ry1 = 0, 0, W, H
+        mask = foreground_mask(fw[ry0:ry1, rx0:rx1], self.bg[ry0:ry1, rx0:rx1], self.sil_params)
+        blobs, lab = find_blobs(mask, self.min_area, offset=(rx0, ry0))
+        blob = follower.update(blobs)
+        feats = None
+        if blob is not None:
+            box = crop_box((blob.x0, blob.y0, blob.x1, blob.y1), self.size_w, margin)
+            feats = extract_features(fw, lab.mask_of(blob, mask, box), box, self.scale)
+        full = None
+        if self.keep_mask:
+            full = np.zeros((H, W), np.uint8)
+            full[ry0:ry1, rx0:rx1] = mask
+        return Observation(index, frame, feats, blob, self.scale, full)
+
+    def frames(self, start: int = 0, stop: int | None = None, margin: float = 0.15
+               ) -> Iterator[Observation]:
+        """Yield one Observation per frame (streamed from the video)."""
+        follower = self.new_follower()
+        for i, frame in iter_frames(self.video, start, stop):
+            yield self.observe(i, frame, follower, margin)
+        self.follower = follower

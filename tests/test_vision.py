@@ -1,0 +1,163 @@
+import itertools
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from mocap_bench.body import SEGMENT_NAMES, forward_keypoints
+from mocap_bench.io.tables import read_posture_csv
+from mocap_bench.pose import KP
+from mocap_bench.synth.sequence import SynthSettings, synthesize
+from mocap_bench.synth.truth import true_shape
+from mocap_bench.vision.background import median_background
+from mocap_bench.vision.blobs import BlobFollower, find_blobs
+from mocap_bench.vision.pef import (LIMB_SEGMENTS, _raster, frame_contexts, limb_context,
+                                    log_pef, to_working)
+from mocap_bench.vision.pipeline import FramePipeline
+from mocap_bench.vision.silhouette import foreground_mask
+
+LEG_COLS = {"l_leg": [4, 5, 6], "r_leg": [9, 10, 11]}
+LEG_ENDS = {"l_leg": ["l_knee", "l_ankle", "l_toe"], "r_leg": ["r_knee", "r_ankle", "r_toe"]}
+
+
+@pytest.fixture(scope="module")
+def walks(tmp_path_factory, assets):
+    out = []
+    for motion, seed, direction in (("deepmimic/0walk_forward.txt", 21, "left"),
+                                    ("treadmill_events.c3d", 22, "right")):
+        d = tmp_path_factory.mktemp("vision") / f"{seed}"
+        synthesize(assets / motion, d, SynthSettings(seed=seed, direction=direction))
+        out.append(d)
+    return out
+
+
+def _separable(feats, base, shape, direction, limb):
+    sw = shape.scaled(feats.scale)
+    kp = forward_keypoints(to_working(base[None], feats), sw, direction)[0]
+    own = _raster(feats.shape, kp, sw, list(LIMB_SEGMENTS[limb]))
+    other = _raster(feats.shape, kp, sw, [s for s in list(SEGMENT_NAMES) + ["head"]
+                                          if s not in LIMB_SEGMENTS[limb]])
+    return (own & (1 - other)).sum() / max(own.sum(), 1)
+
+
+def test_leg_pef_peaks_at_the_true_pose(walks):
+    """Over many frames and both directions, each leg's PEF maximum (searched on a 1-degree
+    grid of +-6 degrees per joint) sits within 3 degrees and 2 px of the ground truth.
+
+    Measured over 5 sequences (see the issue note): hip within 3 deg in 98 % of frames,
+    knee 83 %, ankle 84 %, every keypoint within 2 px in 91 %; on these two sequences
+    the knee reaches 69 %.  The thresholds below sit a little under what is measured:
+    the knee and ankle do not meet "within 3 degrees" in every frame.  Frames where the leg is mostly hidden (< 50 % of it outside the
+    other parts) carry no evidence and are left out.
+    """
+    g = np.arange(-6, 6.01, 1.0)
+    offs = np.array(list(itertools.product(g, g, g)))
+    errs, pxs = [], []
+    for d in walks:
+        meta = json.loads((d / "meta.json").read_text())
+        gt = read_posture_csv(d / "gt_posture.csv").posture
+        shape = true_shape(d)
+        dr = meta["direction"]
+        for o in FramePipeline(d / "video.mp4").frames():
+            if o.feats is None or o.index % 4:
+                continue
+            base = gt[o.index]
+            ctxs = frame_contexts(o.feats, base, shape, dr)
+            for limb, cols in LEG_COLS.items():
+                if _separable(o.feats, base, shape, dr, limb) < 0.5:
+                    continue
+                P = np.tile(base, (len(offs), 1))
+                P[:, cols] += offs
+                best = P[np.argmax(log_pef(o.feats, ctxs[limb], P, shape, dr))]
+                errs.append(np.abs(best[cols] - base[cols]))
+                k1 = forward_keypoints(best[None], shape, dr)[0]
+                k0 = forward_keypoints(base[None], shape, dr)[0]
+                pxs.append(max(np.linalg.norm(k1[KP[e]] - k0[KP[e]]) for e in LEG_ENDS[limb]))
+    errs = np.array(errs)
+    within = (errs <= 3.0).mean(axis=0)
+    assert len(errs) >= 20
+    assert within[0] >= 0.9 and within[1] >= 0.6 and within[2] >= 0.7, within
+    assert np.mean(np.array(pxs) <= 2.0) >= 0.8
+    assert np.median(errs.max(axis=1)) <= 3.0
+
+
+def test_pef_is_vectorized_consistently(walks):
+    d = walks[0]
+    meta = json.loads((d / "meta.json").read_text())
+    gt = read_posture_csv(d / "gt_posture.csv").posture
+    o = [o for o in FramePipeline(d / "video.mp4").frames(0, 25)][-1]
+    shape = true_shape(d)
+    ctx = limb_context(o.feats, gt[24], shape, meta["direction"], "l_arm")
+    P = np.tile(gt[24], (50, 1))
+    P[:, 2:4] += np.random.default_rng(0).normal(0, 8, (50, 2))
+    batch = log_pef(o.feats, ctx, P, shape, meta["direction"])
+    one = np.array([log_pef(o.feats, ctx, p[None], shape, meta["direction"])[0] for p in P])
+    assert batch.shape == (50,) and np.allclose(batch, one, atol=1e-5)
+    assert np.argmax(batch) == np.argmax(one)
+
+
+def test_median_background_ignores_the_walker(walks):
+    d = walks[1]
+    bg = median_background(d / "video.mp4")
+    ref = cv2.imread(str(d / "background.png"))
+    diff = np.abs(bg.astype(int) - ref.astype(int)).max(axis=2)
+    assert np.mean(diff > 30) < 0.005  # the walker leaves no ghost
+
+
+def test_shadow_suppressed_object_kept():
+    rng = np.random.default_rng(0)
+    bg = np.clip(rng.normal(140, 4, (120, 160, 3)), 0, 255).astype(np.uint8)
+    f = bg.copy()
+    f[20:80, 40:60] = (30, 160, 40)                         # an object
+    f[80:90, 30:110] = (f[80:90, 30:110] * 0.6).astype(np.uint8)  # its shadow
+    m = foreground_mask(f, bg)
+    assert m[25:75, 45:55].mean() > 0.95
+    assert m[82:88, 65:105].mean() < 0.05
+
+
+def test_fragments_join_and_follower_prefers_the_walker():
+    H, W = 200, 300
+    follower = BlobFollower((W, H))
+    chosen = None
+    for t in range(20):
+        m = np.zeros((H, W), np.uint8)
+        x = 40 + 4 * t                                     # walker: steady sideways
+        m[40:60, x:x + 14] = 1                             # head, split from the body
+        m[63:170, x - 6:x + 20] = 1
+        j = 230 + (3 if t % 2 else -3)                     # jumper: on the spot, bobbing
+        m[50 + (t % 3) * 8:150 + (t % 3) * 8, j:j + 30] = 1
+        blobs, _ = find_blobs(m, 50)
+        assert len(blobs) == 2                             # head joined to its body
+        b = follower.update(blobs)
+        if b is not None:
+            chosen = b
+    assert chosen is not None and chosen.cx < 200 and follower.direction == 1
+
+
+@pytest.mark.parametrize("size", [(384, 288), (768, 576)])
+def test_working_scale_makes_features_size_independent(tmp_path, assets, size):
+    d = tmp_path / "seq"
+    synthesize(assets / "deepmimic/humanoid3d_walk.txt", d,
+               SynthSettings(seed=9, size=size, max_frames=20, height_frac=0.55))
+    fp = FramePipeline(d / "video.mp4")
+    o = [o for o in fp.frames()][-1]
+    assert o.feats is not None
+    h = o.blob.h
+    assert 110 <= h <= 150  # ~WORK_HEIGHT whatever the video size
+
+
+def test_real_video_walker_followed_and_not_hijacked(assets):
+    fp = FramePipeline(assets / "sports2d_demo.mp4")
+    boxes = {}
+    for o in fp.frames(0, 200):
+        boxes[o.index] = o.blob_video()
+    seen = [i for i in range(60, 181) if boxes[i] is not None]
+    assert len(seen) >= 0.9 * 121  # measured 113 of 121: a few fragmented frames are coasted
+    cx = np.array([0.5 * (boxes[i][0] + boxes[i][2]) for i in seen])
+    assert cx[0] > 1200 and cx[-1] < 500                    # right to left across the frame
+    assert np.all(np.diff(cx[::10]) < 0)                     # steadily leftward
+    heights = np.array([boxes[i][3] - boxes[i][1] for i in seen])
+    assert np.median(heights) > 330                          # a whole person, ~350-450 px
+    late = [boxes[i] for i in range(186, 199) if boxes[i] is not None]
+    assert late and all(0.5 * (b[0] + b[2]) < 500 for b in late)  # still her, not the man (x > 600)
