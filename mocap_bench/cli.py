@@ -57,6 +57,28 @@ def cmd_learn(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_track(a: argparse.Namespace) -> int:
+    from .tracking.run import track_video
+
+    summary = track_video(a.video, a.out, model=a.model, background=a.background,
+                          arm_particles=a.arm_particles, leg_particles=a.leg_particles,
+                          seed=a.seed)
+    print(f"wrote {a.out}: {summary['frames']} frames at {summary['fps']:.1f} frames/s, "
+          f"direction {summary['direction']:+d}, body {summary['body_height_px']:.0f} px, "
+          f"{summary['reinitializations']} re-initializations")
+    return 0
+
+
+def cmd_eval(a: argparse.Namespace) -> int:
+    from .evaluate import evaluate_files
+
+    if bool(a.gt_joints) != bool(a.est_joints):
+        raise MocapError("--gt-joints and --est-joints go together")
+    r = evaluate_files(a.gt, a.est, a.gt_joints, a.est_joints)
+    print(r.table())
+    return 0
+
+
 def cmd_demo(a: argparse.Namespace) -> int:
     from .demo import run_demo
 
@@ -81,6 +103,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", default=None, help="folder for the Fig. 1 plots")
     p.add_argument("--bin-width", type=float, default=5.0, help="constraint bin width, degrees")
     p.set_defaults(func=cmd_learn)
+
+    p = sub.add_parser("track", help="track a walker in a video (paper §3)")
+    p.add_argument("video")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--model", default=None, help="motion model .npz (default: shipped)")
+    p.add_argument("--background", default=None, help="background image of the scene")
+    p.add_argument("--arm-particles", type=int, default=300)
+    p.add_argument("--leg-particles", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("eval", help="accuracy of a track against ground truth")
+    p.add_argument("--gt", required=True, help="ground-truth posture.csv")
+    p.add_argument("--est", required=True, help="estimated posture.csv")
+    p.add_argument("--gt-joints", default=None)
+    p.add_argument("--est-joints", default=None)
+    p.set_defaults(func=cmd_eval)
 
     p = sub.add_parser("synth", help="render a synthetic walking sequence with ground truth")
     p.add_argument("motion", help="C3D, DeepMimic JSON, BVH or posture.csv")

@@ -1,0 +1,77 @@
+"""The dynamic model (paper §3.2): eq. 6 from the learned motion model, eq. 7 mixed state.
+
+Eq. 6:  ``q[i,t] ~ G(a u[i,t] + b u[i,t-1] + g q[i,t-1], l (s[i,t] + s[i,t-1]))``,
+``a + b + g = 1``.  Our defaults ``a = 1, b = -g`` read as "the deviation from the mean
+walk decays by ``g`` per frame": ``q_t - u_t = g (q_{t-1} - u_{t-1}) + noise``.
+Eq. 7: with probability ``q`` a child joint (elbow, knee, ankle) follows eq. 6; with
+``1 - q`` it is drawn from the motion constraint given its (new) parent joint.  Every
+sample is clamped to the valid intervals (paper §2.2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..motion.model import PAIRS, MotionModel
+from ..pose import ANGLE_IDX
+
+
+@dataclass(frozen=True)
+class DynamicsParams:
+    """Eq. 6/7 parameters (documented defaults).
+
+    a, b, g : weights of u_t, u_{t-1} and q_{t-1} (a + b + g = 1).
+    l : scale of the noise std ``l (s_t + s_{t-1})``.
+    min_std : floor of that std in degrees (the learned s can be ~1 deg where few
+        training cycles exist; a new walker deviates more than that).
+    q : probability of eq. 6 for a child joint (1 - q: the motion constraint).
+    conditional : "binned" (paper §2.2) or "phase" (conditioned on the phase too).
+    """
+
+    a: float = 1.0
+    b: float = -0.75
+    g: float = 0.75
+    l: float = 0.6
+    min_std: float = 2.0
+    q: float = 0.8
+    conditional: str = "phase"
+    random_walk: bool = False   # ablation: q_t ~ G(q_{t-1}, l (s_t + s_{t-1}))
+
+
+def predict_mean(q_prev: np.ndarray, u_t: np.ndarray, u_prev: np.ndarray,
+                 p: DynamicsParams) -> np.ndarray:
+    """The eq. 6 mean for (..., d) angles."""
+    if p.random_walk:
+        return q_prev
+    return p.a * u_t + p.b * u_prev + p.g * q_prev
+
+
+def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
+              phase: float, phase_prev: float, p: DynamicsParams, rng: np.random.Generator,
+              scale: float = 1.0) -> np.ndarray:
+    """Sample new (N, d) particles of one limb's joints ``names`` (eq. 6 and 7)."""
+    cols = [ANGLE_IDX[n] for n in names]
+    u_t, s_t = model.at_phase(np.array(phase))
+    u_p, s_p = model.at_phase(np.array(phase_prev))
+    mean = predict_mean(particles, u_t[cols], u_p[cols], p)
+    std = np.maximum(p.l * (s_t[cols] + s_p[cols]), p.min_std) * scale
+    out = mean + std * rng.standard_normal(particles.shape)
+    if not p.random_walk and p.q < 1.0:
+        side = 0 if names[0][0] == "l" else 1
+        for j in range(1, len(names)):
+            parent, child = names[j - 1][2:], names[j][2:]
+            k = next(i for i, pc in enumerate(PAIRS) if pc == (parent, child))
+            use = rng.random(len(out)) >= p.q
+            if not use.any():
+                continue
+            par = out[use, j - 1]
+            if p.conditional == "phase":
+                mu, sd = model.conditional_phase(k, side, par, np.full(par.shape, phase))
+            else:
+                mu, sd = model.conditionals[f"{parent}->{child}"](par)
+            out[use, j] = mu + np.maximum(sd, 1.0) * rng.standard_normal(use.sum())
+    lo = model.intervals[cols, 0]
+    hi = model.intervals[cols, 1]
+    return np.clip(out, lo, hi)

@@ -1,0 +1,70 @@
+"""Run the tracker on a video and write the track folder: the ``track`` command's body."""
+
+from __future__ import annotations
+
+import resource
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from ..assets import asset
+from ..errors import MocapError
+from ..io.track_writer import TrackWriter
+from ..motion.model import MotionModel
+from .tracker import Tracker, TrackerSettings
+
+DEFAULT_MODEL = "model_default.npz"
+
+
+def track_video(video, out, model=None, background=None, arm_particles: int = 300,
+                leg_particles: int = 100, seed: int = 0, settings: TrackerSettings | None = None,
+                sinks: list | None = None, progress: bool = True) -> dict:
+    """Track ``video`` into the folder ``out``; returns the summary dictionary.
+
+    ``sinks`` are extra consumers of the FrameResult stream (objects with ``add(result)``
+    and ``close()``), e.g. a rerun recording.
+    """
+    if arm_particles < 1 or leg_particles < 1:
+        raise MocapError("particle counts must be positive")
+    m = MotionModel.load(model or asset(DEFAULT_MODEL))
+    st = settings or TrackerSettings()
+    st = replace(st, arm_particles=arm_particles, leg_particles=leg_particles, seed=seed)
+    tracker = Tracker(m, st)
+    t0 = time.perf_counter()
+    writer = None
+    n = 0
+    last_print = t0
+    for r in tracker.run(video, background):
+        if writer is None:
+            writer = TrackWriter(out, tracker.pipeline.info.fps)
+        writer.add(r)
+        for s in sinks or []:
+            s.add(r)
+        n += 1
+        now = time.perf_counter()
+        if progress and now - last_print > 1.0:
+            total = tracker.pipeline.info.frames
+            print(f"\rtracking frame {n}/{total} ({n / (now - t0):.0f} frames/s)",
+                  end="", file=sys.stderr, flush=True)
+            last_print = now
+    if progress and n:
+        print("\r" + " " * 60 + "\r", end="", file=sys.stderr)
+    if writer is None:
+        raise MocapError(f"{video}: no frames")
+    dt = time.perf_counter() - t0
+    rows = writer.rows
+    if all(r[2] == "lost" for r in rows):
+        raise MocapError(f"{video}: nobody was tracked in the video")
+    summary = {
+        "frames": n, "fps": n / dt, "direction": tracker.direction,
+        "body_height_px": tracker.body_height, "reinitializations": tracker.reinitializations,
+        "seed": seed, "settings": st.to_dict(), "video": str(video),
+        "video_fps": tracker.pipeline.info.fps, "model": str(model or DEFAULT_MODEL),
+        "working_scale": tracker.pipeline.scale,
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+    }
+    writer.close(summary)
+    for s in sinks or []:
+        s.close()
+    return summary

@@ -1,0 +1,348 @@
+"""The per-frame tracking loop (paper §3): global position, then one CONDENSATION filter
+per limb, with automatic initialization and recovery from failures.
+
+Per frame:
+
+1. **Evidence** -- :class:`~mocap_bench.vision.pipeline.FramePipeline` gives the walker's
+   blob and features on a crop at the working scale.
+2. **Phase** -- the gait phase advances by ``dphi`` per frame (its rate from the walking
+   period), nudged toward the phase whose mean pose best matches the estimated legs, and
+   the rate re-estimated from those nudges as the walk goes on.
+3. **Global position** (§3) -- predicted from the silhouette centroid's displacement,
+   then refined by a local search of the whole-body PEF over an (x, y) grid.
+4. **Limbs** -- legs (hip, knee, ankle; default 100 particles) then arms (shoulder,
+   elbow; 300), each a CONDENSATION filter: resample (systematic) when the ESS falls
+   below half, propagate by eq. 6/7, weigh by the PEF with the rest of the body at its
+   current estimate, and a second, narrower annealing layer.  The estimate is the
+   weighted mean.  The far arm, mostly hidden by the trunk, gets a nearly flat PEF, so
+   its estimate follows the motion model's eq. 6 prediction, as in the paper.
+5. **Failure test** -- the whole-body error of the estimate (a E_b + (1 - a) E_r) above
+   ``fail_error`` for ``fail_frames`` frames, or the walker's blob lost for longer than a
+   brief occlusion: the tracker stops ``stop_frames`` frames (status ``lost``) and then
+   re-initializes (status ``init``) as at the start.
+
+Initialization (§3.1): the first ``init_frames`` frames in which a walker is followed
+are buffered; their normalized silhouettes are located in the reference cycle V by
+correlation (:mod:`.refcycle`), which gives the phase and its rate; body height comes
+from the blob heights and direction from the blob's motion; the half-cycle ambiguity is
+settled by the PEF.  The buffered frames are then tracked from the prior
+``G(u_t, s_t)`` and reported with status ``init``.
+
+The tracker imports no writer: it yields :class:`FrameResult` objects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from ..body import BodyShape, forward_keypoints
+from ..errors import MocapError
+from ..motion.model import MotionModel
+from ..pose import ANGLE_IDX, KP, LIMBS
+from ..vision.pef import PefParams, body_context, frame_contexts, limb_errors, log_pef
+from ..vision.pipeline import FramePipeline, Observation
+from ..video import iter_frames
+from .condensation import ess, normalize, systematic_resample, weighted_mean
+from .dynamics import DynamicsParams, predict_mean, propagate
+from .refcycle import locate_phase, normalized_silhouette
+from .results import FrameResult, LimbState
+
+LEG_ORDER = ("l_leg", "r_leg")
+ARM_ORDER = ("l_arm", "r_arm")
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    """Tracker options (defaults are the paper's particle counts)."""
+
+    arm_particles: int = 300
+    leg_particles: int = 100
+    seed: int = 0
+    init_frames: int = 5
+    decide_frames: int = 20    # frames both L/R hypotheses run before one is chosen
+    stop_frames: int = 4
+    fail_error: float = 0.55
+    fail_frames: int = 3
+    coast_frames: int = 2
+    search_x: int = 4          # global search half-width, working pixels
+    search_y: int = 2
+    beta: float = 0.35         # weights = PEF^beta: tempers eq. 8's sharp peak
+    layers: int = 2            # annealing layers per limb
+    phase_gain: float = 0.25
+    dynamics: DynamicsParams = field(default_factory=DynamicsParams)
+    pef: PefParams = field(default_factory=PefParams)
+    no_recovery: bool = False
+    model_only: bool = False   # ablation: no sampling, the motion model's mean pose
+
+    def to_dict(self) -> dict:
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+@dataclass
+class _State:
+    shape: BodyShape
+    direction: int
+    phase: float
+    dphi: float
+    posture: np.ndarray
+    blob_cx: float
+    filters: dict
+    bad: int = 0
+    misses: int = 0
+
+
+def _foot_drop(angles: np.ndarray, shape: BodyShape) -> float:
+    """How far below the pelvis the lowest foot point is (video px) in a pose."""
+    k = forward_keypoints(np.r_[0.0, 0.0, angles][None], shape, 1)[0]
+    feet = k[[KP["l_ankle"], KP["r_ankle"], KP["l_toe"], KP["r_toe"]], 1]
+    return float(feet.max() + shape.radii["foot"][0])
+
+
+class Tracker:
+    """Track one walker through a video; :meth:`run` yields a FrameResult per frame."""
+
+    def __init__(self, model: MotionModel, settings: TrackerSettings = TrackerSettings()):
+        if "ref_cycle" not in model.extras:
+            raise MocapError("the motion model has no reference cycle V for initialization "
+                             "(rebuild it with scripts/build_default_model.py)")
+        self.model = model
+        self.st = settings
+        self.rng = np.random.default_rng(settings.seed)
+        self.V = np.asarray(model.extras["ref_cycle"], np.float32)
+        self.reinitializations = 0
+        self.body_height = float("nan")
+        self.direction = 0
+        self.pipeline: FramePipeline | None = None
+
+    # --- public --------------------------------------------------------------------------
+    def run(self, video: str | Path, background: str | Path | None = None
+            ) -> Iterator[FrameResult]:
+        pipe = FramePipeline(video, background)
+        self.pipeline = pipe
+        fps = pipe.info.fps
+        follower = pipe.new_follower()
+        state: _State | None = None
+        hyps: list[list] | None = None      # [state, results, score] per L/R hypothesis
+        buffer: list[Observation] = []
+        stopped = 0
+        initialized_once = False
+        for i, frame in iter_frames(video):
+            t = i / fps
+            obs = pipe.observe(i, frame, follower)
+            if stopped:
+                stopped -= 1
+                yield FrameResult.unknown(i, t)
+                continue
+            if hyps is not None:  # both half-cycle hypotheses run until one wins
+                for h in hyps:
+                    r = self._step(obs, h[0], fps, "tracking")
+                    h[1].append(r)
+                    h[2] += self._lr_score(obs, h[0])
+                if len(hyps[0][1]) >= self.st.decide_frames:
+                    state, results, _ = min(hyps, key=lambda h: h[2])
+                    hyps = None
+                    yield from results
+                continue
+            if state is None:
+                if obs.feats is None:
+                    for b in buffer:
+                        yield FrameResult.unknown(b.index, b.index / fps)
+                    buffer = []
+                    yield FrameResult.unknown(i, t)
+                    continue
+                buffer.append(obs)
+                if len(buffer) < self.st.init_frames:
+                    continue
+                hyps = self._initialize(buffer, follower, fps)
+                if initialized_once:
+                    self.reinitializations += 1
+                    for h in hyps:
+                        h[1][0].event = "reinitialized"
+                initialized_once = True
+                buffer = []
+                continue
+            r = self._step(obs, state, fps, "tracking")
+            failed = (state.bad >= self.st.fail_frames or state.misses > self.st.coast_frames)
+            if failed and not self.st.no_recovery:
+                r = FrameResult.unknown(i, t, event=f"failure ({'error' if state.bad else 'lost blob'})")
+                state = None
+                stopped = self.st.stop_frames
+            yield r
+        if hyps is not None:  # the video ended while deciding
+            yield from min(hyps, key=lambda h: h[2])[1]
+
+    # --- initialization ----------------------------------------------------------------------
+    def _initialize(self, buffer: list[Observation], follower, fps: float) -> list[list]:
+        direction = follower.direction
+        heights = [o.blob.h / o.scale for o in buffer]
+        H = float(np.median(heights))
+        shape = BodyShape.from_height(H)
+        self.body_height, self.direction = H, direction
+        images = [normalized_silhouette(o.feats.sil, direction) for o in buffer]
+        phi, dphi, _ = locate_phase(images, self.V, fps)[0]
+        # a silhouette cannot tell the left leg forward from the right one: both
+        # half-cycle hypotheses are tracked for a while and the images decide (run())
+        hyps = []
+        for ph in (phi, (phi + self.model.T / 2) % self.model.T):
+            state = self._start(buffer[0], shape, direction, ph, dphi)
+            results = [self._step(b, state, fps, "init", first=(k == 0))
+                       for k, b in enumerate(buffer)]
+            score = sum(self._lr_score(b, state) for b in buffer[-1:])
+            hyps.append([state, results, score])
+        return hyps
+
+    def _lr_score(self, o: Observation, s: _State) -> float:
+        """Evidence against a hypothesis: the four limbs' PEF errors at the estimate.
+
+        The limbs' own errors (not the whole body's) carry the depth-order cue -- which
+        leg and arm is drawn in front -- that tells the two half-cycle hypotheses apart.
+        """
+        if o.feats is None:
+            return 0.0
+        ctxs = frame_contexts(o.feats, s.posture, s.shape, s.direction, tuple(LIMBS), self.st.pef)
+        tot = 0.0
+        for limb, ctx in ctxs.items():
+            eb, er = limb_errors(o.feats, ctx, s.posture[None], s.shape, s.direction, self.st.pef)
+            tot += float(ctx.a * eb[0] + (1 - ctx.a) * er[0])
+        return tot
+
+    def _start(self, o: Observation, shape: BodyShape, direction: int, phi: float,
+               dphi: float) -> _State:
+        """A fresh state at phase ``phi``: particles from the prior G(u_t, s_t)."""
+        u, s = self.model.at_phase(np.array(phi))
+        post = self._place(o, u, shape)
+        filters = {}
+        for limb, names in LIMBS.items():
+            n = self.st.arm_particles if limb.endswith("arm") else self.st.leg_particles
+            cols = [ANGLE_IDX[x] for x in names]
+            parts = u[cols] + 2.0 * np.maximum(s[cols], 2.0) * self.rng.standard_normal((n, len(cols)))
+            parts = np.clip(parts, self.model.intervals[cols, 0], self.model.intervals[cols, 1])
+            filters[limb] = LimbState(limb, names, parts, np.zeros(n), float(n), u[cols])
+        return _State(shape, direction, phi - dphi, dphi, post, o.blob.cx, filters)
+
+    def _place(self, o: Observation, angles: np.ndarray, shape: BodyShape) -> np.ndarray:
+        """A posture with the given angles standing in the observed blob."""
+        x = o.blob.cx / o.scale
+        y = o.blob.y1 / o.scale - _foot_drop(angles, shape)
+        return np.r_[x, y, angles]
+
+    # --- global position -----------------------------------------------------------------
+    def _global_search(self, o: Observation, post: np.ndarray, shape: BodyShape,
+                       direction: int) -> tuple[np.ndarray, float, np.ndarray, tuple]:
+        sx, sy = self.st.search_x, self.st.search_y
+        step = 1.0 / o.scale
+        dx = np.arange(-sx, sx + 1) * step
+        dy = np.arange(-sy, sy + 1) * step
+        DY, DX = np.meshgrid(dy, dx, indexing="ij")
+        P = np.tile(post, (DX.size, 1))
+        P[:, 0] += DX.ravel()
+        P[:, 1] += DY.ravel()
+        ctx = body_context(o.feats, direction, self.st.pef)
+        lp = log_pef(o.feats, ctx, P, shape, direction, self.st.pef).reshape(DX.shape)
+        j = int(np.argmax(lp))
+        out = post.copy()
+        out[:2] = P[j, :2]
+        return out, float(lp.ravel()[j]), lp, (dx, dy)
+
+    # --- one frame -----------------------------------------------------------------------------
+    def _step(self, o: Observation, s: _State, fps: float, status: str, first: bool = False
+              ) -> FrameResult:
+        st, model = self.st, self.model
+        phase_prev = s.phase
+        s.phase = (s.phase + s.dphi) % model.T
+        u_t, _ = model.at_phase(np.array(s.phase))
+        u_p, _ = model.at_phase(np.array(phase_prev))
+        pred_angles = predict_mean(s.posture[2:], u_t, u_p, st.dynamics)
+        if first:
+            pred_angles = u_t.copy()
+        if o.feats is None:  # coast through a brief loss of the blob
+            s.misses += 1
+            s.posture = np.r_[s.posture[:2], model.clamp(pred_angles)]
+            return self._result(o, s, fps, status, pred_angles, None, None, np.nan)
+        s.misses = 0
+        x_pred = s.posture[0] + (o.blob.cx - s.blob_cx) / o.scale
+        s.blob_cx = o.blob.cx
+        if first or not np.isfinite(s.posture[1]):
+            base = self._place(o, pred_angles, s.shape)
+        else:
+            base = np.r_[x_pred, s.posture[1], pred_angles]
+        base, _, grid, offs = self._global_search(o, base, s.shape, s.direction)
+        if st.model_only:
+            s.posture = base
+            err = self._body_error(o, base, s)
+            return self._result(o, s, fps, status, pred_angles, grid, offs, err)
+        for group in (LEG_ORDER, ARM_ORDER):
+            ctxs = frame_contexts(o.feats, base, s.shape, s.direction, group, st.pef)
+            for limb in group:
+                base = self._update_limb(o, s, limb, ctxs[limb], base, phase_prev, first)
+        s.posture = base
+        self._update_phase(s)
+        err = self._body_error(o, base, s)
+        s.bad = s.bad + 1 if err > st.fail_error else 0
+        return self._result(o, s, fps, status, pred_angles, grid, offs, err)
+
+    def _update_limb(self, o: Observation, s: _State, limb: str, ctx, base: np.ndarray,
+                     phase_prev: float, first: bool) -> np.ndarray:
+        st = self.st
+        f = s.filters[limb]
+        cols = [2 + ANGLE_IDX[n] for n in f.names]
+        n = len(f.particles)
+        parts, logw = f.particles, f.logw
+        if ess(logw) < 0.5 * n:
+            idx = systematic_resample(normalize(logw), self.rng)
+            parts, logw = parts[idx], np.zeros(n)
+        if not first:
+            parts = propagate(parts, f.names, self.model, s.phase, phase_prev, st.dynamics, self.rng)
+
+        def weigh(pp: np.ndarray) -> np.ndarray:
+            P = np.tile(base, (n, 1))
+            P[:, cols] = pp
+            return st.beta * log_pef(o.feats, ctx, P, s.shape, s.direction, st.pef)
+
+        ll = weigh(parts)
+        logw = logw + ll
+        for layer in range(1, st.layers):
+            idx = systematic_resample(normalize(logw), self.rng)
+            spread = np.std(parts, axis=0) * 0.5 + 0.5
+            parts = parts[idx] + spread * self.rng.standard_normal(parts.shape)
+            parts = np.clip(parts, self.model.intervals[[c - 2 for c in cols], 0],
+                            self.model.intervals[[c - 2 for c in cols], 1])
+            logw = weigh(parts)
+        w = normalize(logw)
+        est = weighted_mean(parts, w)
+        s.filters[limb] = LimbState(limb, f.names, parts, logw - logw.max(), 1.0 / np.sum(w * w), est)
+        out = base.copy()
+        out[cols] = est
+        return out
+
+    def _update_phase(self, s: _State) -> None:
+        """Nudge the phase toward the mean pose that best matches the estimated legs."""
+        T = self.model.T
+        legs = [ANGLE_IDX[n] for n in ("l_hip", "l_knee", "r_hip", "r_knee")]
+        cand = (s.phase + np.arange(-8, 9)) % T
+        u, sd = self.model.at_phase(cand)
+        d = np.sum(((u[:, legs] - s.posture[2:][legs]) / np.maximum(sd[:, legs], 3.0)) ** 2, axis=1)
+        off = float(np.arange(-8, 9)[np.argmin(d)])
+        s.phase = (s.phase + self.st.phase_gain * off) % T
+        lo, hi = T / (1.6 * self.pipeline.info.fps), T / (0.7 * self.pipeline.info.fps)
+        s.dphi = float(np.clip(s.dphi + 0.02 * off, lo, hi))
+
+    def _body_error(self, o: Observation, post: np.ndarray, s: _State) -> float:
+        ctx = body_context(o.feats, s.direction, self.st.pef)
+        eb, er = limb_errors(o.feats, ctx, post[None], s.shape, s.direction, self.st.pef)
+        return float(ctx.a * eb[0] + (1 - ctx.a) * er[0])
+
+    def _result(self, o, s, fps, status, pred_angles, grid, offs, err) -> FrameResult:
+        post = s.posture.copy()
+        pred = np.r_[post[:2], pred_angles]
+        return FrameResult(
+            o.index, o.index / fps, status, post, float(s.phase),
+            forward_keypoints(post[None], s.shape, s.direction)[0], pred,
+            {k: v for k, v in s.filters.items()}, grid, offs, err, s.shape.height,
+            s.direction, "", None if o.feats is None else o.feats.origin.copy(), o.scale)

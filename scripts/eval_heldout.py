@@ -1,0 +1,89 @@
+#!/usr/bin/env python
+"""Track held-out synthetic walks and print the eval table (issue 5's targets).
+
+    python scripts/eval_heldout.py [--quick] [--seeds 1 2 ...] [--out DIR]
+
+Sequences are rendered from motion the default model never saw (``0walk_forward`` and
+the last 4 s of the C3D, see scripts/build_default_model.py), with bodies the model never
+saw (random proportions, clothes, hair per seed), at 384x288 and 768x576, both
+directions, with and without an occluder.  Prints one row per sequence and the means,
+then the frames needed to track again after the occluder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from mocap_bench.evaluate import evaluate_files  # noqa: E402
+from mocap_bench.io.tables import read_posture_csv  # noqa: E402
+from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
+from mocap_bench.tracking.run import track_video  # noqa: E402
+
+HELD_OUT = ["deepmimic/0walk_forward.txt", "treadmill_events.c3d@8:"]
+
+
+def cases(quick: bool, seeds: list[int]):
+    out = []
+    for k, seed in enumerate(seeds):
+        for motion in HELD_OUT:
+            for size in ((384, 288),) if quick else ((384, 288), (768, 576)):
+                direction = "left" if (k + len(out)) % 2 else "right"
+                occ = (len(out) % 3 == 2)
+                out.append((motion, seed, size, direction, occ))
+    return out
+
+
+def recovery_frames(seq: Path, est: Path) -> float:
+    """Frames after the occluder's last frame until the status is no longer 'lost'."""
+    meta = json.loads((seq / "meta.json").read_text())
+    occ = meta["occluder_frames"]
+    if not occ:
+        return float("nan")
+    t = read_posture_csv(est)
+    lost = [s == "lost" for s in t.status]
+    k = occ[-1] + 1
+    while k < len(lost) and lost[k]:
+        k += 1
+    return float(k - occ[-1] - 1)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[201, 202, 203])
+    ap.add_argument("--out", default=None)
+    a = ap.parse_args()
+    td = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="heldout-"))
+    rows = []
+    print(f"{'sequence':44s} {'legs':>5s} {'arms':>5s} {'cov%':>5s} {'swap%':>5s} {'kp%H':>5s} "
+          f"{'fps':>5s} {'recov':>5s}")
+    for motion, seed, size, direction, occ in cases(a.quick, a.seeds):
+        name = f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_{size[0]}_{direction}{'_occ' if occ else ''}"
+        seq = td / name
+        synthesize(ROOT / "assets" / motion, seq, SynthSettings(seed=seed, size=size,
+                                                                 direction=direction, occluder=occ))
+        est = td / (name + "_track")
+        summ = track_video(seq / "video.mp4", est, progress=False)
+        r = evaluate_files(seq / "gt_posture.csv", est / "posture.csv",
+                           seq / "gt_joints2d.csv", est / "joints2d.csv")
+        rec = recovery_frames(seq, est / "posture.csv") if occ else float("nan")
+        rows.append((r.legs, r.arms, r.coverage, r.swap_rate, r.kp_error_pct, summ["fps"], rec))
+        print(f"{name:44s} {r.legs:5.2f} {r.arms:5.2f} {100 * r.coverage:5.1f} "
+              f"{100 * r.swap_rate:5.1f} {r.kp_error_pct:5.2f} {summ['fps']:5.0f} {rec:5.0f}")
+    m = np.nanmean(np.array(rows, float), axis=0)
+    print(f"{'mean':44s} {m[0]:5.2f} {m[1]:5.2f} {100 * m[2]:5.1f} {100 * m[3]:5.1f} "
+          f"{m[4]:5.2f} {m[5]:5.0f} {m[6]:5.1f}")
+    print(f"sequences and tracks in {td}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
