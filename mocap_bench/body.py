@@ -138,6 +138,12 @@ def wrap180(a: np.ndarray) -> np.ndarray:
     return (np.asarray(a) + 180.0) % 360.0 - 180.0
 
 
+# Keypoint rows filled per side, in the order computed below.
+_SIDE_ROWS = {side: np.array([KP[f"{side}_{n}"] for n in
+                              ("shoulder", "elbow", "wrist", "hip", "knee", "ankle", "toe")])
+              for side in "lr"}
+
+
 def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> np.ndarray:
     """The 17 keypoints of postures: (N, 12) -> (N, 17, 2) pixels.
 
@@ -149,33 +155,39 @@ def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> 
         Segment lengths in pixels.
     direction : int
         +1 walking toward +x in the image, -1 toward -x.
+
+    Both sides are computed at once: the five segment directions per side come from one
+    sin/cos of the absolute angles (upper arm, forearm, thigh, shank, foot).
     """
     p = np.atleast_2d(np.asarray(posture, dtype=float))
     n = p.shape[0]
     out = np.empty((n, len(KEYPOINT_NAMES), 2))
     pelvis = p[:, :2]
-    up = np.array([0.0, -1.0])
-    neck = pelvis + up * shape.trunk
+    q = p[:, 2:].reshape(n, 2, 5)  # (N, side, [shoulder, elbow, hip, knee, ankle])
+    sh, el, hip, kn, an = (q[..., k] for k in range(5))
+    shank = hip - kn
+    ab = np.radians(np.stack([sh, sh + el, hip, shank, an + shank + 90.0], axis=-1))  # (N, 2, 5)
+    vx = direction * np.sin(ab)
+    vy = np.cos(ab)
+    lens = np.array([shape.upper_arm, shape.forearm, shape.thigh, shape.shank, shape.foot])
+    vx *= lens
+    vy *= lens
     out[:, KP["pelvis"]] = pelvis
-    out[:, KP["neck"]] = neck
-    out[:, KP["head"]] = neck + up * (shape.neck + shape.head_radius)
-    shoulder = neck - up * shape.shoulder_drop
-    q = p[:, 2:]
-    for side in "lr":
-        sh = q[:, ANGLE_IDX[f"{side}_shoulder"]]
-        el = q[:, ANGLE_IDX[f"{side}_elbow"]]
-        hip = q[:, ANGLE_IDX[f"{side}_hip"]]
-        kn = q[:, ANGLE_IDX[f"{side}_knee"]]
-        an = q[:, ANGLE_IDX[f"{side}_ankle"]]
-        elbow = shoulder + shape.upper_arm * direction_vectors(sh, direction)
-        wrist = elbow + shape.forearm * direction_vectors(sh + el, direction)
-        shank_abs = hip - kn
-        knee = pelvis + shape.thigh * direction_vectors(hip, direction)
-        ankle = knee + shape.shank * direction_vectors(shank_abs, direction)
-        toe = ankle + shape.foot * direction_vectors(an + shank_abs + 90.0, direction)
-        for name, val in (("shoulder", shoulder), ("elbow", elbow), ("wrist", wrist),
-                          ("hip", pelvis), ("knee", knee), ("ankle", ankle), ("toe", toe)):
-            out[:, KP[f"{side}_{name}"]] = val
+    out[:, KP["neck"], 0] = pelvis[:, 0]
+    out[:, KP["neck"], 1] = pelvis[:, 1] - shape.trunk
+    out[:, KP["head"], 0] = pelvis[:, 0]
+    out[:, KP["head"], 1] = pelvis[:, 1] - shape.trunk - shape.neck - shape.head_radius
+    sx = pelvis[:, 0]
+    sy = pelvis[:, 1] - shape.trunk + shape.shoulder_drop
+    for k, side in enumerate("lr"):
+        rows = _SIDE_ROWS[side]
+        ex, ey = sx + vx[:, k, 0], sy + vy[:, k, 0]
+        wx, wy = ex + vx[:, k, 1], ey + vy[:, k, 1]
+        kx, ky = pelvis[:, 0] + vx[:, k, 2], pelvis[:, 1] + vy[:, k, 2]
+        ax_, ay_ = kx + vx[:, k, 3], ky + vy[:, k, 3]
+        tx, ty = ax_ + vx[:, k, 4], ay_ + vy[:, k, 4]
+        out[:, rows, 0] = np.stack([sx, ex, wx, pelvis[:, 0], kx, ax_, tx], axis=1)
+        out[:, rows, 1] = np.stack([sy, ey, wy, pelvis[:, 1], ky, ay_, ty], axis=1)
     return out
 
 

@@ -20,6 +20,7 @@ import numpy as np
 from ..body import BodyShape, forward_keypoints
 from ..errors import MocapError
 from ..io.tables import PostureTable, velocities, write_joints_csv, write_posture_csv
+from ..motion.cycles import estimate_period
 from ..motion.events import foot_strikes, phase_from_strikes
 from ..motion.io import load_motion
 from ..motion.sequence import MotionSequence
@@ -108,7 +109,11 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     post = np.hstack([xy, angles])
     kps = forward_keypoints(post, shape, direction)
     strikes = foot_strikes(angles, st.fps, "l")
-    phase = phase_from_strikes(n, strikes)
+    try:
+        period = estimate_period(seq.angles, st.fps) * st.fps
+    except MocapError:
+        period = None
+    phase = phase_from_strikes(n, strikes, period)
     bg = make_background(rng, W, Himg, ground_y)
     occ = make_occluder(rng, W, Himg, xy[:, 0], body_h, ground_y, direction) if st.occluder else None
     blur = float(rng.uniform(0.4, 0.9))

@@ -43,7 +43,8 @@ from ..body import BodyShape, forward_keypoints
 from ..errors import MocapError
 from ..motion.model import MotionModel
 from ..pose import ANGLE_IDX, KP, LIMBS
-from ..vision.pef import PefParams, body_context, frame_contexts, limb_errors, log_pef
+from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,
+                          occluding_contour_cost)
 from ..vision.pipeline import FramePipeline, Observation
 from ..video import iter_frames
 from .condensation import ess, normalize, systematic_resample, weighted_mean
@@ -71,7 +72,7 @@ class TrackerSettings:
     search_x: int = 4          # global search half-width, working pixels
     search_y: int = 2
     beta: float = 0.35         # weights = PEF^beta: tempers eq. 8's sharp peak
-    layers: int = 2            # annealing layers per limb
+    layers: int = 2            # annealing layers per limb (1 = plain CONDENSATION)
     phase_gain: float = 0.25
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     pef: PefParams = field(default_factory=PefParams)
@@ -97,6 +98,11 @@ class _State:
     misses: int = 0
 
 
+def _mean_cost(h: list) -> float:
+    """Mean occluding-contour cost of a hypothesis [state, results, (cost, points)]."""
+    return float(h[2][0] / h[2][1]) if h[2][1] > 0 else 1.0
+
+
 def _foot_drop(angles: np.ndarray, shape: BodyShape) -> float:
     """How far below the pelvis the lowest foot point is (video px) in a pose."""
     k = forward_keypoints(np.r_[0.0, 0.0, angles][None], shape, 1)[0]
@@ -119,6 +125,7 @@ class Tracker:
         self.body_height = float("nan")
         self.direction = 0
         self.pipeline: FramePipeline | None = None
+        self._follower = None
 
     # --- public --------------------------------------------------------------------------
     def run(self, video: str | Path, background: str | Path | None = None
@@ -127,6 +134,7 @@ class Tracker:
         self.pipeline = pipe
         fps = pipe.info.fps
         follower = pipe.new_follower()
+        self._follower = follower
         state: _State | None = None
         hyps: list[list] | None = None      # [state, results, score] per L/R hypothesis
         buffer: list[Observation] = []
@@ -145,7 +153,7 @@ class Tracker:
                     h[1].append(r)
                     h[2] += self._lr_score(obs, h[0])
                 if len(hyps[0][1]) >= self.st.decide_frames:
-                    state, results, _ = min(hyps, key=lambda h: h[2])
+                    state, results, _ = min(hyps, key=_mean_cost)
                     hyps = None
                     yield from results
                 continue
@@ -173,9 +181,10 @@ class Tracker:
                 r = FrameResult.unknown(i, t, event=f"failure ({'error' if state.bad else 'lost blob'})")
                 state = None
                 stopped = self.st.stop_frames
+                follower.lose()  # re-find her from scratch, at her remembered pace
             yield r
         if hyps is not None:  # the video ended while deciding
-            yield from min(hyps, key=lambda h: h[2])[1]
+            yield from min(hyps, key=_mean_cost)[1]
 
     # --- initialization ----------------------------------------------------------------------
     def _initialize(self, buffer: list[Observation], follower, fps: float) -> list[list]:
@@ -197,20 +206,17 @@ class Tracker:
             hyps.append([state, results, score])
         return hyps
 
-    def _lr_score(self, o: Observation, s: _State) -> float:
-        """Evidence against a hypothesis: the four limbs' PEF errors at the estimate.
+    def _lr_score(self, o: Observation, s: _State) -> np.ndarray:
+        """Evidence against a hypothesis: (cost, points) on its occluding contours.
 
-        The limbs' own errors (not the whole body's) carry the depth-order cue -- which
-        leg and arm is drawn in front -- that tells the two half-cycle hypotheses apart.
+        :func:`~mocap_bench.vision.pef.occluding_contour_cost` looks where the near leg
+        crosses the far leg and the near arm the trunk -- the only places where the two
+        half-cycle hypotheses differ in the image.
         """
         if o.feats is None:
-            return 0.0
-        ctxs = frame_contexts(o.feats, s.posture, s.shape, s.direction, tuple(LIMBS), self.st.pef)
-        tot = 0.0
-        for limb, ctx in ctxs.items():
-            eb, er = limb_errors(o.feats, ctx, s.posture[None], s.shape, s.direction, self.st.pef)
-            tot += float(ctx.a * eb[0] + (1 - ctx.a) * er[0])
-        return tot
+            return np.zeros(2)
+        return np.array(occluding_contour_cost(o.feats, s.posture, s.shape, s.direction,
+                                               self.st.pef))
 
     def _start(self, o: Observation, shape: BodyShape, direction: int, phi: float,
                dphi: float) -> _State:
@@ -234,8 +240,11 @@ class Tracker:
 
     # --- global position -----------------------------------------------------------------
     def _global_search(self, o: Observation, post: np.ndarray, shape: BodyShape,
-                       direction: int) -> tuple[np.ndarray, float, np.ndarray, tuple]:
-        sx, sy = self.st.search_x, self.st.search_y
+                       direction: int, narrow: bool = False
+                       ) -> tuple[np.ndarray, float, np.ndarray, tuple]:
+        """Refine (x, y) by the whole-body PEF on a grid around the prediction; ``narrow``
+        (something merged with the walker) keeps x within a pixel of the prediction."""
+        sx, sy = (1, 1) if narrow else (self.st.search_x, self.st.search_y)
         step = 1.0 / o.scale
         dx = np.arange(-sx, sx + 1) * step
         dy = np.arange(-sy, sy + 1) * step
@@ -266,13 +275,18 @@ class Tracker:
             s.posture = np.r_[s.posture[:2], model.clamp(pred_angles)]
             return self._result(o, s, fps, status, pred_angles, None, None, np.nan)
         s.misses = 0
-        x_pred = s.posture[0] + (o.blob.cx - s.blob_cx) / o.scale
+        if self._follower is not None and self._follower.occluded:
+            x_pred = s.posture[0] + self._follower.vx / o.scale  # the blob is not her alone
+        else:
+            x_pred = s.posture[0] + (o.blob.cx - s.blob_cx) / o.scale
         s.blob_cx = o.blob.cx
         if first or not np.isfinite(s.posture[1]):
             base = self._place(o, pred_angles, s.shape)
         else:
             base = np.r_[x_pred, s.posture[1], pred_angles]
-        base, _, grid, offs = self._global_search(o, base, s.shape, s.direction)
+        occluded = self._follower is not None and self._follower.occluded
+        base, _, grid, offs = self._global_search(o, base, s.shape, s.direction,
+                                                  narrow=occluded)
         if st.model_only:
             s.posture = base
             err = self._body_error(o, base, s)

@@ -159,6 +159,8 @@ class BlobFollower:
         self.vy = 0.0
         self.height = 0.0
         self.frame = -1
+        self.memory: tuple[float, float] | None = None  # (vx, height) of a lost walker
+        self.occluded = False
 
     # -- helpers --------------------------------------------------------------------------
     def _person_like(self, b: Blob) -> bool:
@@ -183,13 +185,19 @@ class BlobFollower:
             return 0.0  # ... at a steady pace (arms waved on the spot are not)
         if abs(bs[-1].cy - bs[0].cy) > 0.06 * hs.mean():
             return 0.0  # ... and at a steady height (jumping or crouching is not walking)
+        if self.memory is not None:  # re-finding a lost walker: same way, similar pace
+            vx, h = self.memory
+            if np.sign(dx.mean()) != np.sign(vx) or not (0.5 < dx.mean() / vx < 2.0):
+                return 0.0
+            if not (0.7 < hs.mean() / h < 1.4):
+                return 0.0
         if hs.std() > 0.15 * hs.mean():
             return 0.0
         return abs(dx.mean()) * hs.mean()
 
     def predicted(self) -> tuple[float, float]:
-        b = self.walker.blobs[-1]
-        k = self.walker.misses + 1
+        """Constant-velocity prediction from the last blob that was the walker alone."""
+        b, k = self.anchor, self.frame + 1 - self.anchor_frame
         return b.cx + self.vx * k, b.cy + self.vy * k
 
     # -- main -----------------------------------------------------------------------------
@@ -198,6 +206,7 @@ class BlobFollower:
         self.frame += 1
         if self.walker is not None:
             return self._follow(blobs)
+        self.occluded = False
         self._associate(blobs)
         best = max(self.tracks, key=self._score, default=None)
         if best is not None and self._score(best) > 0:
@@ -207,6 +216,7 @@ class BlobFollower:
             self.vy = 0.0
             self.height = float(np.median([b.h for b in bs]))
             self.tracks = []
+            self.anchor, self.anchor_frame = best.blobs[-1], self.frame
             return best.blobs[-1]
         return None
 
@@ -239,7 +249,7 @@ class BlobFollower:
         """
         px, py = self.predicted()
         h = self.height
-        last = self.walker.blobs[-1]
+        last = self.anchor
         hw = 0.5 * max(last.w, 0.3 * h) + 0.15 * h
         bx0, bx1 = px - hw, px + hw
         by0, by1 = py - 0.65 * h, py + 0.65 * h
@@ -255,17 +265,29 @@ class BlobFollower:
         if not ok:
             self.walker.misses += 1
             if self.walker.misses > self.max_misses:
-                self.walker = None
-                self.tracks = []
+                self.lose()
             return None
-        k = self.walker.misses + 1
-        self.vx = 0.7 * self.vx + 0.3 * (best.cx - last.cx) / k
-        self.vy = 0.7 * self.vy + 0.3 * (best.cy - last.cy) / k
+        widths = [b.w for b in self.walker.blobs[-10:]]
+        # something merged with the walker (a passer-by, an occluder): keep her pace and
+        # predict from the last blob that was hers alone
+        self.occluded = best.w > 1.6 * np.median(widths) or best.h > 1.3 * h
+        if not self.occluded:
+            k = self.frame - self.anchor_frame
+            self.vx = 0.7 * self.vx + 0.3 * (best.cx - self.anchor.cx) / k
+            self.vy = 0.7 * self.vy + 0.3 * (best.cy - self.anchor.cy) / k
+            self.anchor, self.anchor_frame = best, self.frame
         if best.h > 0.7 * h and self._inside(best):  # partial views do not shrink the walker
             self.height = 0.9 * h + 0.1 * best.h
         self.walker.blobs.append(best)
         self.walker.misses = 0
         return best
+
+    def lose(self) -> None:
+        """Forget the followed walker but remember her pace and size for re-finding her."""
+        if self.walker is not None:
+            self.memory = (self.vx, self.height)
+        self.walker = None
+        self.tracks = []
 
     @property
     def direction(self) -> int:

@@ -261,7 +261,19 @@ def _contour_cost(g: np.ndarray, nx: np.ndarray, ny: np.ndarray, tau: float, ori
     return 1.0 - (1.0 - d) * ((1.0 - orient) + orient * align)
 
 
+_COEFFS: dict = {}
+
+
 def _coefficients(t: Template, radii: np.ndarray) -> tuple[np.ndarray, ...]:
+    key = (id(t), radii.tobytes())
+    if key not in _COEFFS:
+        if len(_COEFFS) > 256:
+            _COEFFS.clear()
+        _COEFFS[key] = _make_coefficients(t, radii)
+    return _COEFFS[key]
+
+
+def _make_coefficients(t: Template, radii: np.ndarray) -> tuple[np.ndarray, ...]:
     """Per-segment sample coefficients: a point is ``p0 + U d + (Al d + Be d_perp) / L``.
 
     Interior points have ``Al = 0`` and ``Be = v r(u)``; contour points on the sides
@@ -342,3 +354,58 @@ def log_pef(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray, shape:
     """log PEF (eq. 8) of N postures: ``-(a E_b + (1 - a) E_r) / s^2``, shape (N,)."""
     e_b, e_r = limb_errors(feats, ctx, postures, shape, direction, p)
     return -(ctx.a * e_b + (1.0 - ctx.a) * e_r) / p.s2
+
+
+def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: BodyShape,
+                           direction: int, p: PefParams = PefParams()) -> tuple[float, float]:
+    """Edge cost on the *occluding* contours of a posture: (sum of costs, number of points).
+
+    Where a near limb passes in front of a far part (the near leg over the far leg, the
+    near arm over the trunk) the image has an edge along the near limb's outline, inside
+    the silhouette.  The two half-cycle hypotheses of a side view (left leg forward or
+    right leg forward) give the same silhouette and differ exactly there, so this cost
+    tells them apart where the whole-body PEF barely does.
+    """
+    from ..body import near_side
+
+    shape_w = shape.scaled(feats.scale)
+    post = to_working(np.atleast_2d(posture), feats)
+    kps = forward_keypoints(post, shape_w, direction)
+    near = near_side(direction)
+    far = "l" if near == "r" else "r"
+    pairs = ((LIMB_SEGMENTS[f"{near}_leg"], LIMB_SEGMENTS[f"{far}_leg"]),
+             (LIMB_SEGMENTS[f"{near}_arm"], ("trunk",)))
+    total, count = 0.0, 0.0
+    tau = p.tau_frac * shape_w.height
+    for front, behind in pairs:
+        mask = _raster(feats.shape, kps[0], shape_w, list(behind)).astype(np.float32)
+        if not mask.any():
+            continue
+        t = _template(front, p)
+        radii = np.array([shape_w.radii[SEGMENTS[i][3]] for i in t.seg])
+        _, _, Uc, Ac, Bc = _coefficients(t, radii)
+        p0 = kps[:, SEG_P0[t.seg]].astype(np.float32)
+        d = kps[:, SEG_P1[t.seg]].astype(np.float32) - p0
+        L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)[..., None]
+        ex, ey = d[..., 0, None] / np.maximum(L, 1e-6), d[..., 1, None] / np.maximum(L, 1e-6)
+        ox = Ac * ex - Bc * ey
+        oy = Ac * ey + Bc * ex
+        x = p0[..., 0, None] + Uc * d[..., 0, None] + ox
+        y = p0[..., 1, None] + Uc * d[..., 1, None] + oy
+        h, w = feats.shape
+        pad = np.zeros((h + 2, w + 2, 1), np.float32)
+        pad[1:-1, 1:-1, 0] = mask * feats.sil
+        inside = _gather_xy(pad, x, y)[..., 0] > 0.5
+        if not inside.any():
+            continue
+        h2, w2 = feats.shape
+        cm = np.zeros((h2 + 2, w2 + 2, 3), np.float32)
+        cm[..., 0] = _FAR
+        cm[1:-1, 1:-1, 0] = feats.dt
+        cm[1:-1, 1:-1, 1] = feats.c2
+        cm[1:-1, 1:-1, 2] = feats.s2
+        rho = np.sqrt(Ac ** 2 + Bc ** 2) + 1e-9
+        cost = _contour_cost(_gather_xy(cm, x, y), ox / rho, oy / rho, tau, p.orient)
+        total += float(cost[inside].sum())
+        count += float(inside.sum())
+    return total, count
