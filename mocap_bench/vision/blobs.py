@@ -270,9 +270,12 @@ class BlobFollower:
         widths = [b.w for b in self.walker.blobs[-10:]]
         # something merged with the walker (a passer-by, an occluder): keep her pace and
         # predict from the last blob that was hers alone
-        self.occluded = best.w > 1.6 * np.median(widths) or best.h > 1.3 * h
+        k = self.frame - self.anchor_frame
+        implied = (best.cx - self.anchor.cx) / k
+        # a walker's pace changes slowly: a jump of the centroid means a merge
+        self.occluded = (best.w > 1.6 * np.median(widths) or best.h > 1.3 * h
+                         or abs(implied - self.vx) > 0.5 * abs(self.vx) + 0.02 * h)
         if not self.occluded:
-            k = self.frame - self.anchor_frame
             self.vx = 0.7 * self.vx + 0.3 * (best.cx - self.anchor.cx) / k
             self.vy = 0.7 * self.vy + 0.3 * (best.cy - self.anchor.cy) / k
             self.anchor, self.anchor_frame = best, self.frame
