@@ -64,7 +64,7 @@ class TrackerSettings:
     leg_particles: int = 100
     seed: int = 0
     init_frames: int = 5
-    decide_frames: int = 20    # frames both L/R hypotheses run before one is chosen
+    decide_frames: int = 30    # frames both L/R hypotheses run before one is chosen
     stop_frames: int = 4
     fail_error: float = 0.55
     fail_frames: int = 3
@@ -72,7 +72,8 @@ class TrackerSettings:
     search_x: int = 4          # global search half-width, working pixels
     search_y: int = 2
     beta: float = 0.35         # weights = PEF^beta: tempers eq. 8's sharp peak
-    layers: int = 2            # annealing layers per limb (1 = plain CONDENSATION)
+    layers: int = 2            # annealing layers per leg (1 = plain CONDENSATION)
+    arm_layers: int = 1        # the arms' evidence is weak; a second layer buys little
     phase_gain: float = 0.25
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     pef: PefParams = field(default_factory=PefParams)
@@ -321,7 +322,7 @@ class Tracker:
 
         ll = weigh(parts)
         logw = logw + ll
-        for layer in range(1, st.layers):
+        for layer in range(1, st.arm_layers if limb.endswith("arm") else st.layers):
             idx = systematic_resample(normalize(logw), self.rng)
             spread = np.std(parts, axis=0) * 0.5 + 0.5
             parts = parts[idx] + spread * self.rng.standard_normal(parts.shape)

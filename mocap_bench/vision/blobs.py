@@ -143,10 +143,14 @@ class BlobFollower:
     max_misses : frames the walker may vanish (occlusion) before it is declared lost.
     expected_height : the walker's height estimated at set-up; smaller candidates (people
         farther away) are not chosen.
+    memory_frames : for this many frames after losing the walker, only a candidate with
+        her direction, pace and size can replace her (an occluder moving the other way
+        cannot); after that, whoever walks is the walker.
     """
 
     def __init__(self, frame_size: tuple[int, int], confirm: int = 6, max_misses: int = 8,
-                 min_height_frac: float = 0.12, expected_height: float | None = None):
+                 min_height_frac: float = 0.12, expected_height: float | None = None,
+                 memory_frames: int = 25):
         self.W, self.H = frame_size
         self.confirm = confirm
         self.max_misses = max_misses
@@ -160,6 +164,8 @@ class BlobFollower:
         self.height = 0.0
         self.frame = -1
         self.memory: tuple[float, float] | None = None  # (vx, height) of a lost walker
+        self.memory_frames = memory_frames
+        self.lost_frame = -1
         self.occluded = False
 
     # -- helpers --------------------------------------------------------------------------
@@ -185,6 +191,8 @@ class BlobFollower:
             return 0.0  # ... at a steady pace (arms waved on the spot are not)
         if abs(bs[-1].cy - bs[0].cy) > 0.06 * hs.mean():
             return 0.0  # ... and at a steady height (jumping or crouching is not walking)
+        if self.memory is not None and self.frame - self.lost_frame > self.memory_frames:
+            self.memory = None  # long gone: whoever walks next is the walker
         if self.memory is not None:  # re-finding a lost walker: same way, similar pace
             vx, h = self.memory
             if np.sign(dx.mean()) != np.sign(vx) or not (0.5 < dx.mean() / vx < 2.0):
@@ -289,6 +297,7 @@ class BlobFollower:
         """Forget the followed walker but remember her pace and size for re-finding her."""
         if self.walker is not None:
             self.memory = (self.vx, self.height)
+            self.lost_frame = self.frame
         self.walker = None
         self.tracks = []
 

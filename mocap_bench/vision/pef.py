@@ -191,7 +191,7 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     part), the occlusion mask (the parts drawn in front of it, ``body.depth_order``), and
     the residual area within its reach.
     """
-    shape_w = shape.scaled(feats.scale)
+    shape_w = _scaled(shape, feats.scale)
     kps = forward_keypoints(to_working(base[None], feats), shape_w, direction)[0]
     order = depth_order(direction)
     masks = {s: _raster(feats.shape, kps, shape_w, [s]) for s in order}
@@ -293,17 +293,36 @@ def _make_coefficients(t: Template, radii: np.ndarray) -> tuple[np.ndarray, ...]
     return Ui.astype(f), Bi.astype(f), Uc.astype(f), Ac.astype(f), Bc.astype(f)
 
 
+_SCALED: dict = {}
+
+
+def _scaled(shape: BodyShape, scale: float) -> BodyShape:
+    """``shape.scaled(scale)``, cached (the PEF asks for it on every call)."""
+    key = (id(shape), scale)
+    hit = _SCALED.get(key)
+    if hit is None or hit[0] is not shape:
+        if len(_SCALED) > 64:
+            _SCALED.clear()
+        hit = (shape, shape.scaled(scale))
+        _SCALED[key] = hit
+    return hit[1]
+
+
+def _seg_radii(t: Template, shape_w: BodyShape) -> np.ndarray:
+    return np.array([shape_w.radii[SEGMENTS[i][3]] for i in t.seg])
+
+
 def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
                 shape: BodyShape, direction: int, p: PefParams = PefParams()
                 ) -> tuple[np.ndarray, np.ndarray]:
     """E_b and E_r (each (N,), in [0, 1]) for N postures in video pixels."""
-    shape_w = shape.scaled(feats.scale)
+    shape_w = _scaled(shape, feats.scale)
     post = to_working(np.atleast_2d(postures), feats)
     kps = forward_keypoints(post, shape_w, direction).astype(np.float32)
     t = ctx.template
     p0 = kps[:, SEG_P0[t.seg]]                     # (N, S, 2)
     d = kps[:, SEG_P1[t.seg]] - p0
-    radii = np.array([shape_w.radii[SEGMENTS[i][3]] for i in t.seg])  # (S, 2)
+    radii = _seg_radii(t, shape_w)  # (S, 2)
     L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)    # (N, S)
     Ui, Bi, Uc, Ac, Bc = _coefficients(t, radii)
     x0, y0 = p0[..., 0, None], p0[..., 1, None]

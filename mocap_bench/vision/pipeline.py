@@ -101,7 +101,8 @@ class FramePipeline:
         self.min_area = int(0.0015 * self.size_w[0] * self.size_w[1])
 
     def new_follower(self) -> BlobFollower:
-        return BlobFollower(self.size_w, expected_height=self.body_height_guess * self.scale)
+        return BlobFollower(self.size_w, expected_height=self.body_height_guess * self.scale,
+                            memory_frames=int(round(self.info.fps)))
 
     def observe(self, index: int, frame: np.ndarray, follower: BlobFollower,
                 margin: float = 0.15) -> Observation:

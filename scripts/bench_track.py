@@ -1,0 +1,83 @@
+#!/usr/bin/env python
+"""Tracking speed and memory at the paper's settings (300/100 particles, 384x288, one
+core, no logging), at two video lengths.
+
+    python scripts/bench_track.py [--crossings 1 4]
+
+Renders a held-out walk (``0walk_forward``) across a 384x288 frame, alternately left and
+right (same person, same scene), and concatenates K passes into one video; each cut makes
+the tracker lose the walker and re-initialize, as a long video with several passes would.  For each length it runs the whole ``track``
+pipeline in a fresh process (background estimation, initialization, tracking, writing)
+and prints frames, wall time, frames per second and peak resident memory.  Last line:
+``fps=<N> peak_rss_mb=<M> frames=<F>`` for the longest video.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import cv2
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
+from mocap_bench.video import iter_frames  # noqa: E402
+
+CHILD = """
+import json, resource, sys, time
+from mocap_bench.tracking.run import track_video
+t = time.perf_counter()
+s = track_video(sys.argv[1], sys.argv[2], progress=False)
+dt = time.perf_counter() - t
+from mocap_bench.io.tables import read_posture_csv
+st = read_posture_csv(sys.argv[2] + "/posture.csv").status
+print(json.dumps({"frames": s["frames"], "seconds": dt, "fps": s["frames"] / dt,
+                  "tracked": sum(x != "lost" for x in st), "reinit": s["reinitializations"],
+                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--crossings", type=int, nargs="+", default=[1, 4])
+    a = ap.parse_args()
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
+               OPENCV_FOR_THREADS_NUM="1", PYTHONPATH=str(ROOT))
+    with tempfile.TemporaryDirectory() as td:
+        td = Path(td)
+        clips = []
+        for k in range(max(a.crossings)):
+            d = td / f"clip{k}"
+            synthesize(ROOT / "assets/deepmimic/0walk_forward.txt", d,
+                       SynthSettings(seed=500, direction="right" if k % 2 else "left"))
+            clips.append(d / "video.mp4")
+        last = None
+        for K in a.crossings:
+            video = td / f"long{K}.mp4"
+            vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (384, 288))
+            for c in clips[:K]:
+                for _, f in iter_frames(c):
+                    vw.write(f)
+            vw.release()
+            out = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", CHILD, str(video),
+                                  str(td / f"track{K}")], capture_output=True, text=True, env=env)
+            if out.returncode != 0:
+                print(out.stderr, file=sys.stderr)
+                return 1
+            r = json.loads(out.stdout.strip().splitlines()[-1])
+            print(f"{K} crossing(s): {r['frames']} frames ({r['tracked']} tracked, "
+                  f"{r['reinit']} re-initializations) in {r['seconds']:.2f} s = "
+                  f"{r['fps']:.1f} frames/s, peak RSS {r['peak_rss_mb']:.0f} MB")
+            last = r
+    print(f"fps={last['fps']:.1f} peak_rss_mb={last['peak_rss_mb']:.0f} frames={last['frames']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
