@@ -1,0 +1,123 @@
+import json
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from mocap_bench.evaluate import evaluate_arrays, evaluate_files
+from mocap_bench.io.tables import JOINTS_HEADER, POSTURE_HEADER, read_posture_csv
+from mocap_bench.motion.model import MotionModel
+from mocap_bench.synth.sequence import SynthSettings, synthesize
+from mocap_bench.tracking.condensation import ess, normalize, systematic_resample
+from mocap_bench.tracking.dynamics import DynamicsParams, propagate
+from mocap_bench.tracking.run import track_video
+
+
+@pytest.fixture(scope="module")
+def held_out(tmp_path_factory, assets):
+    """A walk from motion and a body the default model never saw; tracked once."""
+    d = tmp_path_factory.mktemp("track")
+    seq = d / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq, SynthSettings(seed=41, direction="right"))
+    out = d / "track"
+    summary = track_video(seq / "video.mp4", out, progress=False)
+    return seq, out, summary
+
+
+def test_track_folder_follows_the_contract(held_out):
+    seq, out, summary = held_out
+    assert (out / "posture.csv").read_text().splitlines()[0] == ",".join(POSTURE_HEADER)
+    assert (out / "joints2d.csv").read_text().splitlines()[0] == ",".join(JOINTS_HEADER)
+    s = json.loads((out / "summary.json").read_text())
+    for k in ("frames", "fps", "direction", "body_height_px", "reinitializations", "seed", "settings"):
+        assert k in s
+    meta = json.loads((seq / "meta.json").read_text())
+    assert s["direction"] == meta["direction"]                     # estimated, not read
+    assert abs(s["body_height_px"] - meta["body_height_px"]) < 0.12 * meta["body_height_px"]
+    t = read_posture_csv(out / "posture.csv")
+    assert len(t.frame) == meta["frames"] and set(t.status) <= {"init", "tracking", "lost"}
+    first = t.status.index("init")
+    assert all(st == "init" for st in t.status[first:first + 5])
+    known = np.isfinite(t.angles).all(axis=1)
+    assert np.isfinite(t.velocities[known][2:-2]).all()
+    assert np.all(np.isnan(t.angles[[st == "lost" for st in t.status]]))
+
+
+def test_held_out_accuracy(held_out):
+    """Targets of the tracker issue on one held-out walk (the full table: eval_heldout.py)."""
+    seq, out, _ = held_out
+    r = evaluate_files(seq / "gt_posture.csv", out / "posture.csv",
+                       seq / "gt_joints2d.csv", out / "joints2d.csv")
+    assert r.legs <= 4.0 and r.arms <= 6.5
+    assert r.coverage >= 0.95 and r.swap_rate <= 0.02
+    assert r.kp_error_pct < 4.0
+
+
+def test_evaluate_swap_and_coverage():
+    rng = np.random.default_rng(0)
+    gt = rng.normal(0, 20, (50, 10))
+    est = gt.copy()
+    est[:10] = np.nan                  # before initialization: not counted
+    est[30:35] = np.nan                # lost: counts against coverage
+    est[40:45] = np.concatenate([gt[40:45, 5:], gt[40:45, :5]], axis=1)  # legs swapped
+    r = evaluate_arrays(gt, est)
+    assert r.coverage == pytest.approx(35 / 40)
+    assert r.swap_rate == pytest.approx(5 / 35)
+
+
+def test_condensation_pieces():
+    rng = np.random.default_rng(1)
+    logw = np.log(np.array([0.7, 0.1, 0.1, 0.1]))
+    assert ess(logw) == pytest.approx(1 / (0.49 + 0.03))
+    idx = systematic_resample(normalize(logw), rng)
+    assert len(idx) == 4 and np.sum(idx == 0) in (2, 3)
+    assert ess(np.zeros(100)) == pytest.approx(100)
+
+
+def test_dynamics_follow_the_model_and_stay_in_the_intervals(assets):
+    m = MotionModel.load(assets / "model_default.npz")
+    rng = np.random.default_rng(2)
+    names = ("l_hip", "l_knee", "l_ankle")
+    parts = np.tile(m.mean[10, 2:5], (2000, 1)) + 8.0
+    out = propagate(parts, names, m, 11.0, 10.0, DynamicsParams(), rng)
+    assert np.all(out >= m.intervals[2:5, 0]) and np.all(out <= m.intervals[2:5, 1])
+    # the deviation from the mean decays by g (eq. 6 with a = 1, b = -g)
+    dev = np.median(out[:, 0]) - m.mean[11, 2]
+    assert 0.5 * 8 < dev < 0.9 * 8
+    wild = propagate(parts + 100.0, names, m, 11.0, 10.0, DynamicsParams(), rng)
+    assert np.all(wild <= m.intervals[2:5, 1])  # clamped (paper §2.2)
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "mocap_bench.cli", *args],
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_cli_track_bad_inputs(tmp_path, assets):
+    r = run_cli("track", str(tmp_path / "missing.mp4"), "--out", str(tmp_path / "o1"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    (tmp_path / "junk.mp4").write_bytes(b"not a video at all")
+    r = run_cli("track", str(tmp_path / "junk.mp4"), "--out", str(tmp_path / "o2"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    # a video of an empty scene: nobody to track, nothing written
+    bg = cv2.imread(str(assets.parent / "docs/img/synth_sheet.jpg"))[:288, :384]
+    vw = cv2.VideoWriter(str(tmp_path / "empty.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 25, (384, 288))
+    for _ in range(30):
+        vw.write(bg)
+    vw.release()
+    r = run_cli("track", str(tmp_path / "empty.mp4"), "--out", str(tmp_path / "o3"))
+    assert r.returncode == 2 and "nobody" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o3" / "posture.csv").exists()
+    r = run_cli("eval", "--gt", str(tmp_path / "x.csv"), "--est", str(tmp_path / "y.csv"))
+    assert r.returncode == 2
+
+
+def test_demo_runs_and_prints_the_table(tmp_path):
+    r = run_cli("demo", "--out", str(tmp_path / "demo"))
+    assert r.returncode == 0, r.stderr
+    for word in ("legs", "arms", "coverage", "swap", "frames/s", "contact sheet"):
+        assert word in r.stdout
+    assert (tmp_path / "demo" / "track" / "posture.csv").is_file()
+    assert (tmp_path / "demo" / "contact_sheet.png").is_file()
