@@ -8,8 +8,9 @@ Per frame:
 2. **Phase** -- the gait phase advances by ``dphi`` per frame (its rate from the walking
    period), nudged toward the phase whose mean pose best matches the estimated legs, and
    the rate re-estimated from those nudges as the walk goes on.
-3. **Global position** (§3) -- predicted from the silhouette centroid's displacement,
-   then refined by a local search of the whole-body PEF over an (x, y) grid.
+3. **Global position** (§3) -- predicted from the silhouette centroid's smoothed motion
+   (the blob follower's velocity), then refined by a local search of the whole-body PEF
+   over an (x, y) grid.
 4. **Limbs** -- legs (hip, knee, ankle; default 100 particles) then arms (shoulder,
    elbow; 300), each a CONDENSATION filter: resample (systematic) when the ESS falls
    below half, propagate by eq. 6/7, weigh by the PEF with the rest of the body at its
@@ -276,10 +277,9 @@ class Tracker:
             s.posture = np.r_[s.posture[:2], model.clamp(pred_angles)]
             return self._result(o, s, fps, status, pred_angles, None, None, np.nan)
         s.misses = 0
-        if self._follower is not None and self._follower.occluded:
-            x_pred = s.posture[0] + self._follower.vx / o.scale  # the blob is not her alone
-        else:
-            x_pred = s.posture[0] + (o.blob.cx - s.blob_cx) / o.scale
+        # her pace from the follower's smoothed velocity: a raw blob centroid jumps when
+        # something merges with her (an occluder, a passer-by)
+        x_pred = s.posture[0] + self._follower.vx / o.scale
         s.blob_cx = o.blob.cx
         if first or not np.isfinite(s.posture[1]):
             base = self._place(o, pred_angles, s.shape)

@@ -165,6 +165,7 @@ class BlobFollower:
         self.frame = -1
         self.memory: tuple[float, float] | None = None  # (vx, height) of a lost walker
         self.memory_frames = memory_frames
+        self.clean_widths: list[int] = []
         self.lost_frame = -1
         self.occluded = False
 
@@ -225,6 +226,7 @@ class BlobFollower:
             self.height = float(np.median([b.h for b in bs]))
             self.tracks = []
             self.anchor, self.anchor_frame = best.blobs[-1], self.frame
+            self.clean_widths = [b.w for b in bs]
             return best.blobs[-1]
         return None
 
@@ -275,15 +277,16 @@ class BlobFollower:
             if self.walker.misses > self.max_misses:
                 self.lose()
             return None
-        widths = [b.w for b in self.walker.blobs[-10:]]
+        widths = self.clean_widths[-10:] or [best.w]
         # something merged with the walker (a passer-by, an occluder): keep her pace and
         # predict from the last blob that was hers alone
         k = self.frame - self.anchor_frame
         implied = (best.cx - self.anchor.cx) / k
         # a walker's pace changes slowly: a jump of the centroid means a merge
         self.occluded = (best.w > 1.6 * np.median(widths) or best.h > 1.3 * h
-                         or abs(implied - self.vx) > 0.5 * abs(self.vx) + 0.02 * h)
+                         or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h)
         if not self.occluded:
+            self.clean_widths.append(best.w)
             self.vx = 0.7 * self.vx + 0.3 * (best.cx - self.anchor.cx) / k
             self.vy = 0.7 * self.vy + 0.3 * (best.cy - self.anchor.cy) / k
             self.anchor, self.anchor_frame = best, self.frame
