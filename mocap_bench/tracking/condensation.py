@@ -22,12 +22,14 @@ def ess(logw: np.ndarray) -> float:
     return float(1.0 / np.sum(w * w))
 
 
-def systematic_resample(w: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Systematic resampling (Kitagawa 1996): one uniform draw, N evenly spaced pointers.
+def systematic_resample(w: np.ndarray, rng: np.random.Generator, n: int | None = None
+                        ) -> np.ndarray:
+    """Systematic resampling (Kitagawa 1996): one uniform draw, n evenly spaced pointers.
 
-    Low variance and O(N).  Returns the indexes of the particles to keep.
+    Low variance and O(N).  Returns the indexes of the particles to keep; ``n`` (default
+    the input count) may differ, to grow or shrink a particle set.
     """
-    n = len(w)
+    n = len(w) if n is None else n
     positions = (rng.random() + np.arange(n)) / n
     cum = np.cumsum(w)
     cum[-1] = 1.0

@@ -156,6 +156,7 @@ class Tracker:
                     h[2] += self._lr_score(obs, h[0])
                 if len(hyps[0][1]) >= self.st.decide_frames:
                     state, results, _ = min(hyps, key=_mean_cost)
+                    self._full_counts(state)
                     hyps = None
                     yield from results
                 continue
@@ -201,7 +202,8 @@ class Tracker:
         # half-cycle hypotheses are tracked for a while and the images decide (run())
         hyps = []
         for ph in (phi, (phi + self.model.T / 2) % self.model.T):
-            state = self._start(buffer[0], shape, direction, ph, dphi)
+            # each hypothesis runs on half the particles, so deciding costs one tracker
+            state = self._start(buffer[0], shape, direction, ph, dphi, fraction=0.5)
             results = [self._step(b, state, fps, "init", first=(k == 0))
                        for k, b in enumerate(buffer)]
             score = sum(self._lr_score(b, state) for b in buffer[-1:])
@@ -220,14 +222,24 @@ class Tracker:
         return np.array(occluding_contour_cost(o.feats, s.posture, s.shape, s.direction,
                                                self.st.pef))
 
+    def _full_counts(self, s: _State) -> None:
+        """Resample every filter of the chosen hypothesis up to the full particle count."""
+        for limb, f in s.filters.items():
+            n = self.st.arm_particles if limb.endswith("arm") else self.st.leg_particles
+            if len(f.particles) != n:
+                idx = systematic_resample(normalize(f.logw), self.rng, n)
+                s.filters[limb] = LimbState(limb, f.names, f.particles[idx], np.zeros(n),
+                                            float(n), f.estimate)
+
     def _start(self, o: Observation, shape: BodyShape, direction: int, phi: float,
-               dphi: float) -> _State:
+               dphi: float, fraction: float = 1.0) -> _State:
         """A fresh state at phase ``phi``: particles from the prior G(u_t, s_t)."""
         u, s = self.model.at_phase(np.array(phi))
         post = self._place(o, u, shape)
         filters = {}
         for limb, names in LIMBS.items():
             n = self.st.arm_particles if limb.endswith("arm") else self.st.leg_particles
+            n = max(10, int(round(n * fraction)))
             cols = [ANGLE_IDX[x] for x in names]
             parts = u[cols] + 2.0 * np.maximum(s[cols], 2.0) * self.rng.standard_normal((n, len(cols)))
             parts = np.clip(parts, self.model.intervals[cols, 0], self.model.intervals[cols, 1])

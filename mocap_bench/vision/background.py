@@ -30,17 +30,34 @@ def scale_frame(frame: np.ndarray, scale: float) -> np.ndarray:
     return cv2.resize(frame, None, fx=scale, fy=scale, interpolation=interp)
 
 
-def median_background(video: str | Path, scale: float = 1.0, samples: int = 40,
-                      start: int = 0, stop: int | None = None) -> np.ndarray:
-    """Temporal median of ``samples`` frames spread over the video, at ``scale``."""
+def sample_frames(video: str | Path, scale: float = 1.0, samples: int = 40,
+                  start: int = 0, stop: int | None = None) -> list[np.ndarray]:
+    """``samples`` frames spread evenly over the video, at ``scale`` (one decoding pass)."""
     _, info = open_video(video)
     n = info.frames if info.frames > 0 else 10_000
     stop = n if stop is None else min(stop, n)
     want = set(np.linspace(start, max(start, stop - 1), samples).round().astype(int).tolist())
-    frames = [scale_frame(f, scale) for i, f in iter_frames(video, start, stop) if i in want]
+    return [scale_frame(f, scale) for i, f in iter_frames(video, start, stop) if i in want]
+
+
+def temporal_median(frames: list[np.ndarray]) -> np.ndarray:
+    """Per-pixel median of uint8 frames (a partial sort along a contiguous last axis)."""
+    if len(frames) < 3:
+        raise MocapError(f"too few frames ({len(frames)}) to estimate a background")
+    shape = frames[0].shape
+    a = np.stack([f.reshape(-1) for f in frames], axis=1)  # (pixels, n), contiguous
+    k = a.shape[1] // 2
+    a.partition(k, axis=1)
+    return a[:, k].reshape(shape)
+
+
+def median_background(video: str | Path, scale: float = 1.0, samples: int = 40,
+                      start: int = 0, stop: int | None = None) -> np.ndarray:
+    """Temporal median of ``samples`` frames spread over the video, at ``scale``."""
+    frames = sample_frames(video, scale, samples, start, stop)
     if len(frames) < 3:
         raise MocapError(f"{video}: too few frames ({len(frames)}) to estimate a background")
-    return np.median(np.stack(frames), axis=0).astype(np.uint8)
+    return temporal_median(frames)
 
 
 def load_background(path: str | Path, size: tuple[int, int] | None = None) -> np.ndarray:

@@ -19,7 +19,8 @@ import numpy as np
 
 from ..errors import MocapError
 from ..video import iter_frames, open_video
-from .background import load_background, median_background, scale_frame
+from .background import (load_background, median_background, sample_frames, scale_frame,
+                         temporal_median)
 from .blobs import Blob, BlobFollower, find_blobs
 from .features import FrameFeatures, crop_box, extract_features, working_scale
 from .silhouette import SilhouetteParams, foreground_mask
@@ -78,13 +79,10 @@ class FramePipeline:
         W, H = self.info.width, self.info.height
         s0 = min(1.0, 400.0 / H)
         bg_full = load_background(background, (W, H)) if background else None
-        if bg_full is not None:
-            bg0 = scale_frame(bg_full, s0)
-        else:
-            bg0 = median_background(self.video, s0, samples)
-        n = self.info.frames if self.info.frames > 0 else samples
-        pick = set(np.linspace(0, max(0, n - 1), min(samples, max(n, 1))).round().astype(int).tolist())
-        sampled = [scale_frame(f, s0) for i, f in iter_frames(self.video) if i in pick]
+        sampled = sample_frames(self.video, s0, samples)  # one pass serves both uses
+        if len(sampled) < 3:
+            raise MocapError(f"{self.video}: too few frames ({len(sampled)}) to track")
+        bg0 = scale_frame(bg_full, s0) if bg_full is not None else temporal_median(sampled)
         h0 = estimate_walker_height(sampled, bg0, sil_params)
         if h0 is None:
             raise MocapError(f"{self.video}: nobody found walking in the video "
