@@ -138,10 +138,9 @@ def wrap180(a: np.ndarray) -> np.ndarray:
     return (np.asarray(a) + 180.0) % 360.0 - 180.0
 
 
-# Keypoint rows filled per side, in the order computed below.
-_SIDE_ROWS = {side: np.array([KP[f"{side}_{n}"] for n in
-                              ("shoulder", "elbow", "wrist", "hip", "knee", "ankle", "toe")])
-              for side in "lr"}
+# Keypoint rows of the limb chains, in the (side, joint) order computed below.
+_ARM_ROWS = np.array([KP[f"{s}_{n}"] for s in "lr" for n in ("elbow", "wrist")])
+_LEG_ROWS = np.array([KP[f"{s}_{n}"] for s in "lr" for n in ("knee", "ankle", "toe")])
 
 
 def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> np.ndarray:
@@ -179,15 +178,19 @@ def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> 
     out[:, KP["head"], 1] = pelvis[:, 1] - shape.trunk - shape.neck - shape.head_radius
     sx = pelvis[:, 0]
     sy = pelvis[:, 1] - shape.trunk + shape.shoulder_drop
-    for k, side in enumerate("lr"):
-        rows = _SIDE_ROWS[side]
-        ex, ey = sx + vx[:, k, 0], sy + vy[:, k, 0]
-        wx, wy = ex + vx[:, k, 1], ey + vy[:, k, 1]
-        kx, ky = pelvis[:, 0] + vx[:, k, 2], pelvis[:, 1] + vy[:, k, 2]
-        ax_, ay_ = kx + vx[:, k, 3], ky + vy[:, k, 3]
-        tx, ty = ax_ + vx[:, k, 4], ay_ + vy[:, k, 4]
-        out[:, rows, 0] = np.stack([sx, ex, wx, pelvis[:, 0], kx, ax_, tx], axis=1)
-        out[:, rows, 1] = np.stack([sy, ey, wy, pelvis[:, 1], ky, ay_, ty], axis=1)
+    for side in "lr":
+        out[:, KP[f"{side}_shoulder"], 0] = sx
+        out[:, KP[f"{side}_shoulder"], 1] = sy
+        out[:, KP[f"{side}_hip"]] = pelvis
+    # the chains: shoulder -> elbow -> wrist and hip -> knee -> ankle -> toe, both sides
+    arm_x = sx[:, None, None] + np.cumsum(vx[..., :2], axis=-1)
+    arm_y = sy[:, None, None] + np.cumsum(vy[..., :2], axis=-1)
+    leg_x = pelvis[:, 0, None, None] + np.cumsum(vx[..., 2:], axis=-1)
+    leg_y = pelvis[:, 1, None, None] + np.cumsum(vy[..., 2:], axis=-1)
+    out[:, _ARM_ROWS, 0] = arm_x.reshape(n, -1)
+    out[:, _ARM_ROWS, 1] = arm_y.reshape(n, -1)
+    out[:, _LEG_ROWS, 0] = leg_x.reshape(n, -1)
+    out[:, _LEG_ROWS, 1] = leg_y.reshape(n, -1)
     return out
 
 

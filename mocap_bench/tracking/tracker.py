@@ -266,7 +266,7 @@ class Tracker:
         P = np.tile(post, (DX.size, 1))
         P[:, 0] += DX.ravel()
         P[:, 1] += DY.ravel()
-        ctx = body_context(o.feats, direction, self.st.pef)
+        ctx = self._body_ctx(o, direction)
         lp = log_pef(o.feats, ctx, P, shape, direction, self.st.pef).reshape(DX.shape)
         j = int(np.argmax(lp))
         out = post.copy()
@@ -360,8 +360,16 @@ class Tracker:
         lo, hi = T / (1.6 * self.pipeline.info.fps), T / (0.7 * self.pipeline.info.fps)
         s.dphi = float(np.clip(s.dphi + 0.02 * off, lo, hi))
 
+    def _body_ctx(self, o: Observation, direction: int):
+        """The whole-body PEF context of a frame, built once and shared by the global
+        search, the failure test and both L/R hypotheses."""
+        cached = getattr(self, "_bctx", None)
+        if cached is None or cached[0] is not o.feats or cached[1] != direction:
+            self._bctx = (o.feats, direction, body_context(o.feats, direction, self.st.pef))
+        return self._bctx[2]
+
     def _body_error(self, o: Observation, post: np.ndarray, s: _State) -> float:
-        ctx = body_context(o.feats, s.direction, self.st.pef)
+        ctx = self._body_ctx(o, s.direction)
         eb, er = limb_errors(o.feats, ctx, post[None], s.shape, s.direction, self.st.pef)
         return float(ctx.a * eb[0] + (1 - ctx.a) * er[0])
 
