@@ -124,9 +124,12 @@ def test_fragments_join_and_follower_prefers_the_walker():
         m = np.zeros((H, W), np.uint8)
         x = 40 + 4 * t                                     # walker: steady sideways
         m[40:60, x:x + 14] = 1                             # head, split from the body
-        m[63:170, x - 6:x + 20] = 1
+        m[63:120, x - 6:x + 20] = 1                        # trunk
+        m[120:170, x - 10 - t % 5:x] = 1                   # legs apart
+        m[120:170, x + 14:x + 24 + t % 5] = 1
         j = 230 + (3 if t % 2 else -3)                     # jumper: on the spot, bobbing
         m[50 + (t % 3) * 8:150 + (t % 3) * 8, j:j + 30] = 1
+        m[60 + (t % 3) * 8:150 + (t % 3) * 8, j + 8:j + 22] = 0  # a person, not a panel
         blobs, _ = find_blobs(m, 50)
         assert len(blobs) == 2                             # head joined to its body
         b = follower.update(blobs)

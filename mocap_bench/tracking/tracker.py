@@ -43,7 +43,7 @@ import numpy as np
 from ..body import BodyShape, forward_keypoints
 from ..errors import MocapError
 from ..motion.model import MotionModel
-from ..pose import ANGLE_IDX, KP, LIMBS
+from ..pose import ANGLE_IDX, KP, LIMBS, mirror_angles
 from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,
                           occluding_contour_cost)
 from ..vision.pipeline import FramePipeline, Observation
@@ -66,6 +66,8 @@ class TrackerSettings:
     seed: int = 0
     init_frames: int = 5
     decide_frames: int = 30    # frames both L/R hypotheses run before one is chosen
+    swap_window: int = 12      # checks (every other frame) of the mirrored hypothesis
+    swap_margin: float = 0.85  # the mirror must cost less than this fraction to win
     stop_frames: int = 4
     fail_error: float = 0.55
     fail_frames: int = 3
@@ -98,6 +100,8 @@ class _State:
     filters: dict
     bad: int = 0
     misses: int = 0
+    lr: list = field(default_factory=list)   # recent (cost, points, mirrored cost, points)
+    swaps: int = 0
 
 
 def _mean_cost(h: list) -> float:
@@ -217,8 +221,8 @@ class Tracker:
         crosses the far leg and the near arm the trunk -- the only places where the two
         half-cycle hypotheses differ in the image.
         """
-        if o.feats is None:
-            return np.zeros(2)
+        if o.feats is None or (self._follower is not None and self._follower.occluded):
+            return np.zeros(2)  # something in front of her: no evidence about her depth order
         return np.array(occluding_contour_cost(o.feats, s.posture, s.shape, s.direction,
                                                self.st.pef))
 
@@ -310,9 +314,47 @@ class Tracker:
                 base = self._update_limb(o, s, limb, ctxs[limb], base, phase_prev, first)
         s.posture = base
         self._update_phase(s)
-        err = self._body_error(o, base, s)
+        event = self._check_swap(o, s) if status == "tracking" else ""
+        err = self._body_error(o, s.posture, s)
         s.bad = s.bad + 1 if err > st.fail_error else 0
-        return self._result(o, s, fps, status, pred_angles, grid, offs, err)
+        r = self._result(o, s, fps, status, pred_angles, grid, offs, err)
+        r.event = event
+        return r
+
+    def _check_swap(self, o: Observation, s: _State) -> str:
+        """Keep testing the other half-cycle hypothesis while tracking.
+
+        Every other frame the occluding-contour cost of the estimate is compared with that
+        of its left/right mirror (same silhouette, the other leg and arm in front); when
+        the mirror explains the last ``swap_window`` checks clearly better, the filters'
+        sides are exchanged and the phase moves half a cycle.
+        """
+        st = self.st
+        if o.index % 2 or st.swap_window <= 0 or self._follower.occluded:
+            return ""
+        m = s.posture.copy()
+        m[2:] = mirror_angles(s.posture[2:])
+        a = occluding_contour_cost(o.feats, s.posture, s.shape, s.direction, st.pef)
+        b = occluding_contour_cost(o.feats, m, s.shape, s.direction, st.pef)
+        s.lr = (s.lr + [(a[0], a[1], b[0], b[1])])[-st.swap_window:]
+        if len(s.lr) < st.swap_window:
+            return ""
+        h = np.array(s.lr)
+        if h[:, 1].sum() == 0 or h[:, 3].sum() == 0:
+            return ""
+        own, other = h[:, 0].sum() / h[:, 1].sum(), h[:, 2].sum() / h[:, 3].sum()
+        if other >= st.swap_margin * own:
+            return ""
+        s.posture = m
+        s.phase = (s.phase + self.model.T / 2) % self.model.T
+        f = s.filters
+        for a_, b_ in (("l_leg", "r_leg"), ("l_arm", "r_arm")):
+            fa, fb = f[a_], f[b_]
+            f[a_] = LimbState(a_, fa.names, fb.particles, fb.logw, fb.ess, fb.estimate)
+            f[b_] = LimbState(b_, fb.names, fa.particles, fa.logw, fa.ess, fa.estimate)
+        s.lr = []
+        s.swaps += 1
+        return "left/right swap corrected"
 
     def _update_limb(self, o: Observation, s: _State, limb: str, ctx, base: np.ndarray,
                      phase_prev: float, first: bool) -> np.ndarray:

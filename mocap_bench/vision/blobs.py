@@ -113,6 +113,12 @@ class BlobLabels:
         return out
 
 
+def person_fill(b: Blob) -> bool:
+    """A person fills well under her box (limbs apart, head narrower than shoulders); a
+    panel, a door or a box fills it almost completely."""
+    return b.area < 0.8 * b.w * b.h
+
+
 def _union(parts: list[Blob]) -> Blob:
     """One blob made of several groups (area-weighted centroid, joint box, all labels)."""
     if len(parts) == 1:
@@ -171,7 +177,7 @@ class BlobFollower:
 
     # -- helpers --------------------------------------------------------------------------
     def _person_like(self, b: Blob) -> bool:
-        return b.h >= self.min_h and b.h >= 0.9 * b.w
+        return b.h >= self.min_h and b.h >= 0.9 * b.w and person_fill(b)
 
     def _inside(self, b: Blob) -> bool:
         m = 2

@@ -60,6 +60,9 @@ class PefParams:
     kv: int = 4                  # interior samples across a cone
     kc: int = 7                  # contour samples along each side
     orient: float = 0.6          # weight of edge-orientation agreement in the contour cost
+    arm_ku: int = 5              # arms are thin: fewer samples across and along
+    arm_kv: int = 2
+    arm_kc: int = 5
 
     def a_for(self, limb: str) -> float:
         return self.a_arm if limb.endswith("arm") else self.a_leg if limb.endswith("leg") else self.a_body
@@ -81,21 +84,25 @@ _TEMPLATES: dict = {}
 
 
 def _template(segments: tuple[str, ...], p: PefParams) -> Template:
-    key = (segments, p.ku, p.kv, p.kc)
+    arm = all(s.endswith(("upper_arm", "forearm")) for s in segments)
+    ku, kv, kc = (p.arm_ku, p.arm_kv, p.arm_kc) if arm else (p.ku, p.kv, p.kc)
+    key = (segments, ku, kv, kc)
     if key not in _TEMPLATES:
-        _TEMPLATES[key] = make_template(segments, p)
+        _TEMPLATES[key] = make_template(segments, ku, kv, kc)
     return _TEMPLATES[key]
 
 
-def make_template(segments: tuple[str, ...], p: PefParams) -> Template:
+def make_template(segments: tuple[str, ...], ku: int, kv: int, kc: int) -> Template:
+    """Sample points of the named cones: a ku x kv interior grid, kc points per side and
+    three on the distal cap."""
     seg = np.array([SEGMENT_NAMES.index(s) for s in segments])
-    u = (np.arange(p.ku) + 0.5) / p.ku
-    v = np.linspace(-0.75, 0.75, p.kv)
+    u = (np.arange(ku) + 0.5) / ku
+    v = np.linspace(-0.75, 0.75, kv) if kv > 1 else np.zeros(1)
     iu, iv = (a.ravel() for a in np.meshgrid(u, v, indexing="ij"))
-    su = np.linspace(0.08, 0.92, p.kc)
+    su = np.linspace(0.08, 0.92, kc)
     cu = np.concatenate([su, su, np.ones(3)])
-    cv = np.concatenate([np.ones(p.kc), -np.ones(p.kc), np.zeros(3)])
-    cap = np.concatenate([np.full(2 * p.kc, np.nan), np.radians([-50.0, 0.0, 50.0])])
+    cv = np.concatenate([np.ones(kc), -np.ones(kc), np.zeros(3)])
+    cap = np.concatenate([np.full(2 * kc, np.nan), np.radians([-50.0, 0.0, 50.0])])
     return Template(seg, iu, iv, cu, cv, cap)
 
 
@@ -400,7 +407,10 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
         mask = _raster(feats.shape, kps[0], shape_w, list(behind)).astype(np.float32)
         if not mask.any():
             continue
-        t = _template(front, p)
+        key = (front, p.ku, p.kv, p.kc)  # the dense sampling, whatever the limb
+        if key not in _TEMPLATES:
+            _TEMPLATES[key] = make_template(front, p.ku, p.kv, p.kc)
+        t = _TEMPLATES[key]
         radii = np.array([shape_w.radii[SEGMENTS[i][3]] for i in t.seg])
         _, _, Uc, Ac, Bc = _coefficients(t, radii)
         p0 = kps[:, SEG_P0[t.seg]].astype(np.float32)

@@ -21,7 +21,7 @@ from ..errors import MocapError
 from ..video import iter_frames, open_video
 from .background import (load_background, median_background, sample_frames, scale_frame,
                          temporal_median)
-from .blobs import Blob, BlobFollower, find_blobs
+from .blobs import Blob, BlobFollower, find_blobs, person_fill
 from .features import FrameFeatures, crop_box, extract_features, working_scale
 from .silhouette import SilhouetteParams, foreground_mask
 
@@ -52,7 +52,7 @@ def estimate_walker_height(frames: list[np.ndarray], bg: np.ndarray,
     hs = []
     for f in frames:
         blobs, _ = find_blobs(foreground_mask(f, bg, p), min_area=int(0.002 * bg.size / 3))
-        ok = [b.h for b in blobs if b.h >= 0.12 * H and b.h >= 1.15 * b.w
+        ok = [b.h for b in blobs if b.h >= 0.12 * H and b.h >= 1.15 * b.w and person_fill(b)
               and b.x0 > 1 and b.x1 < bg.shape[1] - 1]
         if ok:
             hs.append(max(ok))
