@@ -31,6 +31,8 @@ from mocap_bench.video import iter_frames  # noqa: E402
 
 CHILD = """
 import json, resource, sys, time
+import cv2
+cv2.setNumThreads(1)  # one core: no thread pool to wake
 from mocap_bench.tracking.run import track_video
 t = time.perf_counter()
 s = track_video(sys.argv[1], sys.argv[2], progress=False)

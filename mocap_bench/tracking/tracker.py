@@ -260,22 +260,40 @@ class Tracker:
     def _global_search(self, o: Observation, post: np.ndarray, shape: BodyShape,
                        direction: int, narrow: bool = False
                        ) -> tuple[np.ndarray, float, np.ndarray, tuple]:
-        """Refine (x, y) by the whole-body PEF on a grid around the prediction; ``narrow``
-        (something merged with the walker) keeps x within a pixel of the prediction."""
+        """Refine (x, y) by the whole-body PEF around the prediction, coarse to fine.
+
+        A grid with a 2-working-pixel step over +-search_x, +-search_y, then the 3x3
+        one-pixel neighbourhood of its best point.  ``narrow`` (something merged with the
+        walker) keeps x within a pixel of the prediction.  Returns the refined posture,
+        its log-PEF, and the coarse grid (rows y, columns x) with its offsets in video px.
+        """
         sx, sy = (1, 1) if narrow else (self.st.search_x, self.st.search_y)
         step = 1.0 / o.scale
-        dx = np.arange(-sx, sx + 1) * step
-        dy = np.arange(-sy, sy + 1) * step
-        DY, DX = np.meshgrid(dy, dx, indexing="ij")
-        P = np.tile(post, (DX.size, 1))
-        P[:, 0] += DX.ravel()
-        P[:, 1] += DY.ravel()
         ctx = self._body_ctx(o, direction)
-        lp = log_pef(o.feats, ctx, P, shape, direction, self.st.pef).reshape(DX.shape)
+
+        def grid(cx: float, cy: float, dx: np.ndarray, dy: np.ndarray):
+            DY, DX = np.meshgrid(dy, dx, indexing="ij")
+            P = np.tile(post, (DX.size, 1))
+            P[:, 0] = cx + DX.ravel()
+            P[:, 1] = cy + DY.ravel()
+            lp = log_pef(o.feats, ctx, P, shape, direction, self.st.pef)
+            return P, lp, DX.shape
+
+        cs = 1 if narrow else 2
+        dx = np.arange(-sx, sx + 1, cs) * step
+        dy = np.arange(-sy, sy + 1, cs) * step
+        P, lp, shp = grid(post[0], post[1], dx, dy)
         j = int(np.argmax(lp))
+        coarse = lp.reshape(shp)
+        if cs > 1:
+            fine = np.arange(-1, 2) * step
+            P2, lp2, _ = grid(P[j, 0], P[j, 1], fine, fine)
+            k = int(np.argmax(lp2))
+            if lp2[k] > lp[j]:
+                P, lp, j = P2, lp2, k
         out = post.copy()
         out[:2] = P[j, :2]
-        return out, float(lp.ravel()[j]), lp, (dx, dy)
+        return out, float(lp[j]), coarse, (dx, dy)
 
     # --- one frame -----------------------------------------------------------------------------
     def _step(self, o: Observation, s: _State, fps: float, status: str, first: bool = False

@@ -136,6 +136,20 @@ class LimbContext:
 _FAR = 1.0e3  # edge distance outside the crop
 
 
+def _edge_maps(feats: FrameFeatures) -> np.ndarray:
+    """Padded (h + 2, w + 2, 3) edge distance and orientation of a frame, built once."""
+    cm = getattr(feats, "_edge_pad", None)
+    if cm is None:
+        h, w = feats.shape
+        cm = np.zeros((h + 2, w + 2, 3), np.float32)
+        cm[..., 0] = _FAR
+        cm[1:-1, 1:-1, 0] = feats.dt
+        cm[1:-1, 1:-1, 1] = feats.c2
+        cm[1:-1, 1:-1, 2] = feats.s2
+        feats._edge_pad = cm
+    return cm
+
+
 def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray
            ) -> tuple[np.ndarray, np.ndarray]:
     h, w = feats.shape
@@ -143,10 +157,7 @@ def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray
     im[1:-1, 1:-1, 0] = feats.sil
     im[1:-1, 1:-1, 1] = residual
     cm = np.zeros((h + 2, w + 2, 4), np.float32)
-    cm[..., 0] = _FAR
-    cm[1:-1, 1:-1, 0] = feats.dt
-    cm[1:-1, 1:-1, 1] = feats.c2
-    cm[1:-1, 1:-1, 2] = feats.s2
+    cm[..., :3] = _edge_maps(feats)
     cm[1:-1, 1:-1, 3] = occlusion
     return im, cm
 
@@ -427,12 +438,7 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
         inside = _gather_xy(pad, x, y)[..., 0] > 0.5
         if not inside.any():
             continue
-        h2, w2 = feats.shape
-        cm = np.zeros((h2 + 2, w2 + 2, 3), np.float32)
-        cm[..., 0] = _FAR
-        cm[1:-1, 1:-1, 0] = feats.dt
-        cm[1:-1, 1:-1, 1] = feats.c2
-        cm[1:-1, 1:-1, 2] = feats.s2
+        cm = _edge_maps(feats)
         rho = np.sqrt(Ac ** 2 + Bc ** 2) + 1e-9
         cost = _contour_cost(_gather_xy(cm, x, y), ox / rho, oy / rho, tau, p.orient)
         total += float(cost[inside].sum())
