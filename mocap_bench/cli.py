@@ -60,12 +60,31 @@ def cmd_learn(a: argparse.Namespace) -> int:
 def cmd_track(a: argparse.Namespace) -> int:
     from .tracking.run import track_video
 
+    sinks = []
+    if a.rrd or a.live:
+        from .io.rerun_log import RerunSink
+
+        video = Path(a.video)
+        gt = video.parent if (video.parent / "gt_posture.csv").is_file() else None
+        sinks.append(RerunSink(a.rrd, live=a.live, gt_dir=gt))
     summary = track_video(a.video, a.out, model=a.model, background=a.background,
                           arm_particles=a.arm_particles, leg_particles=a.leg_particles,
-                          seed=a.seed)
+                          seed=a.seed, sinks=sinks)
+    if a.rrd:
+        print(f"wrote {a.rrd}")
+    if a.live:
+        input("live recording: press Enter to stop serving ")
     print(f"wrote {a.out}: {summary['frames']} frames at {summary['fps']:.1f} frames/s, "
           f"direction {summary['direction']:+d}, body {summary['body_height_px']:.0f} px, "
           f"{summary['reinitializations']} re-initializations")
+    return 0
+
+
+def cmd_record(a: argparse.Namespace) -> int:
+    from .io.rerun_log import record_from_folder
+
+    n = record_from_folder(a.track, a.rrd, a.video, a.gt)
+    print(f"wrote {a.rrd}: {n} frames")
     return 0
 
 
@@ -112,7 +131,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--arm-particles", type=int, default=300)
     p.add_argument("--leg-particles", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rrd", default=None, help="write a rerun recording (.rrd)")
+    p.add_argument("--live", action="store_true", help="stream to rerun's web viewer")
     p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("record", help="rerun recording of an existing track folder (no re-tracking)")
+    p.add_argument("track", help="track output folder (posture.csv, joints2d.csv)")
+    p.add_argument("--rrd", required=True, help=".rrd file to write")
+    p.add_argument("--video", default=None, help="the tracked video, to log its frames")
+    p.add_argument("--gt", default=None, help="synthetic sequence folder with ground truth")
+    p.set_defaults(func=cmd_record)
 
     p = sub.add_parser("eval", help="accuracy of a track against ground truth")
     p.add_argument("--gt", required=True, help="ground-truth posture.csv")

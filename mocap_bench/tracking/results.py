@@ -45,6 +45,8 @@ class FrameResult:
     event: str = ""              # e.g. "reinitialized", "failure: ..."
     crop_origin: np.ndarray | None = None
     scale: float = float("nan")
+    obs: object | None = None    # the frame's Observation (image, features) for loggers
+    shape: object | None = None  # the BodyShape used (video pixels)
 
     @staticmethod
     def unknown(index: int, time_s: float, status: str = "lost", event: str = "") -> "FrameResult":

@@ -104,6 +104,13 @@ class _State:
     swaps: int = 0
 
 
+def _lost(o: Observation, fps: float, event: str = "") -> FrameResult:
+    """A frame without an estimate (its observation kept for loggers)."""
+    r = FrameResult.unknown(o.index, o.index / fps, event=event)
+    r.obs = o
+    return r
+
+
 def _mean_cost(h: list) -> float:
     """Mean occluding-contour cost of a hypothesis [state, results, (cost, points)]."""
     return float(h[2][0] / h[2][1]) if h[2][1] > 0 else 1.0
@@ -151,7 +158,7 @@ class Tracker:
             obs = pipe.observe(i, frame, follower)
             if stopped:
                 stopped -= 1
-                yield FrameResult.unknown(i, t)
+                yield _lost(obs, fps)
                 continue
             if hyps is not None:  # both half-cycle hypotheses run until one wins
                 for h in hyps:
@@ -167,9 +174,9 @@ class Tracker:
             if state is None:
                 if obs.feats is None:
                     for b in buffer:
-                        yield FrameResult.unknown(b.index, b.index / fps)
+                        yield _lost(b, fps)
                     buffer = []
-                    yield FrameResult.unknown(i, t)
+                    yield _lost(obs, fps)
                     continue
                 buffer.append(obs)
                 if len(buffer) < self.st.init_frames:
@@ -185,7 +192,7 @@ class Tracker:
             r = self._step(obs, state, fps, "tracking")
             failed = (state.bad >= self.st.fail_frames or state.misses > self.st.coast_frames)
             if failed and not self.st.no_recovery:
-                r = FrameResult.unknown(i, t, event=f"failure ({'error' if state.bad else 'lost blob'})")
+                r = _lost(obs, fps, f"failure ({'error' if state.bad else 'lost blob'})")
                 state = None
                 stopped = self.st.stop_frames
                 follower.lose()  # re-find her from scratch, at her remembered pace
@@ -440,4 +447,5 @@ class Tracker:
             o.index, o.index / fps, status, post, float(s.phase),
             forward_keypoints(post[None], s.shape, s.direction)[0], pred,
             {k: v for k, v in s.filters.items()}, grid, offs, err, s.shape.height,
-            s.direction, "", None if o.feats is None else o.feats.origin.copy(), o.scale)
+            s.direction, "", None if o.feats is None else o.feats.origin.copy(), o.scale,
+            o, s.shape)
