@@ -73,7 +73,11 @@ def cmd_track(a: argparse.Namespace) -> int:
     if a.rrd:
         print(f"wrote {a.rrd}")
     if a.live:
-        input("live recording: press Enter to stop serving ")
+        try:
+            input("live recording: press Enter to stop serving ")
+        except EOFError:
+            pass
+        sinks[0].stop()
     print(f"wrote {a.out}: {summary['frames']} frames at {summary['fps']:.1f} frames/s, "
           f"direction {summary['direction']:+d}, body {summary['body_height_px']:.0f} px, "
           f"{summary['reinitializations']} re-initializations")

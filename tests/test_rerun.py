@@ -91,3 +91,12 @@ def test_record_from_an_existing_folder(recorded, tmp_path):
     r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "record", str(tmp_path / "nope"),
                         "--rrd", str(tmp_path / "x.rrd")], capture_output=True, text=True)
     assert r.returncode == 2 and not (tmp_path / "x.rrd").exists()
+
+
+def test_live_serves_on_localhost_and_stops(recorded, tmp_path):
+    seq, _ = recorded
+    r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "track", str(seq / "video.mp4"),
+                        "--out", str(tmp_path / "t"), "--live"], input="\n",
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "http://127.0.0.1:" in r.stdout and "rerun+http://127.0.0.1:" in r.stdout

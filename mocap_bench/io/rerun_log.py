@@ -14,6 +14,9 @@ writer) and logs, on the timelines ``frame`` (sequence) and ``time`` (video time
 * ``angles/<joint>/{estimate,predicted,gt}``, ``status`` (0 lost, 1 init, 2 tracking) and
   ``events`` (re-initializations, failures, L/R corrections) as text.
 
+Live (``--live``): rerun's own server and web viewer are started bound to 127.0.0.1 and
+the recording streams to them while the tracker runs.
+
 A default blueprint lays this out.  With logging off nothing here runs.
 """
 
@@ -37,6 +40,38 @@ def _rr():
     import rerun as rr
 
     return rr
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _start_viewer(web_port: int = 0):
+    """Start rerun's gRPC server and web viewer bound to 127.0.0.1 (the ``rerun`` CLI that
+    ships with rerun-sdk); the SDK's own ``serve_grpc`` listens on every interface."""
+    import shutil
+    import subprocess
+    import sys
+    import time
+
+    from ..errors import MocapError
+
+    exe = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+    grpc = _free_port()
+    web = web_port or _free_port()
+    proc = subprocess.Popen([exe, "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc),
+                             "--web-viewer-port", str(web)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)  # its own group: stop() ends it all
+    time.sleep(1.0)
+    if proc.poll() is not None:
+        raise MocapError("could not start rerun's viewer server for --live")
+    url = f"rerun+http://127.0.0.1:{grpc}/proxy"
+    return proc, url, f"http://127.0.0.1:{web}/?url={url}"
 
 
 def blueprint():
@@ -113,21 +148,18 @@ class RerunSink:
         self.tmp = None
         self.url = None
         bp = blueprint()
+        sinks = []
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.tmp = self.path.with_name("." + self.path.name + ".part")
-            sinks = [rr.FileSink(str(self.tmp))]
-            if live:
-                sinks.append(rr.GrpcServerSink())
-                self.url = "rerun+http://127.0.0.1:9876/proxy"
-            self.rec.set_sinks(*sinks, default_blueprint=bp)
-        elif live:
-            self.url = self.rec.serve_grpc(default_blueprint=bp)
+            sinks.append(rr.FileSink(str(self.tmp)))
+        self.server = None
         if live:
-            rr.serve_web_viewer(web_port=web_port or None, open_browser=False, connect_to=self.url)
-            port = web_port or 9090
-            print(f"rerun live: open http://127.0.0.1:{port}/?url={self.url} in a browser, "
-                  f"or run: rerun {self.url}", flush=True)
+            self.server, self.url, web = _start_viewer(web_port)
+            sinks.append(rr.GrpcSink(self.url))
+            print(f"rerun live: open {web} in a browser (or run: rerun {self.url})", flush=True)
+        if sinks:
+            self.rec.set_sinks(*sinks, default_blueprint=bp)
         _log_static(self.rec)
         self.gt = self._load_gt(gt_dir) if gt_dir else None
         self.pef_maps = pef_maps
@@ -164,7 +196,8 @@ class RerunSink:
         if self.gt is not None:
             if r.index in self.gt.get("kps", {}):
                 rec.log("video/gt", rr.Points2D(self.gt["kps"][r.index], class_ids=1,
-                                                keypoint_ids=np.arange(17), radii=1.5))
+                                                keypoint_ids=np.arange(17), radii=1.5,
+                                                show_labels=False))
             if r.index in self.gt.get("angles", {}):
                 for n, v in zip(ANGLE_NAMES, self.gt["angles"][r.index]):
                     if np.isfinite(v):
@@ -172,7 +205,7 @@ class RerunSink:
         if r.status == "lost" or not np.all(np.isfinite(r.posture)):
             return
         rec.log("video/model", rr.Points2D(r.keypoints, class_ids=0, keypoint_ids=np.arange(17),
-                                           radii=2.0))
+                                           radii=2.0, show_labels=False))
         for n, v, pv in zip(ANGLE_NAMES, r.posture[2:], (r.predicted if r.predicted is not None
                                                         else np.full(12, np.nan))[2:]):
             rec.log(f"angles/{n}/estimate", rr.Scalars([float(v)]))
@@ -236,6 +269,19 @@ class RerunSink:
         if self.path is not None:
             self.rec.disconnect()
             os.replace(self.tmp, self.path)
+
+    def stop(self) -> None:
+        """Stop the live viewer server, if any."""
+        if self.server is not None:
+            import os
+            import signal
+
+            try:
+                os.killpg(self.server.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+            self.server.wait(timeout=10)
+            self.server = None
 
 
 def record_from_folder(track_dir: str | Path, out: str | Path, video: str | Path | None = None,
