@@ -92,6 +92,16 @@ def cmd_record(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(a: argparse.Namespace) -> int:
+    from .io.export import export
+
+    r = export(a.posture, a.glb, a.bvh)
+    for f in (a.glb, a.bvh):
+        if f:
+            print(f"wrote {f}: {r['frames']} frames at {r['fps']:g} fps")
+    return 0
+
+
 def cmd_eval(a: argparse.Namespace) -> int:
     from .evaluate import evaluate_files
 
@@ -145,6 +155,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", default=None, help="the tracked video, to log its frames")
     p.add_argument("--gt", default=None, help="synthetic sequence folder with ground truth")
     p.set_defaults(func=cmd_record)
+
+    p = sub.add_parser("export", help="posture.csv to an animated glTF (.glb) and/or BVH")
+    p.add_argument("posture", help="posture.csv (or its folder)")
+    p.add_argument("--glb", default=None)
+    p.add_argument("--bvh", default=None)
+    p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("eval", help="accuracy of a track against ground truth")
     p.add_argument("--gt", required=True, help="ground-truth posture.csv")

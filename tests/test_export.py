@@ -1,0 +1,79 @@
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pygltflib
+import pytest
+from bvh import Bvh
+
+from mocap_bench.io.tables import read_posture_csv
+from mocap_bench.motion.bvh import read_bvh
+from mocap_bench.synth.sequence import SynthSettings, synthesize
+from mocap_bench.tracking.run import track_video
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory, assets):
+    d = tmp_path_factory.mktemp("export")
+    synthesize(assets / "deepmimic/humanoid3d_walk.txt", d / "seq", SynthSettings(seed=81, max_frames=40))
+    track_video(d / "seq" / "video.mp4", d / "track", progress=False)
+    r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "export", str(d / "track" / "posture.csv"),
+                        "--glb", str(d / "walk.glb"), "--bvh", str(d / "walk.bvh")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return d
+
+
+def test_bvh_loads_in_a_standard_reader_and_round_trips(exported):
+    text = (exported / "walk.bvh").read_text()
+    b = Bvh(text)                                   # the 'bvh' package from PyPI
+    t = read_posture_csv(exported / "track" / "posture.csv")
+    assert b.nframes == len(t.frame) and abs(b.frame_time - 1 / t.fps) < 1e-6
+    names = b.get_joints_names()
+    for j in ("Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "RightArm", "RightForeArm"):
+        assert j in names
+    # angles recomputed from the file's forward kinematics match posture.csv
+    back = read_bvh(exported / "walk.bvh").angles
+    ok = np.isfinite(t.angles).all(axis=1)
+    assert np.abs(back[ok] - t.angles[ok]).max() < 0.5
+
+
+def test_glb_structure(exported):
+    g = pygltflib.GLTF2().load(str(exported / "walk.glb"))
+    names = {n.name for n in g.nodes}
+    assert {"pelvis", "trunk", "head", "l_thigh", "r_shank", "l_foot", "r_forearm"} <= names
+    anim = g.animations[0]
+    paths = sorted(c.target.path for c in anim.channels)
+    assert paths.count("rotation") == 10 and paths.count("translation") == 1
+    n = len(read_posture_csv(exported / "track" / "posture.csv").frame)
+    assert g.accessors[anim.samplers[0].input].count == n
+    for a in g.accessors:
+        assert a.min is not None and a.max is not None
+
+
+def _validator():
+    node = shutil.which("node")
+    path = os.environ.get("GLTF_VALIDATOR_NODE_PATH", str(ROOT / ".ci" / "node_modules"))
+    if node is None or not (Path(path) / "gltf-validator").is_dir():
+        pytest.skip("Khronos gltf-validator not installed (.ci/run installs it with npm)")
+    return node, path
+
+
+def test_khronos_validator_reports_no_error(exported):
+    node, path = _validator()
+    r = subprocess.run([node, str(ROOT / "scripts" / "validate_gltf.js"), str(exported / "walk.glb")],
+                       capture_output=True, text=True, env=dict(os.environ, NODE_PATH=path), timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "errors=0" in r.stdout
+
+
+def test_export_bad_input(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "export", str(tmp_path / "nope.csv"),
+                        "--glb", str(tmp_path / "x.glb")], capture_output=True, text=True)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x.glb").exists()
