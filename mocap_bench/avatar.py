@@ -74,6 +74,7 @@ class AvatarMotion:
     shape: BodyShape           # metres
     fps: float
     known: np.ndarray          # (N,) bool: frames with a tracked posture
+    direction: int = 1         # the walking direction in the video
 
 
 def _fill(a: np.ndarray) -> np.ndarray:
@@ -120,7 +121,7 @@ def motion_from_posture(path: str | Path) -> AvatarMotion:
     root = np.c_[np.zeros(len(p)), shape.hip_height + (ymed - p[:, 1]) * k, direction * (p[:, 0] - x0) * k]
     fps = t.fps if np.isfinite(t.fps) else 25.0
     times = np.arange(len(t.frame)) / fps
-    return AvatarMotion(times, ang, root, shape, fps, known)
+    return AvatarMotion(times, ang, root, shape, fps, known, direction)
 
 
 def joint_rotation_deg(m: AvatarMotion, seg: AvatarSegment) -> np.ndarray:

@@ -102,6 +102,12 @@ def cmd_export(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_view(a: argparse.Namespace) -> int:
+    from .viewer import serve
+
+    return serve(a.src, host=a.host, port=a.port, gt=a.gt, video=a.video, run_seconds=a.seconds)
+
+
 def cmd_eval(a: argparse.Namespace) -> int:
     from .evaluate import evaluate_files
 
@@ -161,6 +167,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--glb", default=None)
     p.add_argument("--bvh", default=None)
     p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("view", help="viser 3D playback of a walk (127.0.0.1 by default)")
+    p.add_argument("src", help="track folder or posture.csv")
+    p.add_argument("--port", type=int, default=8080, help="port (0: any free port)")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--gt", default=None, help="ground-truth posture.csv to show beside")
+    p.add_argument("--video", default=None, help="video to show behind the avatar")
+    p.add_argument("--seconds", type=float, default=None, help="stop after this long")
+    p.set_defaults(func=cmd_view)
 
     p = sub.add_parser("eval", help="accuracy of a track against ground truth")
     p.add_argument("--gt", required=True, help="ground-truth posture.csv")

@@ -1,0 +1,242 @@
+"""``mocap-bench view``: the cone avatar replaying the walk in a viser web page (paper §4.2).
+
+A viser server (127.0.0.1 by default) shows the avatar (truncated cones, a sphere head,
+sized from the avatar BodyShape, the left side blue and the right red) on a ground grid,
+animated from posture.csv, with a trail of the feet; the ground-truth avatar beside it
+when the folder holds (or ``--gt`` names) a synthetic sequence's ground truth; the video
+frame on a plane behind it when the video is known.  GUI: a Playback folder (frame
+slider, play, speed, loop) and camera presets (side, front, top, orbit); a frame counter.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .avatar import AvatarMotion, avatar_segments, joint_rotation_deg, motion_from_posture
+from .errors import MocapError
+from .io.gltf import COLOURS, cone_mesh
+
+
+def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of wxyz quaternions."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def _qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    p = np.r_[0.0, v]
+    qc = q * np.array([1, -1, -1, -1])
+    return _qmul(_qmul(q, p), qc)[1:]
+
+
+def avatar_pose(m: AvatarMotion, i: int, segs) -> dict:
+    """World (position, wxyz) of every segment's joint node at frame i (y up, z forward)."""
+    out = {}
+    for s in segs:
+        th = np.radians(joint_rotation_deg(m, s)[i]) if s.angle else 0.0
+        local = np.array([np.cos(th / 2), np.sin(th / 2), 0.0, 0.0])
+        if s.parent is None:
+            out[s.name] = (m.root[i] + np.asarray(s.offset), local)
+        else:
+            pp, pq = out[s.parent]
+            out[s.name] = (pp + _qrot(pq, np.asarray(s.offset, float)), _qmul(pq, local))
+    return out
+
+
+class AvatarScene:
+    """One avatar's meshes in a viser scene, moved frame by frame."""
+
+    def __init__(self, server, m: AvatarMotion, prefix: str, offset=(0.0, 0.0, 0.0),
+                 opacity: float = 1.0):
+        import trimesh
+
+        self.m = m
+        self.segs = avatar_segments(m.shape)
+        self.offset = np.asarray(offset, float)
+        self.handles = {}
+        for s in self.segs:
+            if s.length <= 0 and s.name != "head":
+                continue
+            v, f = cone_mesh(s.length, s.r0, s.r1, s.axis)
+            mesh = trimesh.Trimesh(v, f.reshape(-1, 3), process=False)
+            col = (np.array(COLOURS[s.side][:3]) * 255).astype(np.uint8)
+            mesh.visual.face_colors = np.r_[col, 255]
+            self.handles[s.name] = server.scene.add_mesh_trimesh(f"{prefix}/{s.name}", mesh)
+
+    def show(self, i: int) -> None:
+        pose = avatar_pose(self.m, i, self.segs)
+        for name, h in self.handles.items():
+            p, q = pose[name]
+            h.position = tuple(p + self.offset)
+            h.wxyz = tuple(q)
+
+    def set_visible(self, v: bool) -> None:
+        for h in self.handles.values():
+            h.visible = v
+
+
+def _find_gt(src: Path, gt: str | None) -> Path | None:
+    if gt:
+        return Path(gt)
+    for d in (src, src.parent):
+        if (d / "gt_posture.csv").is_file():
+            return d / "gt_posture.csv"
+    return None
+
+
+def _video_frames(src: Path, video: str | None, n: int, width: int = 320) -> list | None:
+    import cv2
+
+    from .video import iter_frames
+
+    v = Path(video) if video else None
+    if v is None:
+        summ = src / "summary.json"
+        if summ.is_file():
+            try:
+                v = Path(json.loads(summ.read_text()).get("video", ""))
+            except json.JSONDecodeError:
+                v = None
+    if v is None or not v.is_file() or n > 3000:
+        return None
+    out = []
+    for _, f in iter_frames(v):
+        s = width / f.shape[1]
+        out.append(cv2.cvtColor(cv2.resize(f, None, fx=s, fy=s, interpolation=cv2.INTER_AREA),
+                                cv2.COLOR_BGR2RGB))
+    return out
+
+
+def serve(src: str | Path, host: str = "127.0.0.1", port: int = 8080, gt: str | None = None,
+          video: str | None = None, run_seconds: float | None = None):
+    """Start the viewer; blocks (until ``run_seconds`` when given), printing its URL."""
+    import viser
+
+    src = Path(src)
+    if not src.exists():
+        raise MocapError(f"{src}: no such folder or posture.csv")
+    folder = src if src.is_dir() else src.parent
+    m = motion_from_posture(src)
+    n = len(m.times)
+    server = viser.ViserServer(host=host, port=port, verbose=False)
+    server.scene.set_up_direction("+y")
+    server.scene.add_grid("/ground", width=30.0, height=30.0, plane="xz", cell_size=0.5,
+                          position=(0.0, 0.0, float(m.root[:, 2].mean())))
+    avatar = AvatarScene(server, m, "/avatar")
+    server.scene.add_label("/avatar/label", "estimate", position=(0.0, 2.0, float(m.root[0, 2])))
+    gt_path = _find_gt(folder, gt)
+    gt_av = None
+    if gt_path is not None and gt_path.resolve() != (folder / "posture.csv").resolve():
+        import shutil
+        import tempfile
+
+        tmp = Path(tempfile.mkdtemp())
+        shutil.copy(gt_path, tmp / "posture.csv")
+        if (folder / "summary.json").is_file():
+            shutil.copy(folder / "summary.json", tmp / "summary.json")
+        gt_av = AvatarScene(server, motion_from_posture(tmp), "/ground_truth", offset=(0.8, 0, 0))
+        server.scene.add_label("/ground_truth/label", "ground truth",
+                               position=(0.8, 2.0, float(m.root[0, 2])))
+    # trail of the feet over the whole walk
+    segs = avatar.segs
+    toes = []
+    for i in range(0, n, max(1, n // 300)):
+        pose = avatar_pose(m, i, segs)
+        for s in ("l_foot", "r_foot"):
+            p, q = pose[s]
+            toes.append(p + _qrot(q, np.array([0, 0, m.shape.foot])))
+    toes = np.array(toes)
+    server.scene.add_point_cloud("/feet_trail", points=toes.astype(np.float32),
+                                 colors=np.tile([[250, 200, 40]], (len(toes), 1)).astype(np.uint8),
+                                 point_size=0.015)
+    frames = _video_frames(folder, video, n)
+    img = None
+    sign = 1.0 if m.direction > 0 else -1.0   # the side camera sees the walk as the video does
+    if frames:
+        from scipy.spatial.transform import Rotation
+
+        h, w = frames[0].shape[:2]
+        # image right -> the walking direction on screen, image down -> -y
+        ex = np.array([0.0, 0.0, sign])
+        ey = np.array([0.0, -1.0, 0.0])
+        q = Rotation.from_matrix(np.stack([ex, ey, np.cross(ex, ey)], axis=1)).as_quat()
+        img = server.scene.add_image("/video", frames[0], render_width=2.4, render_height=2.4 * h / w,
+                                     position=(2.0 * sign, 1.0, float(m.root[:, 2].mean())),
+                                     wxyz=(q[3], q[0], q[1], q[2]))
+    with server.gui.add_folder("Playback"):
+        counter = server.gui.add_number("frame", initial_value=0, disabled=True)
+        slider = server.gui.add_slider("timestep", min=0, max=max(n - 1, 1), step=1, initial_value=0)
+        playing = server.gui.add_checkbox("play", initial_value=False)
+        speed = server.gui.add_slider("speed", min=0.1, max=4.0, step=0.1, initial_value=1.0)
+        loop = server.gui.add_checkbox("loop", initial_value=True)
+        show = server.gui.add_checkbox("show avatar", initial_value=True)
+    with server.gui.add_folder("Camera"):
+        presets = {name: server.gui.add_button(name) for name in ("side", "front", "top")}
+        orbit = server.gui.add_checkbox("orbit", initial_value=False)
+
+    def centre(i: int) -> np.ndarray:
+        return m.root[i] + np.array([0.0, 0.0, 0.0])
+
+    def set_camera(kind: str) -> None:
+        c = centre(int(slider.value))
+        pos = {"side": c + [-4.0 * sign, 0.2, 0.0], "front": c + [0.0, 0.3, 4.0],
+               "top": c + [0.0, 5.0, 0.01]}[kind]
+        for client in server.get_clients().values():
+            with client.atomic():
+                client.camera.position = tuple(pos)
+                client.camera.look_at = tuple(c)
+
+    for name, b in presets.items():
+        b.on_click(lambda _, name=name: set_camera(name))
+
+    @show.on_update
+    def _(_) -> None:
+        avatar.set_visible(show.value)
+
+    def draw(i: int) -> None:
+        with server.atomic():
+            avatar.show(i)
+            if gt_av is not None:
+                gt_av.show(min(i, len(gt_av.m.times) - 1))
+            if img is not None and i < len(frames):
+                img.image = frames[i]
+            counter.value = i
+
+    @slider.on_update
+    def _(_) -> None:
+        draw(int(slider.value))
+
+    draw(0)
+    port_ = server.get_port()
+    print(f"viewer: http://{'127.0.0.1' if host in ('127.0.0.1', 'localhost') else host}:{port_}/ "
+          f"({n} frames; Ctrl-C to stop)", flush=True)
+    t0 = time.time()
+    angle = 0.0
+    try:
+        while run_seconds is None or time.time() - t0 < run_seconds:
+            dt = 1.0 / (m.fps * max(speed.value, 0.1))
+            if playing.value:
+                i = int(slider.value) + 1
+                if i >= n:
+                    i = 0 if loop.value else n - 1
+                    if not loop.value:
+                        playing.value = False
+                slider.value = i
+            if orbit.value:
+                angle += 0.02
+                c = centre(int(slider.value))
+                for client in server.get_clients().values():
+                    client.camera.position = tuple(c + [4 * np.cos(angle), 1.0, 4 * np.sin(angle)])
+                    client.camera.look_at = tuple(c)
+            time.sleep(dt)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
+    return 0

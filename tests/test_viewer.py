@@ -1,0 +1,95 @@
+"""The viser viewer in a real browser: headless Chromium driven by Playwright."""
+
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from mocap_bench.synth.sequence import SynthSettings, synthesize
+from mocap_bench.tracking.run import track_video
+from mocap_bench.viewer import avatar_pose
+from mocap_bench.avatar import avatar_segments, motion_from_posture
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def track(tmp_path_factory, assets):
+    d = tmp_path_factory.mktemp("view")
+    synthesize(assets / "deepmimic/0walk_forward.txt", d / "seq", SynthSettings(seed=91, max_frames=45))
+    track_video(d / "seq" / "video.mp4", d / "track", progress=False)
+    return d
+
+
+def test_avatar_pose_follows_the_angles(track):
+    m = motion_from_posture(track / "track" / "posture.csv")
+    segs = avatar_segments(m.shape)
+    i = int(np.flatnonzero(m.known)[5])
+    pose = avatar_pose(m, i, segs)
+    # the knee sits one thigh length from the hip joint, ahead when the hip is flexed
+    knee = pose["l_shank"][0] - pose["l_thigh"][0]
+    assert abs(np.linalg.norm(knee) - m.shape.thigh) < 1e-6
+    hip = m.angles[i, 2]
+    assert np.sign(knee[2]) == np.sign(hip) or abs(hip) < 1
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="needs Debian's chromium (.ci/run installs it)")
+def test_viewer_in_headless_chromium(track, tmp_path):
+    from playwright.sync_api import sync_playwright
+
+    p = subprocess.Popen([sys.executable, "-m", "mocap_bench.cli", "view", str(track / "track"),
+                          "--port", "0", "--gt", str(track / "seq" / "gt_posture.csv"),
+                          "--seconds", "90"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        url = None
+        t0 = time.time()
+        while url is None and time.time() - t0 < 60:
+            line = p.stdout.readline()
+            m = re.search(r"viewer: (http://127\.0\.0\.1:\d+/)", line)
+            url = m.group(1) if m else None
+        assert url, "the viewer printed no URL on 127.0.0.1"
+        with sync_playwright() as pw:
+            b = pw.chromium.launch(executable_path=CHROMIUM, args=[
+                "--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader",
+                "--enable-unsafe-swiftshader", "--disable-background-networking"])
+            pg = b.new_page(viewport={"width": 1000, "height": 700})
+            pg.goto(url)
+            pg.wait_for_timeout(5000)
+            pg.get_by_role("button", name="side").click()
+            pg.wait_for_timeout(1500)
+            with_avatar = pg.screenshot(path=str(tmp_path / "on.png"))
+            pg.get_by_label("show avatar").click()
+            pg.wait_for_timeout(1500)
+            pg.screenshot(path=str(tmp_path / "off.png"))
+            import cv2
+
+            a = cv2.imread(str(tmp_path / "on.png")).astype(int)
+            o = cv2.imread(str(tmp_path / "off.png")).astype(int)
+            h, w = a.shape[:2]
+            centre = (np.abs(a - o).max(axis=2) > 40)[h // 4:3 * h // 4, w // 4:3 * w // 4]
+            assert centre.mean() > 0.005, "no avatar pixels where the avatar should be"
+            assert with_avatar
+            frame = pg.get_by_label("frame")
+            assert frame.input_value() == "0"
+            pg.get_by_label("play").click()
+            pg.wait_for_timeout(2500)
+            v1 = int(float(frame.input_value()))
+            pg.wait_for_timeout(1500)
+            v2 = int(float(frame.input_value()))
+            assert 0 < v1 and (v2 > v1 or v2 < v1 / 2)       # advancing (or looped)
+            pg.get_by_label("play").click()                  # pause
+            slider = pg.get_by_role("slider").first           # the timestep slider
+            slider.focus()
+            slider.press("Home")
+            for _ in range(7):
+                slider.press("ArrowRight")
+            pg.wait_for_timeout(1500)
+            assert int(float(frame.input_value())) == 7
+            b.close()
+    finally:
+        p.terminate()
+        p.wait(timeout=20)
