@@ -12,7 +12,8 @@ Per frame:
    (the blob follower's velocity), then refined by a local search of the whole-body PEF
    over an (x, y) grid.
 4. **Limbs** -- legs (hip, knee, ankle; default 100 particles) then arms (shoulder,
-   elbow; 300), each a CONDENSATION filter: resample (systematic) when the ESS falls
+   elbow; 300), their contexts built once from the predicted posture, each a
+   CONDENSATION filter: resample (systematic) when the ESS falls
    below half, propagate by eq. 6/7, weigh by the PEF with the rest of the body at its
    current estimate, and a second, narrower annealing layer.  The estimate is the
    weighted mean.  The far arm, mostly hidden by the trunk, gets a nearly flat PEF, so
@@ -333,10 +334,11 @@ class Tracker:
             s.posture = base
             err = self._body_error(o, base, s)
             return self._result(o, s, fps, status, pred_angles, grid, offs, err)
-        for group in (LEG_ORDER, ARM_ORDER):
-            ctxs = frame_contexts(o.feats, base, s.shape, s.direction, group, st.pef)
-            for limb in group:
-                base = self._update_limb(o, s, limb, ctxs[limb], base, phase_prev, first)
+        # one set of contexts per frame, from the predicted posture: the arms' residual
+        # silhouette barely depends on the legs (they overlap only at the hands)
+        ctxs = frame_contexts(o.feats, base, s.shape, s.direction, LEG_ORDER + ARM_ORDER, st.pef)
+        for limb in LEG_ORDER + ARM_ORDER:
+            base = self._update_limb(o, s, limb, ctxs[limb], base, phase_prev, first)
         s.posture = base
         self._update_phase(s)
         event = self._check_swap(o, s) if status == "tracking" else ""
