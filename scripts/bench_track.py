@@ -2,7 +2,7 @@
 """Tracking speed and memory at the paper's settings (300/100 particles, 384x288, one
 core, no logging), at two video lengths.
 
-    python scripts/bench_track.py [--crossings 1 4]
+    python scripts/bench_track.py [--crossings 2 8]
 
 Renders a held-out walk (``0walk_forward``) across a 384x288 frame, alternately left and
 right (same person, same scene), and concatenates K passes into one video; each cut makes
@@ -47,7 +47,7 @@ print(json.dumps({"frames": s["frames"], "seconds": dt, "fps": s["frames"] / dt,
 
 def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--crossings", type=int, nargs="+", default=[1, 4])
+    ap.add_argument("--crossings", type=int, nargs="+", default=[2, 8])
     a = ap.parse_args()
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
                OPENCV_FOR_THREADS_NUM="1", PYTHONPATH=str(ROOT))

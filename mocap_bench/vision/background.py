@@ -33,11 +33,24 @@ def scale_frame(frame: np.ndarray, scale: float) -> np.ndarray:
 def sample_frames(video: str | Path, scale: float = 1.0, samples: int = 40,
                   start: int = 0, stop: int | None = None) -> list[np.ndarray]:
     """``samples`` frames spread evenly over the video, at ``scale`` (one decoding pass)."""
-    _, info = open_video(video)
+    cap, info = open_video(video)
     n = info.frames if info.frames > 0 else 10_000
     stop = n if stop is None else min(stop, n)
     want = set(np.linspace(start, max(start, stop - 1), samples).round().astype(int).tolist())
-    return [scale_frame(f, scale) for i, f in iter_frames(video, start, stop) if i in want]
+    out = []
+    try:
+        if start:
+            cap.set(cv2.CAP_PROP_POS_FRAMES, start)
+        for i in range(start, stop):
+            if not cap.grab():  # demux and decode, but no colour conversion for skipped frames
+                break
+            if i in want:
+                ok, f = cap.retrieve()
+                if ok:
+                    out.append(scale_frame(f, scale))
+    finally:
+        cap.release()
+    return out
 
 
 def temporal_median(frames: list[np.ndarray]) -> np.ndarray:
