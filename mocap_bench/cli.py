@@ -67,6 +67,10 @@ def cmd_track(a: argparse.Namespace) -> int:
         video = Path(a.video)
         gt = video.parent if (video.parent / "gt_posture.csv").is_file() else None
         sinks.append(RerunSink(a.rrd, live=a.live, gt_dir=gt))
+    if a.live:
+        from .viewer import LiveViewer
+
+        sinks.append(LiveViewer())
     summary = track_video(a.video, a.out, model=a.model, background=a.background,
                           arm_particles=a.arm_particles, leg_particles=a.leg_particles,
                           seed=a.seed, sinks=sinks)
@@ -77,7 +81,8 @@ def cmd_track(a: argparse.Namespace) -> int:
             input("live recording: press Enter to stop serving ")
         except EOFError:
             pass
-        sinks[0].stop()
+        for s in sinks:
+            s.stop()
     print(f"wrote {a.out}: {summary['frames']} frames at {summary['fps']:.1f} frames/s, "
           f"direction {summary['direction']:+d}, body {summary['body_height_px']:.0f} px, "
           f"{summary['reinitializations']} re-initializations")
@@ -152,7 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--leg-particles", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--rrd", default=None, help="write a rerun recording (.rrd)")
-    p.add_argument("--live", action="store_true", help="stream to rerun's web viewer")
+    p.add_argument("--live", action="store_true",
+                   help="stream to rerun's web viewer and show the avatar in the viser page")
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("record", help="rerun recording of an existing track folder (no re-tracking)")

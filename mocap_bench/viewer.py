@@ -240,3 +240,52 @@ def serve(src: str | Path, host: str = "127.0.0.1", port: int = 8080, gt: str | 
     finally:
         server.stop()
     return 0
+
+
+class LiveViewer:
+    """The viewer's avatar, updated while the tracker runs (``track --live``).
+
+    Consumes FrameResults like any writer: each tracked frame's posture becomes the
+    avatar's joint rotations; pixels become metres through the tracked body height.
+    """
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 0):
+        import viser
+
+        from .avatar import AVATAR_HEIGHT
+        from .body import BodyShape
+
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server.scene.set_up_direction("+y")
+        self.server.scene.add_grid("/ground", width=30.0, height=30.0, plane="xz", cell_size=0.5)
+        self.shape = BodyShape.from_height(AVATAR_HEIGHT)
+        self.avatar = None
+        self.origin = None
+        with self.server.gui.add_folder("Live"):
+            self.counter = self.server.gui.add_number("frame", initial_value=0, disabled=True)
+            self.status = self.server.gui.add_text("status", initial_value="waiting", disabled=True)
+        print(f"viewer (live): http://127.0.0.1:{self.server.get_port()}/", flush=True)
+
+    def add(self, r) -> None:
+        self.counter.value = int(r.index)
+        self.status.value = r.status
+        if r.status == "lost" or not np.all(np.isfinite(r.posture)):
+            return
+        k = 1.70 / r.body_height
+        if self.origin is None:
+            self.origin = r.posture[:2].copy()
+        root = np.array([[0.0, self.shape.hip_height + (self.origin[1] - r.posture[1]) * k,
+                          r.direction * (r.posture[0] - self.origin[0]) * k]])
+        m = AvatarMotion(np.zeros(1), r.posture[None, 2:], root, self.shape, 25.0,
+                         np.ones(1, bool), r.direction)
+        if self.avatar is None:
+            self.avatar = AvatarScene(self.server, m, "/avatar")
+        self.avatar.m = m
+        with self.server.atomic():
+            self.avatar.show(0)
+
+    def close(self) -> None:
+        pass
+
+    def stop(self) -> None:
+        self.server.stop()

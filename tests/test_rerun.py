@@ -100,3 +100,4 @@ def test_live_serves_on_localhost_and_stops(recorded, tmp_path):
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     assert "http://127.0.0.1:" in r.stdout and "rerun+http://127.0.0.1:" in r.stdout
+    assert "viewer (live): http://127.0.0.1:" in r.stdout  # the viser avatar page too
