@@ -67,9 +67,7 @@ def write_glb(path: str | Path, m: AvatarMotion) -> None:
     for s in segs:
         node = g.Node(name=s.name, translation=list(map(float, s.offset)))
         if s.length > 0 or s.name == "head":
-            v, f = cone_mesh(s.length, s.r0, s.r1, s.axis)
-            if s.name == "head":
-                v = v  # a sphere centred on the head node
+            v, f = cone_mesh(s.length, s.r0, s.r1, s.axis)  # the head: a sphere on its node
             pa = add(v, g.VEC3, g.FLOAT, g.ARRAY_BUFFER)
             ia = add(f[:, None], g.SCALAR, g.UNSIGNED_INT, g.ELEMENT_ARRAY_BUFFER)
             meshes.append(g.Mesh(name=s.name, primitives=[g.Primitive(

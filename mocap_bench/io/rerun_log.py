@@ -316,7 +316,7 @@ def record_from_folder(track_dir: str | Path, out: str | Path, video: str | Path
                         float(t.phase[k]), kps.get(i))
         r.obs = _Obs(frames[i]) if i in frames else None
         if r.keypoints is None:
-            r.status = "lost" if r.status != "lost" else r.status
+            r.status = "lost"  # nothing to draw for this frame
         sink.add(r)
     sink.close()
     return len(t.frame)

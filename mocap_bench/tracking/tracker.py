@@ -97,7 +97,6 @@ class _State:
     phase: float
     dphi: float
     posture: np.ndarray
-    blob_cx: float
     filters: dict
     bad: int = 0
     misses: int = 0
@@ -256,7 +255,7 @@ class Tracker:
             parts = u[cols] + 2.0 * np.maximum(s[cols], 2.0) * self.rng.standard_normal((n, len(cols)))
             parts = np.clip(parts, self.model.intervals[cols, 0], self.model.intervals[cols, 1])
             filters[limb] = LimbState(limb, names, parts, np.zeros(n), float(n), u[cols])
-        return _State(shape, direction, phi - dphi, dphi, post, o.blob.cx, filters)
+        return _State(shape, direction, phi - dphi, dphi, post, filters)
 
     def _place(self, o: Observation, angles: np.ndarray, shape: BodyShape) -> np.ndarray:
         """A posture with the given angles standing in the observed blob."""
@@ -322,7 +321,6 @@ class Tracker:
         # her pace from the follower's smoothed velocity: a raw blob centroid jumps when
         # something merges with her (an occluder, a passer-by)
         x_pred = s.posture[0] + self._follower.vx / o.scale
-        s.blob_cx = o.blob.cx
         if first or not np.isfinite(s.posture[1]):
             base = self._place(o, pred_angles, s.shape)
         else:
