@@ -113,6 +113,14 @@ def cmd_view(a: argparse.Namespace) -> int:
     return serve(a.src, host=a.host, port=a.port, gt=a.gt, video=a.video, run_seconds=a.seconds)
 
 
+def cmd_report(a: argparse.Namespace) -> int:
+    from .report import build_report
+
+    r = build_report(a.out, quick=a.quick)
+    print(f"wrote {Path(a.out) / 'report.md'} in {r['seconds']:.0f} s")
+    return 0
+
+
 def cmd_eval(a: argparse.Namespace) -> int:
     from .evaluate import evaluate_files
 
@@ -182,6 +190,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", default=None, help="video to show behind the avatar")
     p.add_argument("--seconds", type=float, default=None, help="stop after this long")
     p.set_defaults(func=cmd_view)
+
+    p = sub.add_parser("report", help="the paper's experiments and ablations, as Markdown")
+    p.add_argument("--out", required=True)
+    p.add_argument("--quick", action="store_true", help="one seed, few settings (for tests)")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("eval", help="accuracy of a track against ground truth")
     p.add_argument("--gt", required=True, help="ground-truth posture.csv")

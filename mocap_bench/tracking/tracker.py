@@ -83,6 +83,7 @@ class TrackerSettings:
     pef: PefParams = field(default_factory=PefParams)
     no_recovery: bool = False
     model_only: bool = False   # ablation: no sampling, the motion model's mean pose
+    linear_weights: bool = False  # ablation: weights 1 - E instead of eq. 8's exp(-E/s^2)
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
@@ -397,7 +398,10 @@ class Tracker:
         def weigh(pp: np.ndarray) -> np.ndarray:
             P = np.tile(base, (n, 1))
             P[:, cols] = pp
-            return st.beta * log_pef(o.feats, ctx, P, s.shape, s.direction, st.pef)
+            lp = log_pef(o.feats, ctx, P, s.shape, s.direction, st.pef)
+            if st.linear_weights:  # no radial term: the weight falls linearly with the error
+                return np.log(np.clip(1.0 + lp * st.pef.s2, 1e-6, 1.0))
+            return st.beta * lp
 
         ll = weigh(parts)
         logw = logw + ll

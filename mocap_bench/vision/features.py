@@ -45,6 +45,7 @@ class FrameFeatures:
     s2: np.ndarray
     origin: np.ndarray
     scale: float
+    grad: np.ndarray | None = None  # (h, w, 2) float32 image gradient (Sobel x, y), /255
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -104,5 +105,6 @@ def extract_features(frame_w: np.ndarray, sil: np.ndarray,
     c = cv2.GaussianBlur(on * (ex * ex - ey * ey) / n2, (0, 0), 1.5)
     s = cv2.GaussianBlur(on * (2 * ex * ey) / n2, (0, 0), 1.5)
     norm = np.sqrt(c * c + s * s) + 1e-6
+    grad = np.dstack([gx, gy]).astype(np.float32) / 255.0
     return FrameFeatures(sil.astype(np.float32), edges, dt, c / norm, s / norm,
-                         np.array([x0, y0], float), scale)
+                         np.array([x0, y0], float), scale, grad)

@@ -395,13 +395,15 @@ def log_pef(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray, shape:
 
 def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: BodyShape,
                            direction: int, p: PefParams = PefParams()) -> tuple[float, float]:
-    """Edge cost on the *occluding* contours of a posture: (sum of costs, number of points).
+    """Evidence against a posture's depth order: (sum of costs, number of points).
 
     Where a near limb passes in front of a far part (the near leg over the far leg, the
     near arm over the trunk) the image has an edge along the near limb's outline, inside
-    the silhouette.  The two half-cycle hypotheses of a side view (left leg forward or
-    right leg forward) give the same silhouette and differ exactly there, so this cost
-    tells them apart where the whole-body PEF barely does.
+    the silhouette, however faint.  The two half-cycle hypotheses of a side view (left
+    leg forward or right leg forward) give the same silhouette and differ exactly there.
+    The cost of a point is ``1 - |n . grad I|`` (grad I in units of 255 per pixel,
+    clipped to 1): the image gradient across the hypothesized occluding outline, with no
+    edge threshold, so that weak internal edges still count.
     """
     from ..body import near_side
 
@@ -413,7 +415,13 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
     pairs = ((LIMB_SEGMENTS[f"{near}_leg"], LIMB_SEGMENTS[f"{far}_leg"]),
              (LIMB_SEGMENTS[f"{near}_arm"], ("trunk",)))
     total, count = 0.0, 0.0
-    tau = p.tau_frac * shape_w.height
+    h, w = feats.shape
+    gpad = getattr(feats, "_grad_pad", None)
+    if gpad is None:
+        gpad = np.zeros((h + 2, w + 2, 3), np.float32)
+        if feats.grad is not None:
+            gpad[1:-1, 1:-1, :2] = feats.grad
+        feats._grad_pad = gpad
     for front, behind in pairs:
         mask = _raster(feats.shape, kps[0], shape_w, list(behind)).astype(np.float32)
         if not mask.any():
@@ -432,15 +440,15 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
         oy = Ac * ey + Bc * ex
         x = p0[..., 0, None] + Uc * d[..., 0, None] + ox
         y = p0[..., 1, None] + Uc * d[..., 1, None] + oy
-        h, w = feats.shape
         pad = np.zeros((h + 2, w + 2, 1), np.float32)
         pad[1:-1, 1:-1, 0] = mask * feats.sil
         inside = _gather_xy(pad, x, y)[..., 0] > 0.5
         if not inside.any():
             continue
-        cm = _edge_maps(feats)
         rho = np.sqrt(Ac ** 2 + Bc ** 2) + 1e-9
-        cost = _contour_cost(_gather_xy(cm, x, y), ox / rho, oy / rho, tau, p.orient)
+        g = _gather_xy(gpad, x, y)
+        across = np.abs(g[..., 0] * ox / rho + g[..., 1] * oy / rho)
+        cost = 1.0 - np.minimum(across, 1.0)
         total += float(cost[inside].sum())
         count += float(inside.sum())
     return total, count
