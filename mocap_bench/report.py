@@ -76,7 +76,8 @@ def run(seqs: list[Path], out: Path, name: str, st: TrackerSettings, arm: int, l
         r = evaluate_files(d / "gt_posture.csv", t / "posture.csv", d / "gt_joints2d.csv",
                            t / "joints2d.csv")
         rows.append({"legs": r.legs, "arms": r.arms, "coverage": r.coverage, "swap": r.swap_rate,
-                     "kp": r.kp_error_pct, "fps": fps, "track": str(t), "seq": str(d)})
+                     "kp": r.kp_error_pct, "fps": fps, "track": str(t.relative_to(out)),
+                     "seq": str(d.relative_to(out))})
     agg = {k: (float(np.mean([r[k] for r in rows])), float(np.std([r[k] for r in rows])))
            for k in ("legs", "arms", "coverage", "swap", "kp", "fps")}
     return {"rows": rows, "mean_std": agg}
@@ -162,7 +163,7 @@ def _figures(out: Path, figs: Path, train, novel, res) -> dict:
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), sharey=True)
     for ax, key, title in ((axes[0], "training/paper", "training motion"), (axes[1], "novel/paper", "novel motion")):
         row = res["train_vs_novel"][key]["rows"][0]
-        _knee_panel(ax, Path(row["seq"]), Path(row["track"]), title, predicted=True)
+        _knee_panel(ax, out / row["seq"], out / row["track"], title, predicted=True)
     fig.suptitle("Fig. 5: left knee -- the motion model at the tracked phase (eq. 6's main term), "
                  "the refined estimate, the ground truth")
     fig.tight_layout()
@@ -175,7 +176,7 @@ def _figures(out: Path, figs: Path, train, novel, res) -> dict:
                             ("fig7_knee", "full", "Fig. 7: knee angle of a tracked novel walk")):
         fig, ax = plt.subplots(figsize=(7, 3.6))
         row = res["ablations"][key]["rows"][0]
-        _knee_panel(ax, Path(row["seq"]), Path(row["track"]), title)
+        _knee_panel(ax, out / row["seq"], out / row["track"], title)
         fig.tight_layout()
         p = figs / f"{tag}.png"
         fig.savefig(p, dpi=100)
