@@ -163,7 +163,7 @@ class Tracker:
                 continue
             if hyps is not None:  # both half-cycle hypotheses run until one wins
                 for h in hyps:
-                    r = self._step(obs, h[0], fps, "tracking")
+                    r = self._step(obs, h[0], fps, "tracking", deciding=True)
                     h[1].append(r)
                     h[2] += self._lr_score(obs, h[0])
                 if len(hyps[0][1]) >= self.st.decide_frames:
@@ -304,8 +304,8 @@ class Tracker:
         return out, float(lp[j]), coarse, (dx, dy)
 
     # --- one frame -----------------------------------------------------------------------------
-    def _step(self, o: Observation, s: _State, fps: float, status: str, first: bool = False
-              ) -> FrameResult:
+    def _step(self, o: Observation, s: _State, fps: float, status: str, first: bool = False,
+              deciding: bool = False) -> FrameResult:
         st, model = self.st, self.model
         phase_prev = s.phase
         s.phase = (s.phase + s.dphi) % model.T
@@ -340,7 +340,8 @@ class Tracker:
             base = self._update_limb(o, s, limb, ctxs[limb], base, phase_prev, first)
         s.posture = base
         self._update_phase(s)
-        event = self._check_swap(o, s) if status == "tracking" else ""
+        # while both L/R hypotheses run, they are compared directly: no mirror test
+        event = self._check_swap(o, s) if status == "tracking" and not deciding else ""
         err = self._body_error(o, s.posture, s)
         s.bad = s.bad + 1 if err > st.fail_error else 0
         r = self._result(o, s, fps, status, pred_angles, grid, offs, err)

@@ -111,15 +111,17 @@ class LimbContext:
     """What one limb's PEF needs from the rest of the body in this frame.
 
     ``imaps`` stacks the silhouette and the residual silhouette (the part the rest of
-    the model leaves unexplained); ``cmaps`` the edge distance, the doubled-angle
-    orientation (cos, sin) and the occlusion by parts in front of the limb.  Both are
-    padded by one pixel holding the values of "outside the crop".
+    the model leaves unexplained); ``cmaps`` are the frame's edge distance and doubled-
+    angle orientation (cos, sin), shared by every context of the frame; ``omap`` the
+    occlusion by parts in front of the limb (None: nothing in front).  All are padded
+    by one pixel holding the values of "outside the crop".
     """
 
     limb: str
     template: Template
     imaps: np.ndarray        # (h + 2, w + 2, 2) float32: sil, residual
-    cmaps: np.ndarray        # (h + 2, w + 2, 4) float32: dt, cos 2t, sin 2t, occlusion
+    cmaps: np.ndarray        # (h + 2, w + 2, 3) float32: dt, cos 2t, sin 2t (shared)
+    omap: np.ndarray | None  # (h + 2, w + 2, 1) float32: occlusion
     R: float                 # residual area within the limb's reach (working px^2)
     a: float
     head: bool = False       # evaluate the head disc too (whole-body PEF)
@@ -130,7 +132,9 @@ class LimbContext:
 
     @property
     def occlusion(self) -> np.ndarray:
-        return self.cmaps[1:-1, 1:-1, 3]
+        if self.omap is None:
+            return np.zeros(self.imaps.shape[:2], np.float32)[1:-1, 1:-1]
+        return self.omap[1:-1, 1:-1, 0]
 
 
 _FAR = 1.0e3  # edge distance outside the crop
@@ -150,16 +154,18 @@ def _edge_maps(feats: FrameFeatures) -> np.ndarray:
     return cm
 
 
-def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray
-           ) -> tuple[np.ndarray, np.ndarray]:
+def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray | None
+           ) -> tuple[np.ndarray, np.ndarray | None]:
+    """Padded (sil, residual) of a context, and its padded occlusion (None if empty)."""
     h, w = feats.shape
     im = np.zeros((h + 2, w + 2, 2), np.float32)
     im[1:-1, 1:-1, 0] = feats.sil
     im[1:-1, 1:-1, 1] = residual
-    cm = np.zeros((h + 2, w + 2, 4), np.float32)
-    cm[..., :3] = _edge_maps(feats)
-    cm[1:-1, 1:-1, 3] = occlusion
-    return im, cm
+    om = None
+    if occlusion is not None and occlusion.any():
+        om = np.zeros((h + 2, w + 2, 1), np.float32)
+        om[1:-1, 1:-1, 0] = occlusion
+    return im, om
 
 
 def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape,
@@ -231,8 +237,9 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
         x0, x1 = int(max(0, root[0] - reach)), int(min(w, root[0] + reach + 1))
         y0, y1 = int(max(0, root[1] - reach)), int(min(h, root[1] + reach + 1))
         R = float(residual[y0:y1, x0:x1].sum()) if x1 > x0 and y1 > y0 else 0.0
-        im, cm = _stack(feats, residual, occl)
-        out[limb] = LimbContext(limb, _template(own, p), im, cm, R, p.a_for(limb))
+        im, om = _stack(feats, residual, occl)
+        out[limb] = LimbContext(limb, _template(own, p), im, _edge_maps(feats), om, R,
+                                p.a_for(limb))
     return out
 
 
@@ -242,9 +249,9 @@ def body_context(feats: FrameFeatures, direction: int, p: PefParams = PefParams(
     near = "r" if direction > 0 else "l"
     segs = tuple(s for s in SEGMENT_NAMES if s == "trunk" or s.startswith(near)
                  or s.endswith(("thigh", "shank", "foot")))
-    im, cm = _stack(feats, feats.sil, np.zeros_like(feats.sil))
-    return LimbContext("body", _template(segs, p), im, cm, float(feats.sil.sum()), p.a_body,
-                       head=True)
+    im, om = _stack(feats, feats.sil, None)
+    return LimbContext("body", _template(segs, p), im, _edge_maps(feats), om,
+                       float(feats.sil.sum()), p.a_body, head=True)
 
 
 def _gather_xy(maps: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -358,13 +365,14 @@ def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     # contour samples -> oriented chamfer, visibility
     ox = Ac * ex - Bc * ey
     oy = Ac * ey + Bc * ex
-    gc = _gather_xy(ctx.cmaps, x0 + Uc * dx + ox, y0 + Uc * dy + oy)
+    cx_, cy_ = x0 + Uc * dx + ox, y0 + Uc * dy + oy
+    gc = _gather_xy(ctx.cmaps, cx_, cy_)
     rho = np.sqrt(Ac ** 2 + Bc ** 2) + 1e-9
     tau = p.tau_frac * shape_w.height
     cost = _contour_cost(gc, ox / rho, oy / rho, tau, p.orient)
-    vis = 1.0 - gc[..., 3]
+    vis = 1.0 if ctx.omap is None else 1.0 - _gather_xy(ctx.omap, cx_, cy_)[..., 0]
     eb_num = np.sum(vis * cost, axis=(1, 2))
-    eb_den = np.sum(vis, axis=(1, 2))
+    eb_den = np.sum(np.broadcast_to(vis, cost.shape), axis=(1, 2))
     if ctx.head:
         hc = kps[:, KP["head"]]
         hr = shape_w.head_radius
