@@ -81,13 +81,22 @@ def test_viewer_in_headless_chromium(track, tmp_path):
             pg.wait_for_timeout(1500)
             v2 = int(float(frame.input_value()))
             assert 0 < v1 and (v2 > v1 or v2 < v1 / 2)       # advancing (or looped)
-            pg.get_by_label("play").click()                  # pause
+            play = pg.get_by_label("play")
+            play.click()                                     # pause
+            pg.wait_for_timeout(500)
+            if play.is_checked():
+                play.click()
+            pg.wait_for_timeout(1000)
+            assert not play.is_checked()
             slider = pg.get_by_role("slider").first           # the timestep slider
             slider.focus()
             slider.press("Home")
             for _ in range(7):
                 slider.press("ArrowRight")
-            pg.wait_for_timeout(1500)
+            for _ in range(30):                              # the server echoes the value
+                if int(float(frame.input_value())) == 7:
+                    break
+                pg.wait_for_timeout(100)
             assert int(float(frame.input_value())) == 7
             b.close()
     finally:
