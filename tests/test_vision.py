@@ -45,9 +45,9 @@ def test_leg_pef_peaks_at_the_true_pose(walks):
     """Over many frames and both directions, each leg's PEF maximum (searched on a 1-degree
     grid of +-6 degrees per joint) sits within 3 degrees and 2 px of the ground truth.
 
-    Measured over 5 sequences (see the issue note): hip within 3 deg in 98 % of frames,
-    knee 83 %, ankle 84 %, every keypoint within 2 px in 91 %; on these two sequences
-    the knee reaches 69 %.  The thresholds below sit a little under what is measured:
+    Measured by ``python scripts/pef_peaks.py`` (5 sequences, +-8 deg grid, separable
+    frames): hip within 3 deg in 98-100 % of frames, knee 80-87 %, ankle 83-86 %, every
+    keypoint within 2 px in 88-89 %; on these two sequences the knee reaches 69 %.  The thresholds below sit a little under what is measured:
     the knee and ankle do not meet "within 3 degrees" in every frame.  Frames where the leg is mostly hidden (< 50 % of it outside the
     other parts) carry no evidence and are left out.
     """
