@@ -164,3 +164,19 @@ def test_real_video_walker_followed_and_not_hijacked(assets):
     assert np.median(heights) > 330                          # a whole person, ~350-450 px
     late = [boxes[i] for i in range(186, 199) if boxes[i] is not None]
     assert late and all(0.5 * (b[0] + b[2]) < 500 for b in late)  # still her, not the man (x > 600)
+
+
+def test_limb_chain_matches_the_full_kinematics():
+    from mocap_bench.body import BodyShape
+    from mocap_bench.vision.pef import SEG_P0, SEG_P1, _template, limb_chain, PefParams
+
+    rng = np.random.default_rng(5)
+    shape = BodyShape.from_height(130.0)
+    P = np.c_[rng.uniform(50, 150, (20, 2)), rng.uniform(-40, 40, (20, 10))]
+    for direction in (1, -1):
+        k = forward_keypoints(P, shape, direction)
+        for limb, segs in LIMB_SEGMENTS.items():
+            t = _template(segs, PefParams())
+            p0, d = limb_chain(P, shape, direction, limb)
+            assert np.allclose(p0, k[:, SEG_P0[t.seg]], atol=1e-3)
+            assert np.allclose(d, k[:, SEG_P1[t.seg]] - k[:, SEG_P0[t.seg]], atol=1e-3)

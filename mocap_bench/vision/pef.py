@@ -298,6 +298,41 @@ def _coefficients(t: Template, radii: np.ndarray) -> tuple[np.ndarray, ...]:
     return _COEFFS[key]
 
 
+_CHAIN = {  # per limb kind: the segment lengths and how each absolute angle is formed
+    "arm": (("upper_arm", "forearm"), ("shoulder", "elbow")),
+    "leg": (("thigh", "shank", "foot"), ("hip", "knee", "ankle")),
+}
+
+
+def limb_chain(post_w: np.ndarray, shape_w: BodyShape, direction: int, limb: str
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Proximal points (N, S, 2) and vectors (N, S, 2) of one limb's cones, float32.
+
+    The same kinematics as :func:`body.forward_keypoints` (DESIGN.md §2), for one chain
+    only: an arm hangs from the shoulder, ``upper = shoulder``, ``fore = shoulder +
+    elbow``; a leg from the pelvis, ``thigh = hip``, ``shank = hip - knee``, ``foot =
+    ankle + shank + 90``.  The PEF needs nothing else of the body.
+    """
+    from ..pose import ANGLE_IDX
+
+    side, kind = limb[0], limb[2:]
+    lengths, joints = _CHAIN[kind]
+    q = post_w[:, 2:]
+    a = [q[:, ANGLE_IDX[f"{side}_{j}"]] for j in joints]
+    if kind == "arm":
+        ab = np.stack([a[0], a[0] + a[1]], axis=1)
+        root = np.stack([post_w[:, 0], post_w[:, 1] - shape_w.trunk + shape_w.shoulder_drop], 1)
+    else:
+        shank = a[0] - a[1]
+        ab = np.stack([a[0], shank, a[2] + shank + 90.0], axis=1)
+        root = post_w[:, :2]
+    r = np.radians(ab)
+    L = np.array([getattr(shape_w, n) for n in lengths])
+    d = np.stack([direction * np.sin(r) * L, np.cos(r) * L], axis=-1)    # (N, S, 2)
+    p0 = root[:, None, :] + np.concatenate([np.zeros_like(d[:, :1]), np.cumsum(d, axis=1)[:, :-1]], 1)
+    return p0.astype(np.float32), d.astype(np.float32)
+
+
 def _make_coefficients(t: Template, radii: np.ndarray) -> tuple[np.ndarray, ...]:
     """Per-segment sample coefficients: a point is ``p0 + U d + (Al d + Be d_perp) / L``.
 
@@ -343,10 +378,13 @@ def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     """E_b and E_r (each (N,), in [0, 1]) for N postures in video pixels."""
     shape_w = _scaled(shape, feats.scale)
     post = to_working(np.atleast_2d(postures), feats)
-    kps = forward_keypoints(post, shape_w, direction).astype(np.float32)
     t = ctx.template
-    p0 = kps[:, SEG_P0[t.seg]]                     # (N, S, 2)
-    d = kps[:, SEG_P1[t.seg]] - p0
+    if ctx.head:
+        kps = forward_keypoints(post, shape_w, direction).astype(np.float32)
+        p0 = kps[:, SEG_P0[t.seg]]                     # (N, S, 2)
+        d = kps[:, SEG_P1[t.seg]] - p0
+    else:
+        p0, d = limb_chain(post, shape_w, direction, ctx.limb)
     radii = _seg_radii(t, shape_w)  # (S, 2)
     L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)    # (N, S)
     Ui, Bi, Uc, Ac, Bc = _coefficients(t, radii)
