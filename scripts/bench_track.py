@@ -8,7 +8,8 @@ Renders a held-out walk (``0walk_forward``) across a 384x288 frame, alternately 
 right (same person, same scene), and concatenates K passes into one video; each cut makes
 the tracker lose the walker and re-initialize, as a long video with several passes would.  For each length it runs the whole ``track``
 pipeline in a fresh process (background estimation, initialization, tracking, writing)
-and prints frames, wall time, frames per second and peak resident memory.  Last line:
+and prints frames, wall time, frames per second and peak resident memory, the median of
+``--repeats`` runs (a shared virtual machine's timing wanders by ~5 %).  Last line:
 ``fps=<N> peak_rss_mb=<M> frames=<F>`` for the longest video.
 """
 
@@ -48,6 +49,7 @@ print(json.dumps({"frames": s["frames"], "seconds": dt, "fps": s["frames"] / dt,
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--crossings", type=int, nargs="+", default=[2, 8])
+    ap.add_argument("--repeats", type=int, default=3, help="runs per length; the median is kept")
     a = ap.parse_args()
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
                OPENCV_FOR_THREADS_NUM="1", PYTHONPATH=str(ROOT))
@@ -67,15 +69,21 @@ def main() -> int:
                 for _, f in iter_frames(c):
                     vw.write(f)
             vw.release()
-            out = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", CHILD, str(video),
-                                  str(td / f"track{K}")], capture_output=True, text=True, env=env)
-            if out.returncode != 0:
-                print(out.stderr, file=sys.stderr)
-                return 1
-            r = json.loads(out.stdout.strip().splitlines()[-1])
+            runs = []
+            for rep in range(a.repeats):
+                out = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", CHILD, str(video),
+                                      str(td / f"track{K}_{rep}")], capture_output=True, text=True,
+                                     env=env)
+                if out.returncode != 0:
+                    print(out.stderr, file=sys.stderr)
+                    return 1
+                runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+            r = sorted(runs, key=lambda x: x["fps"])[len(runs) // 2]  # the median run
+            r["all_fps"] = [round(x["fps"], 1) for x in runs]
             print(f"{K} crossing(s): {r['frames']} frames ({r['tracked']} tracked, "
                   f"{r['reinit']} re-initializations) in {r['seconds']:.2f} s = "
-                  f"{r['fps']:.1f} frames/s, peak RSS {r['peak_rss_mb']:.0f} MB")
+                  f"{r['fps']:.1f} frames/s (median of {r['all_fps']}), "
+                  f"peak RSS {r['peak_rss_mb']:.0f} MB")
             last = r
     print(f"fps={last['fps']:.1f} peak_rss_mb={last['peak_rss_mb']:.0f} frames={last['frames']}")
     return 0

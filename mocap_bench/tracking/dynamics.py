@@ -68,7 +68,7 @@ def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
                 continue
             par = out[use, j - 1]
             if p.conditional == "phase":
-                mu, sd = model.conditional_phase(k, side, par, np.full(par.shape, phase))
+                mu, sd = model.conditional_phase(k, side, par, phase)  # one phase for all
             else:
                 mu, sd = model.conditionals[f"{parent}->{child}"](par)
             out[use, j] = mu + np.maximum(sd, 1.0) * rng.standard_normal(use.sum())
