@@ -134,7 +134,7 @@ def build_report(out: str | Path, quick: bool = False) -> dict:
     # figures
     res["figures"] = _figures(out, figs, train, novel, res)
     res["seconds"] = time.perf_counter() - t_start
-    (out / "results.json").write_text(json.dumps(res, indent=1))
+    write_text(out / "results.json", json.dumps(res, indent=1))
     write_text(out / "report.md", markdown(res))
     return res
 
