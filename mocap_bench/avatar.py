@@ -91,8 +91,9 @@ def _fill(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def motion_from_posture(path: str | Path) -> AvatarMotion:
-    """Read posture.csv (and summary.json beside it, when present) as avatar motion."""
+def motion_from_posture(path: str | Path, summary: str | Path | None = None) -> AvatarMotion:
+    """Read posture.csv as avatar motion; body height and direction from ``summary``
+    (default: the summary.json beside it, when present)."""
     path = Path(path)
     if path.is_dir():
         path = path / "posture.csv"
@@ -100,7 +101,7 @@ def motion_from_posture(path: str | Path) -> AvatarMotion:
     known = np.all(np.isfinite(t.angles), axis=1) & np.all(np.isfinite(t.xy), axis=1)
     if not known.any():
         raise MocapError(f"{path}: no frame with a complete posture")
-    summ = path.parent / "summary.json"
+    summ = Path(summary) if summary else path.parent / "summary.json"
     height_px, direction = None, None
     if summ.is_file():
         try:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .pose import ANGLE_IDX, IDX, KP, KEYPOINT_NAMES
+from .pose import IDX, KP, KEYPOINT_NAMES
 
 # Winter (2009) Fig. 4.1 and the choices documented above, as fractions of height.
 _FRACTIONS = {

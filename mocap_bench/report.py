@@ -29,10 +29,8 @@ from .io.tables import read_posture_csv
 from .motion.io import load_motion
 from .motion.model import MotionModel
 from .synth.sequence import SynthSettings, synthesize
-from .tracking.dynamics import DynamicsParams
 from .tracking.run import track_video
 from .tracking.tracker import TrackerSettings
-from .vision.pef import PefParams
 
 TRAINING = ["treadmill_events.c3d@0:8", "deepmimic/humanoid3d_walk.txt"]
 NOVEL = ["treadmill_events.c3d@8:", "deepmimic/0walk_forward.txt"]

@@ -133,14 +133,9 @@ def serve(src: str | Path, host: str = "127.0.0.1", port: int = 8080, gt: str | 
     gt_path = _find_gt(folder, gt)
     gt_av = None
     if gt_path is not None and gt_path.resolve() != (folder / "posture.csv").resolve():
-        import shutil
-        import tempfile
-
-        tmp = Path(tempfile.mkdtemp())
-        shutil.copy(gt_path, tmp / "posture.csv")
-        if (folder / "summary.json").is_file():
-            shutil.copy(folder / "summary.json", tmp / "summary.json")
-        gt_av = AvatarScene(server, motion_from_posture(tmp), "/ground_truth", offset=(0.8, 0, 0))
+        # the ground truth in the tracked body's pixels-to-metres and direction
+        gt_m = motion_from_posture(gt_path, summary=folder / "summary.json")
+        gt_av = AvatarScene(server, gt_m, "/ground_truth", offset=(0.8, 0, 0))
         server.scene.add_label("/ground_truth/label", "ground truth",
                                position=(0.8, 2.0, float(m.root[0, 2])))
     # trail of the feet over the whole walk

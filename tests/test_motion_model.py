@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 from mocap_bench.errors import MocapError
-from mocap_bench.motion.cycles import (circular_phase, estimate_period, fill_short_gaps,
-                                       resample_cycles)
+from mocap_bench.motion.cycles import (circular_phase, estimate_period, fill_short_gaps)
 from mocap_bench.motion.model import FORMAT_VERSION, MotionModel, learn_model
 from mocap_bench.motion.normative import compare, load_band
 from mocap_bench.motion.sequence import MotionSequence

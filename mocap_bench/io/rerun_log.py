@@ -22,14 +22,13 @@ A default blueprint lays this out.  With logging off nothing here runs.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import cv2
 import numpy as np
 
 from ..body import forward_keypoints, project
-from ..pose import ANGLE_NAMES, KEYPOINT_NAMES, KP, LIMBS, SKELETON_EDGES
+from ..pose import ANGLE_NAMES, KEYPOINT_NAMES, KP, SKELETON_EDGES
 
 STATUS_CODE = {"lost": 0.0, "init": 1.0, "tracking": 2.0}
 LIMB_ENDS = {"l_arm": ("l_elbow", "l_wrist"), "r_arm": ("r_elbow", "r_wrist"),

@@ -6,7 +6,6 @@ import resource
 import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
 from ..assets import asset
 from ..errors import MocapError

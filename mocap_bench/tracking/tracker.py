@@ -35,7 +35,7 @@ The tracker imports no writer: it yields :class:`FrameResult` objects.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
 
@@ -155,7 +155,6 @@ class Tracker:
         stopped = 0
         initialized_once = False
         for i, frame in iter_frames(video):
-            t = i / fps
             obs = pipe.observe(i, frame, follower)
             if stopped:
                 stopped -= 1

@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 
 from ..errors import MocapError
-from ..video import iter_frames, open_video
+from ..video import open_video
 
 
 def scale_frame(frame: np.ndarray, scale: float) -> np.ndarray:

@@ -83,8 +83,10 @@ class Template:
 _TEMPLATES: dict = {}
 
 
-def _template(segments: tuple[str, ...], p: PefParams) -> Template:
-    arm = all(s.endswith(("upper_arm", "forearm")) for s in segments)
+def _template(segments: tuple[str, ...], p: PefParams, dense: bool = False) -> Template:
+    """The (cached) sample template of some cones; arms get the sparser arm sampling
+    unless ``dense``."""
+    arm = not dense and all(s.endswith(("upper_arm", "forearm")) for s in segments)
     ku, kv, kc = (p.arm_ku, p.arm_kv, p.arm_kc) if arm else (p.ku, p.kv, p.kc)
     key = (segments, ku, kv, kc)
     if key not in _TEMPLATES:
@@ -372,6 +374,20 @@ def _seg_radii(t: Template, shape_w: BodyShape) -> np.ndarray:
     return np.array([shape_w.radii[SEGMENTS[i][3]] for i in t.seg])
 
 
+def _contour_points(p0: np.ndarray, d: np.ndarray, Uc: np.ndarray, Ac: np.ndarray,
+                    Bc: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Contour sample points (x, y) and their unit outward normals (nx, ny), (N, S, Kc),
+    of cones with proximal points p0 and axes d (N, S, 2) (see :func:`_coefficients`)."""
+    L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)[..., None]
+    ex, ey = d[..., 0, None] / np.maximum(L, 1e-6), d[..., 1, None] / np.maximum(L, 1e-6)
+    ox = Ac * ex - Bc * ey
+    oy = Ac * ey + Bc * ex
+    rho = np.sqrt(Ac ** 2 + Bc ** 2) + 1e-9
+    x = p0[..., 0, None] + Uc * d[..., 0, None] + ox
+    y = p0[..., 1, None] + Uc * d[..., 1, None] + oy
+    return x, y, ox / rho, oy / rho
+
+
 def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
                 shape: BodyShape, direction: int, p: PefParams = PefParams()
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -401,13 +417,10 @@ def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     covered = np.sum(wgt * gi[..., 1], axis=(1, 2))
     A = area.sum(axis=1)
     # contour samples -> oriented chamfer, visibility
-    ox = Ac * ex - Bc * ey
-    oy = Ac * ey + Bc * ex
-    cx_, cy_ = x0 + Uc * dx + ox, y0 + Uc * dy + oy
+    cx_, cy_, nx, ny = _contour_points(p0, d, Uc, Ac, Bc)
     gc = _gather_xy(ctx.cmaps, cx_, cy_)
-    rho = np.sqrt(Ac ** 2 + Bc ** 2) + 1e-9
     tau = p.tau_frac * shape_w.height
-    cost = _contour_cost(gc, ox / rho, oy / rho, tau, p.orient)
+    cost = _contour_cost(gc, nx, ny, tau, p.orient)
     vis = 1.0 if ctx.omap is None else 1.0 - _gather_xy(ctx.omap, cx_, cy_)[..., 0]
     eb_num = np.sum(vis * cost, axis=(1, 2))
     eb_den = np.sum(np.broadcast_to(vis, cost.shape), axis=(1, 2))
@@ -453,7 +466,7 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
     """
     from ..body import near_side
 
-    shape_w = shape.scaled(feats.scale)
+    shape_w = _scaled(shape, feats.scale)
     post = to_working(np.atleast_2d(posture), feats)
     kps = forward_keypoints(post, shape_w, direction)
     near = near_side(direction)
@@ -464,36 +477,26 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
     h, w = feats.shape
     gpad = getattr(feats, "_grad_pad", None)
     if gpad is None:
-        gpad = np.zeros((h + 2, w + 2, 3), np.float32)
+        gpad = np.zeros((h + 2, w + 2, 2), np.float32)
         if feats.grad is not None:
-            gpad[1:-1, 1:-1, :2] = feats.grad
+            gpad[1:-1, 1:-1] = feats.grad
         feats._grad_pad = gpad
     for front, behind in pairs:
         mask = _raster(feats.shape, kps[0], shape_w, list(behind)).astype(np.float32)
         if not mask.any():
             continue
-        key = (front, p.ku, p.kv, p.kc)  # the dense sampling, whatever the limb
-        if key not in _TEMPLATES:
-            _TEMPLATES[key] = make_template(front, p.ku, p.kv, p.kc)
-        t = _TEMPLATES[key]
-        radii = np.array([shape_w.radii[SEGMENTS[i][3]] for i in t.seg])
-        _, _, Uc, Ac, Bc = _coefficients(t, radii)
+        t = _template(front, p, dense=True)
+        _, _, Uc, Ac, Bc = _coefficients(t, _seg_radii(t, shape_w))
         p0 = kps[:, SEG_P0[t.seg]].astype(np.float32)
         d = kps[:, SEG_P1[t.seg]].astype(np.float32) - p0
-        L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)[..., None]
-        ex, ey = d[..., 0, None] / np.maximum(L, 1e-6), d[..., 1, None] / np.maximum(L, 1e-6)
-        ox = Ac * ex - Bc * ey
-        oy = Ac * ey + Bc * ex
-        x = p0[..., 0, None] + Uc * d[..., 0, None] + ox
-        y = p0[..., 1, None] + Uc * d[..., 1, None] + oy
+        x, y, nx, ny = _contour_points(p0, d, Uc, Ac, Bc)
         pad = np.zeros((h + 2, w + 2, 1), np.float32)
         pad[1:-1, 1:-1, 0] = mask * feats.sil
         inside = _gather_xy(pad, x, y)[..., 0] > 0.5
         if not inside.any():
             continue
-        rho = np.sqrt(Ac ** 2 + Bc ** 2) + 1e-9
         g = _gather_xy(gpad, x, y)
-        across = np.abs(g[..., 0] * ox / rho + g[..., 1] * oy / rho)
+        across = np.abs(g[..., 0] * nx + g[..., 1] * ny)
         cost = 1.0 - np.minimum(across, 1.0)
         total += float(cost[inside].sum())
         count += float(inside.sum())
