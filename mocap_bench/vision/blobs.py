@@ -174,6 +174,7 @@ class BlobFollower:
         self.clean_widths: list[int] = []
         self.lost_frame = -1
         self.occluded = False
+        self.last_seen: tuple[float, int] | None = None  # (cx, frame) of her last blob
 
     # -- helpers --------------------------------------------------------------------------
     def _person_like(self, b: Blob) -> bool:
@@ -232,6 +233,7 @@ class BlobFollower:
             self.height = float(np.median([b.h for b in bs]))
             self.tracks = []
             self.anchor, self.anchor_frame = best.blobs[-1], self.frame
+            self.last_seen = (best.blobs[-1].cx, self.frame)
             self.clean_widths = [b.w for b in bs]
             return best.blobs[-1]
         return None
@@ -288,9 +290,15 @@ class BlobFollower:
         # predict from the last blob that was hers alone
         k = self.frame - self.anchor_frame
         implied = (best.cx - self.anchor.cx) / k
-        # a walker's pace changes slowly: a jump of the centroid means a merge
+        # a walker's pace changes slowly: a jump of the centroid means a merge, and a
+        # frame-to-frame step against her pace means the blob is something else (an
+        # occluder moving the other way that hides her completely)
+        prev_cx, prev_frame = self.last_seen if self.last_seen else (self.anchor.cx, self.anchor_frame)
+        step = (best.cx - prev_cx) / max(self.frame - prev_frame, 1)
+        self.last_seen = (best.cx, self.frame)
         self.occluded = (best.w > 1.6 * np.median(widths) or best.h > 1.3 * h
-                         or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h)
+                         or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h
+                         or abs(step - self.vx) > 0.6 * abs(self.vx) + 0.005 * h)
         if not self.occluded:
             self.clean_widths.append(best.w)
             self.vx = 0.7 * self.vx + 0.3 * (best.cx - self.anchor.cx) / k
@@ -309,6 +317,7 @@ class BlobFollower:
             self.lost_frame = self.frame
         self.walker = None
         self.tracks = []
+        self.last_seen = None
 
     @property
     def direction(self) -> int:
