@@ -97,10 +97,12 @@ class MotionModel:
         s = "lr"[side]
         u, _ = self.at_phase(phase)
         t = np.asarray(phase, dtype=float) % self.T
-        beta = np.interp(t, np.arange(self.T + 1), np.append(self.phase_beta[pair, side],
-                                                             self.phase_beta[pair, side, 0]))
-        res = np.interp(t, np.arange(self.T + 1), np.append(self.phase_resid[pair, side],
-                                                            self.phase_resid[pair, side, 0]))
+        i0 = np.floor(t).astype(int)
+        w = t - i0
+        i1 = (i0 + 1) % self.T
+        b, r = self.phase_beta[pair, side], self.phase_resid[pair, side]
+        beta = b[i0] * (1 - w) + b[i1] * w      # circular linear interpolation
+        res = r[i0] * (1 - w) + r[i1] * w
         up = u[..., ANGLE_IDX[f"{s}_{par}"]]
         uc = u[..., ANGLE_IDX[f"{s}_{chi}"]]
         return uc + beta * (parent - up), res

@@ -302,7 +302,8 @@ class Tracker:
             P = np.tile(post, (DX.size, 1))
             P[:, 0] = cx + DX.ravel()
             P[:, 1] = cy + DY.ravel()
-            lp = log_pef(o.feats, ctx, P, shape, direction, self.st.pef)
+            lp = log_pef(o.feats, ctx, post[None], shape, direction, self.st.pef,
+                         shifts=P[:, :2] - post[:2])
             return P, lp, DX.shape
 
         cs = 1 if narrow else 2

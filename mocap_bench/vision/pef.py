@@ -288,60 +288,88 @@ def _contour_cost(g: np.ndarray, nx: np.ndarray, ny: np.ndarray, tau: float, ori
     return 1.0 - (1.0 - d) * ((1.0 - orient) + orient * align)
 
 
-_COEFFS: dict = {}
-
-
-def _coefficients(t: Template, radii: np.ndarray) -> tuple[np.ndarray, ...]:
-    key = (id(t), radii.tobytes())
-    if key not in _COEFFS:
-        if len(_COEFFS) > 256:
-            _COEFFS.clear()
-        _COEFFS[key] = _make_coefficients(t, radii)
-    return _COEFFS[key]
-
-
 _CHAIN = {  # per limb kind: the segment lengths and how each absolute angle is formed
     "arm": (("upper_arm", "forearm"), ("shoulder", "elbow")),
     "leg": (("thigh", "shank", "foot"), ("hip", "knee", "ankle")),
 }
+# absolute segment angle (deg) = joint angles @ _MIX + _OFF (DESIGN.md §2): an arm hangs
+# from the shoulder, upper = shoulder, fore = shoulder + elbow; a leg from the pelvis,
+# thigh = hip, shank = hip - knee, foot = ankle + shank + 90
+_MIX = {"arm": np.array([[1.0, 1.0], [0.0, 1.0]]),
+        "leg": np.array([[1.0, 1.0, 1.0], [0.0, -1.0, -1.0], [0.0, 0.0, 1.0]])}
+_OFF = {"arm": np.zeros(2), "leg": np.array([0.0, 0.0, 90.0])}
 
 
-def limb_chain(post_w: np.ndarray, shape_w: BodyShape, direction: int, limb: str
-               ) -> tuple[np.ndarray, np.ndarray]:
-    """Proximal points (N, S, 2) and vectors (N, S, 2) of one limb's cones, float32.
+def _chain_axes(post_w: np.ndarray, shape_w: BodyShape, direction: int, limb: str
+                ) -> tuple[np.ndarray, ...]:
+    """One limb's cones: proximal points (x0, y0), unit axes (ex, ey), all (N, S) float32,
+    and their lengths L (S,).
 
     The same kinematics as :func:`body.forward_keypoints` (DESIGN.md §2), for one chain
-    only: an arm hangs from the shoulder, ``upper = shoulder``, ``fore = shoulder +
-    elbow``; a leg from the pelvis, ``thigh = hip``, ``shank = hip - knee``, ``foot =
-    ankle + shank + 90``.  The PEF needs nothing else of the body.
+    only, as a few whole-array operations: the absolute angles are a linear mix of the
+    joint angles, and each cone starts where the previous one ends.
     """
     from ..pose import ANGLE_IDX
 
     side, kind = limb[0], limb[2:]
     lengths, joints = _CHAIN[kind]
-    q = post_w[:, 2:]
-    a = [q[:, ANGLE_IDX[f"{side}_{j}"]] for j in joints]
+    q = post_w[:, [2 + ANGLE_IDX[f"{side}_{j}"] for j in joints]]
+    r = np.radians(q @ _MIX[kind] + _OFF[kind]).astype(np.float32)
+    ex, ey = direction * np.sin(r), np.cos(r)
+    L = np.array([getattr(shape_w, n) for n in lengths], np.float32)
+    rx, ry = post_w[:, 0], post_w[:, 1]
     if kind == "arm":
-        ab = np.stack([a[0], a[0] + a[1]], axis=1)
-        root = np.stack([post_w[:, 0], post_w[:, 1] - shape_w.trunk + shape_w.shoulder_drop], 1)
-    else:
-        shank = a[0] - a[1]
-        ab = np.stack([a[0], shank, a[2] + shank + 90.0], axis=1)
-        root = post_w[:, :2]
-    r = np.radians(ab)
-    L = np.array([getattr(shape_w, n) for n in lengths])
-    d = np.stack([direction * np.sin(r) * L, np.cos(r) * L], axis=-1)    # (N, S, 2)
-    p0 = root[:, None, :] + np.concatenate([np.zeros_like(d[:, :1]), np.cumsum(d, axis=1)[:, :-1]], 1)
-    return p0.astype(np.float32), d.astype(np.float32)
+        ry = ry - shape_w.trunk + shape_w.shoulder_drop
+    x0 = np.empty_like(ex)
+    y0 = np.empty_like(ey)
+    x0[:, 0], y0[:, 0] = rx, ry
+    for j in range(1, len(lengths)):
+        x0[:, j] = x0[:, j - 1] + L[j - 1] * ex[:, j - 1]
+        y0[:, j] = y0[:, j - 1] + L[j - 1] * ey[:, j - 1]
+    return x0, y0, ex, ey, L
 
 
-def _make_coefficients(t: Template, radii: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Per-segment sample coefficients: a point is ``p0 + U d + (Al d + Be d_perp) / L``.
+def limb_chain(post_w: np.ndarray, shape_w: BodyShape, direction: int, limb: str
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Proximal points (N, S, 2) and axis vectors (N, S, 2) of one limb's cones, float32
+    (:func:`_chain_axes` as points and vectors)."""
+    x0, y0, ex, ey, L = _chain_axes(post_w, shape_w, direction, limb)
+    return np.stack([x0, y0], -1), np.stack([ex * L, ey * L], -1)
 
-    Interior points have ``Al = 0`` and ``Be = v r(u)``; contour points on the sides
-    ``Be = +-r(u)``, on the distal cap ``U = 1`` and ``(Al, Be) = r1 (cos, sin)``.
-    Returns Ui, Bi (S, Ki) and Uc, Ac, Bc (S, Kc), float32.
+
+@dataclass(frozen=True)
+class _Coeffs:
+    """Where a template's points sit on cones of given radii, in each cone's frame.
+
+    A point is ``p0 + (U L + A) e + B e_perp`` with ``e`` the unit axis and ``e_perp``
+    it turned by +90 degrees: interior points first (``A = 0``, ``B = v r(u)``), then
+    contour points (sides ``B = +-r(u)``; distal cap ``U = 1``, ``(A, B) = r1 (cos,
+    sin)``).  ``k_cos``, ``k_sin``: cos and sin of twice the angle between a contour
+    point's outward normal and the axis, times ``orient / 2`` (oriented chamfer).
     """
+
+    U: np.ndarray       # (S, K)
+    A: np.ndarray       # (S, K)
+    B: np.ndarray       # (S, K)
+    ki: int             # interior points per cone
+    k_cos: np.ndarray   # (S, Kc)
+    k_sin: np.ndarray   # (S, Kc)
+
+
+_COEFFS: dict = {}
+
+
+def _coefficients(t: Template, radii: np.ndarray, orient: float) -> _Coeffs:
+    key = (id(t), radii.tobytes(), orient)
+    hit = _COEFFS.get(key)
+    if hit is None:
+        if len(_COEFFS) > 256:
+            _COEFFS.clear()
+        hit = _COEFFS[key] = _make_coefficients(t, radii, orient)
+    return hit
+
+
+def _make_coefficients(t: Template, radii: np.ndarray, orient: float) -> _Coeffs:
     r0, r1 = radii[:, :1], radii[:, 1:]
     ri = r0 + t.iu[None] * (r1 - r0)
     Ui = np.broadcast_to(t.iu[None], ri.shape)
@@ -351,8 +379,12 @@ def _make_coefficients(t: Template, radii: np.ndarray) -> tuple[np.ndarray, ...]
     Ac = np.where(cap[None], r1 * np.cos(np.nan_to_num(t.cap))[None], 0.0)
     Bc = np.where(cap[None], r1 * np.sin(np.nan_to_num(t.cap))[None], t.cv[None] * rc)
     Uc = np.broadcast_to(t.cu[None], rc.shape)
+    delta = 2.0 * np.arctan2(Bc, Ac)
     f = np.float32
-    return Ui.astype(f), Bi.astype(f), Uc.astype(f), Ac.astype(f), Bc.astype(f)
+    cat = lambda a, b: np.ascontiguousarray(np.concatenate([a, b], 1), f)  # noqa: E731
+    return _Coeffs(cat(Ui, Uc), cat(np.zeros_like(Bi), Ac), cat(Bi, Bc), len(t.iu),
+                   (0.5 * orient * np.cos(delta)).astype(f),
+                   (0.5 * orient * np.sin(delta)).astype(f))
 
 
 _SCALED: dict = {}
@@ -374,58 +406,97 @@ def _seg_radii(t: Template, shape_w: BodyShape) -> np.ndarray:
     return np.array([shape_w.radii[SEGMENTS[i][3]] for i in t.seg])
 
 
-def _contour_points(p0: np.ndarray, d: np.ndarray, Uc: np.ndarray, Ac: np.ndarray,
-                    Bc: np.ndarray) -> tuple[np.ndarray, ...]:
+def _points(x0, y0, ex, ey, L, c: _Coeffs) -> tuple[np.ndarray, np.ndarray]:
+    """Sample points (N, S, K) of cones with proximal points (x0, y0), unit axes (ex, ey)
+    (N, S) and lengths L ((S,) or (N, S))."""
+    ex, ey = ex[..., None], ey[..., None]
+    along = c.U * (L[..., None] if np.ndim(L) == 2 else L[:, None]) + c.A
+    return (x0[..., None] + ex * along - ey * c.B, y0[..., None] + ey * along + ex * c.B)
+
+
+def _contour_points(p0: np.ndarray, d: np.ndarray, t: Template, radii: np.ndarray
+                    ) -> tuple[np.ndarray, ...]:
     """Contour sample points (x, y) and their unit outward normals (nx, ny), (N, S, Kc),
-    of cones with proximal points p0 and axes d (N, S, 2) (see :func:`_coefficients`)."""
-    L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)[..., None]
-    ex, ey = d[..., 0, None] / np.maximum(L, 1e-6), d[..., 1, None] / np.maximum(L, 1e-6)
-    ox = Ac * ex - Bc * ey
-    oy = Ac * ey + Bc * ex
-    rho = np.sqrt(Ac ** 2 + Bc ** 2) + 1e-9
-    x = p0[..., 0, None] + Uc * d[..., 0, None] + ox
-    y = p0[..., 1, None] + Uc * d[..., 1, None] + oy
-    return x, y, ox / rho, oy / rho
+    of a template's cones with proximal points p0 and axes d (N, S, 2)."""
+    c = _coefficients(t, radii, 0.0)
+    L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
+    ex, ey = d[..., 0] / np.maximum(L, 1e-6), d[..., 1] / np.maximum(L, 1e-6)
+    x, y = _points(p0[..., 0], p0[..., 1], ex, ey, L, c)
+    A, B = c.A[:, c.ki:], c.B[:, c.ki:]
+    rho = np.sqrt(A ** 2 + B ** 2) + 1e-9
+    a, b = A / rho, B / rho
+    exx, eyy = ex[..., None], ey[..., None]
+    return x[..., c.ki:], y[..., c.ki:], exx * a - eyy * b, eyy * a + exx * b
 
 
 def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
-                shape: BodyShape, direction: int, p: PefParams = PefParams()
-                ) -> tuple[np.ndarray, np.ndarray]:
-    """E_b and E_r (each (N,), in [0, 1]) for N postures in video pixels."""
+                shape: BodyShape, direction: int, p: PefParams = PefParams(),
+                shifts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """E_b and E_r (each (N,), in [0, 1]) for N postures in video pixels.
+
+    ``shifts`` (G, 2), video pixels: evaluate one posture moved by each shift instead
+    (G results), as the global-position search does -- the sample points are placed once
+    and translated, since a shift of (x, y) moves every point alike.
+
+    The hot path of the tracker: every sample point of every particle is placed by one
+    affine map per cone (:func:`_points`), looked up by two ``remap`` calls (interior:
+    silhouette and residual; contour: edge distance and orientation), and reduced per
+    particle.  The orientation agreement ``cos^2`` of eq. 8's oriented chamfer is formed
+    from the cone's doubled axis angle and the point's fixed doubled normal offset, so no
+    normals are computed.
+    """
     shape_w = _scaled(shape, feats.scale)
     post = to_working(np.atleast_2d(postures), feats)
     t = ctx.template
+    radii = _seg_radii(t, shape_w)  # (S, 2)
     if ctx.head:
         kps = forward_keypoints(post, shape_w, direction).astype(np.float32)
         p0 = kps[:, SEG_P0[t.seg]]                     # (N, S, 2)
         d = kps[:, SEG_P1[t.seg]] - p0
+        L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)    # (N, S)
+        ex, ey = d[..., 0] / np.maximum(L, 1e-6), d[..., 1] / np.maximum(L, 1e-6)
+        x0, y0 = p0[..., 0], p0[..., 1]
     else:
-        p0, d = limb_chain(post, shape_w, direction, ctx.limb)
-    radii = _seg_radii(t, shape_w)  # (S, 2)
-    L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)    # (N, S)
-    Ui, Bi, Uc, Ac, Bc = _coefficients(t, radii)
-    x0, y0 = p0[..., 0, None], p0[..., 1, None]
-    dx, dy = d[..., 0, None], d[..., 1, None]
-    ex, ey = dx / np.maximum(L[..., None], 1e-6), dy / np.maximum(L[..., None], 1e-6)
-    # interior samples -> silhouette and residual
-    ix = x0 + Ui * dx - Bi * ey
-    iy = y0 + Ui * dy + Bi * ex
-    gi = _gather_xy(ctx.imaps, ix, iy)
-    area = L * (radii[None, :, 0] + radii[None, :, 1])   # (N, S)
-    wgt = (area / len(t.iu))[..., None]
-    outside = np.sum(wgt * (1.0 - gi[..., 0]), axis=(1, 2))
-    covered = np.sum(wgt * gi[..., 1], axis=(1, 2))
-    A = area.sum(axis=1)
-    # contour samples -> oriented chamfer, visibility
-    cx_, cy_, nx, ny = _contour_points(p0, d, Uc, Ac, Bc)
-    gc = _gather_xy(ctx.cmaps, cx_, cy_)
+        x0, y0, ex, ey, L = _chain_axes(post, shape_w, direction, ctx.limb)
+    c = _coefficients(t, radii, p.orient)
+    x, y = _points(x0, y0, ex, ey, L, c)
+    if shifts is not None:
+        if len(x) != 1:
+            raise ValueError("shifts need exactly one posture")
+        sh = (np.asarray(shifts, np.float32) * np.float32(feats.scale))[:, :, None, None]
+        x, y = x + sh[:, 0], y + sh[:, 1]
+    ki = c.ki
+    n = len(x)
+    # interior samples -> silhouette and residual (region error)
+    gi = _gather_xy(ctx.imaps, x[..., :ki], y[..., :ki])
+    area = L * (radii[:, 0] + radii[:, 1])       # (S,) or (N, S)
+    wgt = np.broadcast_to(area / ki, (n, len(radii)))
+    outside = np.sum(wgt * (ki - gi[..., 0].sum(-1)), axis=1)
+    covered = np.sum(wgt * gi[..., 1].sum(-1), axis=1)
+    A = wgt.sum(axis=1) * ki
+    # contour samples -> oriented truncated chamfer over the visible points (boundary error)
+    xc, yc = x[..., ki:], y[..., ki:]
+    gc = _gather_xy(ctx.cmaps, xc, yc)
     tau = p.tau_frac * shape_w.height
-    cost = _contour_cost(gc, nx, ny, tau, p.orient)
-    vis = 1.0 if ctx.omap is None else 1.0 - _gather_xy(ctx.omap, cx_, cy_)[..., 0]
-    eb_num = np.sum(vis * cost, axis=(1, 2))
-    eb_den = np.sum(np.broadcast_to(vis, cost.shape), axis=(1, 2))
+    near = 1.0 - np.minimum(gc[..., 0], tau) * (1.0 / tau)
+    if p.orient > 0:
+        cos2, sin2 = (ex * ex - ey * ey)[..., None], (2.0 * ex * ey)[..., None]
+        c2, s2 = gc[..., 1], gc[..., 2]
+        agree = c.k_cos * (c2 * cos2 + s2 * sin2) + c.k_sin * (s2 * cos2 - c2 * sin2)
+        near = near * ((1.0 - 0.5 * p.orient) + agree)
+    cost = 1.0 - near
+    kc = cost.shape[1] * cost.shape[2]
+    if ctx.omap is None:
+        eb_num = cost.reshape(n, -1).sum(1)
+        eb_den = np.full(n, float(kc))
+    else:
+        vis = 1.0 - _gather_xy(ctx.omap, xc, yc)[..., 0]
+        eb_num = np.sum(vis * cost, axis=(1, 2))
+        eb_den = vis.reshape(n, -1).sum(1)
     if ctx.head:
         hc = kps[:, KP["head"]]
+        if shifts is not None:
+            hc = hc + sh[:, :, 0, 0]
         hr = shape_w.head_radius
         ang = np.linspace(0, 2 * np.pi, 12, endpoint=False)
         ring = np.stack([np.cos(ang), np.sin(ang)], -1).astype(np.float32)
@@ -446,9 +517,11 @@ def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
 
 
 def log_pef(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray, shape: BodyShape,
-            direction: int, p: PefParams = PefParams()) -> np.ndarray:
-    """log PEF (eq. 8) of N postures: ``-(a E_b + (1 - a) E_r) / s^2``, shape (N,)."""
-    e_b, e_r = limb_errors(feats, ctx, postures, shape, direction, p)
+            direction: int, p: PefParams = PefParams(), shifts: np.ndarray | None = None
+            ) -> np.ndarray:
+    """log PEF (eq. 8) of N postures: ``-(a E_b + (1 - a) E_r) / s^2``, shape (N,)
+    (or (G,) for one posture at G ``shifts``, see :func:`limb_errors`)."""
+    e_b, e_r = limb_errors(feats, ctx, postures, shape, direction, p, shifts)
     return -(ctx.a * e_b + (1.0 - ctx.a) * e_r) / p.s2
 
 
@@ -486,10 +559,9 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
         if not mask.any():
             continue
         t = _template(front, p, dense=True)
-        _, _, Uc, Ac, Bc = _coefficients(t, _seg_radii(t, shape_w))
         p0 = kps[:, SEG_P0[t.seg]].astype(np.float32)
         d = kps[:, SEG_P1[t.seg]].astype(np.float32) - p0
-        x, y, nx, ny = _contour_points(p0, d, Uc, Ac, Bc)
+        x, y, nx, ny = _contour_points(p0, d, t, _seg_radii(t, shape_w))
         pad = np.zeros((h + 2, w + 2, 1), np.float32)
         pad[1:-1, 1:-1, 0] = mask * feats.sil
         inside = _gather_xy(pad, x, y)[..., 0] > 0.5
