@@ -138,9 +138,35 @@ def wrap180(a: np.ndarray) -> np.ndarray:
     return (np.asarray(a) + 180.0) % 360.0 - 180.0
 
 
-# Keypoint rows of the limb chains, in the (side, joint) order computed below.
-_ARM_ROWS = np.array([KP[f"{s}_{n}"] for s in "lr" for n in ("elbow", "wrist")])
-_LEG_ROWS = np.array([KP[f"{s}_{n}"] for s in "lr" for n in ("knee", "ankle", "toe")])
+def _fk_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The linear parts of the kinematics (DESIGN.md §2).
+
+    ``MIX`` (10, 10): contract angles -> absolute segment angles, per side [upper arm,
+    forearm, thigh, shank, foot] = [sh, sh + el, hip, hip - kn, an + hip - kn] (+90 deg
+    on the foot, ``OFF``); ``CHAIN`` (10, 17): which segment vectors add up to each
+    keypoint (elbow = shoulder + upper arm, ..., toe = hip + thigh + shank + foot).
+    """
+    mix = np.zeros((10, 10))
+    off = np.zeros(10)
+    chain = np.zeros((10, len(KEYPOINT_NAMES)))
+    for k, side in enumerate("lr"):
+        sh, el, hip, kn, an = (5 * k + j for j in range(5))
+        ua, fa, th, shk, ft = (5 * k + j for j in range(5))
+        mix[sh, ua] = 1
+        mix[sh, fa] = mix[el, fa] = 1
+        mix[hip, th] = 1
+        mix[hip, shk], mix[kn, shk] = 1, -1
+        mix[an, ft], mix[hip, ft], mix[kn, ft] = 1, 1, -1
+        off[ft] = 90.0
+        for kp, segs in ((f"{side}_elbow", (ua,)), (f"{side}_wrist", (ua, fa)),
+                         (f"{side}_knee", (th,)), (f"{side}_ankle", (th, shk)),
+                         (f"{side}_toe", (th, shk, ft))):
+            chain[list(segs), KP[kp]] = 1
+    return np.radians(mix), np.radians(off), chain
+
+
+_MIX, _OFF, _CHAIN = _fk_matrices()
+_ARM_KPS = [KP[f"{s}_{n}"] for s in "lr" for n in ("shoulder", "elbow", "wrist")]
 
 
 def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> np.ndarray:
@@ -155,42 +181,20 @@ def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> 
     direction : int
         +1 walking toward +x in the image, -1 toward -x.
 
-    Both sides are computed at once: the five segment directions per side come from one
-    sin/cos of the absolute angles (upper arm, forearm, thigh, shank, foot).
+    Linear algebra around one sin/cos: the absolute segment angles are a fixed linear
+    mix of the joint angles, and every keypoint is the pelvis (or the shoulder) plus a
+    fixed sum of segment vectors, so both sides of all N postures take two small
+    matrix products.
     """
     p = np.atleast_2d(np.asarray(posture, dtype=float))
-    n = p.shape[0]
-    out = np.empty((n, len(KEYPOINT_NAMES), 2))
-    pelvis = p[:, :2]
-    q = p[:, 2:].reshape(n, 2, 5)  # (N, side, [shoulder, elbow, hip, knee, ankle])
-    sh, el, hip, kn, an = (q[..., k] for k in range(5))
-    shank = hip - kn
-    ab = np.radians(np.stack([sh, sh + el, hip, shank, an + shank + 90.0], axis=-1))  # (N, 2, 5)
-    vx = direction * np.sin(ab)
-    vy = np.cos(ab)
-    lens = np.array([shape.upper_arm, shape.forearm, shape.thigh, shape.shank, shape.foot])
-    vx *= lens
-    vy *= lens
-    out[:, KP["pelvis"]] = pelvis
-    out[:, KP["neck"], 0] = pelvis[:, 0]
-    out[:, KP["neck"], 1] = pelvis[:, 1] - shape.trunk
-    out[:, KP["head"], 0] = pelvis[:, 0]
-    out[:, KP["head"], 1] = pelvis[:, 1] - shape.trunk - shape.neck - shape.head_radius
-    sx = pelvis[:, 0]
-    sy = pelvis[:, 1] - shape.trunk + shape.shoulder_drop
-    for side in "lr":
-        out[:, KP[f"{side}_shoulder"], 0] = sx
-        out[:, KP[f"{side}_shoulder"], 1] = sy
-        out[:, KP[f"{side}_hip"]] = pelvis
-    # the chains: shoulder -> elbow -> wrist and hip -> knee -> ankle -> toe, both sides
-    arm_x = sx[:, None, None] + np.cumsum(vx[..., :2], axis=-1)
-    arm_y = sy[:, None, None] + np.cumsum(vy[..., :2], axis=-1)
-    leg_x = pelvis[:, 0, None, None] + np.cumsum(vx[..., 2:], axis=-1)
-    leg_y = pelvis[:, 1, None, None] + np.cumsum(vy[..., 2:], axis=-1)
-    out[:, _ARM_ROWS, 0] = arm_x.reshape(n, -1)
-    out[:, _ARM_ROWS, 1] = arm_y.reshape(n, -1)
-    out[:, _LEG_ROWS, 0] = leg_x.reshape(n, -1)
-    out[:, _LEG_ROWS, 1] = leg_y.reshape(n, -1)
+    ab = p[:, 2:] @ _MIX + _OFF                               # (N, 10) radians
+    lens = np.tile([shape.upper_arm, shape.forearm, shape.thigh, shape.shank, shape.foot], 2)
+    out = np.empty((len(p), len(KEYPOINT_NAMES), 2))
+    out[..., 0] = p[:, :1] + (direction * np.sin(ab) * lens) @ _CHAIN
+    out[..., 1] = p[:, 1:2] + (np.cos(ab) * lens) @ _CHAIN
+    out[:, _ARM_KPS, 1] += shape.shoulder_drop - shape.trunk
+    out[:, KP["neck"], 1] -= shape.trunk
+    out[:, KP["head"], 1] -= shape.trunk + shape.neck + shape.head_radius
     return out
 
 

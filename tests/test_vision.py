@@ -180,3 +180,16 @@ def test_limb_chain_matches_the_full_kinematics():
             p0, d = limb_chain(P, shape, direction, limb)
             assert np.allclose(p0, k[:, SEG_P0[t.seg]], atol=1e-3)
             assert np.allclose(d, k[:, SEG_P1[t.seg]] - k[:, SEG_P0[t.seg]], atol=1e-3)
+
+
+def test_temporal_median_is_the_per_pixel_median():
+    from mocap_bench.vision.background import temporal_median
+
+    rng = np.random.default_rng(3)
+    for n, shape in ((5, (7, 9, 3)), (8, (6, 4)), (41, (5, 5, 3))):
+        frames = [rng.integers(0, 256, shape, dtype=np.uint8) for _ in range(n)]
+        a = np.stack(frames)
+        want = np.sort(a, axis=0)[n // 2]   # upper median for an even count
+        got = temporal_median(frames)
+        assert got.dtype == np.uint8 and got.shape == shape
+        assert np.array_equal(got, want)

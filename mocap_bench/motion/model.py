@@ -96,16 +96,21 @@ class MotionModel:
         par, chi = PAIRS[pair]
         s = "lr"[side]
         u, _ = self.at_phase(phase)
+        beta, res = self.phase_regression(pair, side, phase)
+        up = u[..., ANGLE_IDX[f"{s}_{par}"]]
+        uc = u[..., ANGLE_IDX[f"{s}_{chi}"]]
+        return uc + beta * (parent - up), res
+
+    def phase_regression(self, pair: int, side: int, phase: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """Slope and residual std of the child on the parent at ``phase`` (circular
+        linear interpolation): ``child - u_c = beta (parent - u_p) + N(0, res)``."""
         t = np.asarray(phase, dtype=float) % self.T
         i0 = np.floor(t).astype(int)
         w = t - i0
         i1 = (i0 + 1) % self.T
         b, r = self.phase_beta[pair, side], self.phase_resid[pair, side]
-        beta = b[i0] * (1 - w) + b[i1] * w      # circular linear interpolation
-        res = r[i0] * (1 - w) + r[i1] * w
-        up = u[..., ANGLE_IDX[f"{s}_{par}"]]
-        uc = u[..., ANGLE_IDX[f"{s}_{chi}"]]
-        return uc + beta * (parent - up), res
+        return b[i0] * (1 - w) + b[i1] * w, r[i0] * (1 - w) + r[i1] * w
 
     def clamp(self, angles: np.ndarray) -> np.ndarray:
         """Clamp (..., 10) angles to the valid intervals (paper §2.2)."""

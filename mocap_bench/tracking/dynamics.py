@@ -61,17 +61,19 @@ def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
     if not p.random_walk and p.q < 1.0:
         side = 0 if names[0][0] == "l" else 1
         for j in range(1, len(names)):
-            parent, child = names[j - 1][2:], names[j][2:]
-            k = next(i for i, pc in enumerate(PAIRS) if pc == (parent, child))
-            use = rng.random(len(out)) >= p.q
-            if not use.any():
+            use = np.flatnonzero(rng.random(len(out)) >= p.q)
+            if not use.size:
                 continue
+            parent, child = names[j - 1][2:], names[j][2:]
+            k = PAIRS.index((parent, child))
             par = out[use, j - 1]
-            if p.conditional == "phase":
-                mu, sd = model.conditional_phase(k, side, par, phase)  # one phase for all
+            if p.conditional == "phase":  # one phase for all particles: scalars
+                beta, res = model.phase_regression(k, side, phase)
+                mu = u_t[cols[j]] + beta * (par - u_t[cols[j - 1]])
+                sd = res
             else:
                 mu, sd = model.conditionals[f"{parent}->{child}"](par)
-            out[use, j] = mu + np.maximum(sd, 1.0) * rng.standard_normal(use.sum())
+            out[use, j] = mu + np.maximum(sd, 1.0) * rng.standard_normal(use.size)
     lo = model.intervals[cols, 0]
     hi = model.intervals[cols, 1]
     return np.clip(out, lo, hi)

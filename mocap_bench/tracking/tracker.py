@@ -361,8 +361,10 @@ class Tracker:
         self._update_phase(s)
         # while both L/R hypotheses run, they are compared directly: no mirror test
         event = self._check_swap(o, s) if status == "tracking" and not deciding else ""
-        err = self._body_error(o, s.posture, s)
-        s.bad = s.bad + 1 if err > st.fail_error else 0
+        err = np.nan   # the failure test runs once one hypothesis is being tracked
+        if status == "tracking" and not deciding:
+            err = self._body_error(o, s.posture, s)
+            s.bad = s.bad + 1 if err > st.fail_error else 0
         r = self._result(o, s, fps, status, pred_angles, grid, offs, err)
         r.event = event
         return r

@@ -54,14 +54,30 @@ def sample_frames(video: str | Path, scale: float = 1.0, samples: int = 40,
 
 
 def temporal_median(frames: list[np.ndarray]) -> np.ndarray:
-    """Per-pixel median of uint8 frames (a partial sort along a contiguous last axis)."""
-    if len(frames) < 3:
-        raise MocapError(f"too few frames ({len(frames)}) to estimate a background")
-    shape = frames[0].shape
-    a = np.stack([f.reshape(-1) for f in frames], axis=1)  # (pixels, n), contiguous
-    k = a.shape[1] // 2
-    a.partition(k, axis=1)
-    return a[:, k].reshape(shape)
+    """Per-pixel median of uint8 frames (the upper median for an even count).
+
+    A bitwise search rather than a sort: the median's bits are fixed from the highest
+    down, each by counting (with OpenCV, per frame) the pixels below the candidate value
+    -- 8 passes of compare-and-add, about four times faster than NumPy's partition
+    along the frames.
+    """
+    n = len(frames)
+    if n < 3:
+        raise MocapError(f"too few frames ({n}) to estimate a background")
+    k = n // 2   # the k-th smallest value (0-based) is the median
+    if n > 255:  # the counts are uint8
+        a = np.stack([f.reshape(-1) for f in frames], axis=1)
+        a.partition(k, axis=1)
+        return a[:, k].reshape(frames[0].shape)
+    med = np.zeros_like(frames[0])
+    cnt = np.empty_like(med)
+    for bit in range(7, -1, -1):
+        cand = med | np.uint8(1 << bit)
+        cnt[...] = 0
+        for f in frames:
+            cv2.add(cnt, cv2.compare(f, cand, cv2.CMP_LT) // 255, dst=cnt)
+        np.copyto(med, cand, where=cnt <= k)  # at most k values below: the median >= cand
+    return med
 
 
 def median_background(video: str | Path, scale: float = 1.0, samples: int = 40,

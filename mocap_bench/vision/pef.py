@@ -171,28 +171,49 @@ def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray | N
 
 
 def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape,
-            segments: list[str]) -> np.ndarray:
-    """Fill the model's cones (and joint discs) of the named segments, uint8 0/1."""
-    m = np.zeros(shape_hw, np.uint8)
-    for name in segments:
+            segments: list[str] | tuple[str, ...], bits: bool = False) -> np.ndarray:
+    """Fill the model's cones (with their distal joint discs) and the head of the named
+    segments.
+
+    ``bits=False``: their union, uint8 0/1.  ``bits=True``: a uint16 label image whose
+    bit ``i`` is set where segment ``i`` covers, so that any union of them is one
+    bitwise AND away (:func:`frame_contexts` needs one union per limb).  The geometry of
+    all cones is computed at once; OpenCV fills each (1/16-pixel precision).
+    """
+    names = list(segments)
+    cones = [n for n in names if n != "head"]
+    idx = np.array([SEGMENT_NAMES.index(n) for n in cones], int)
+    if len(idx):
+        p0, p1 = kps[SEG_P0[idx]], kps[SEG_P1[idx]]
+        r = np.array([shape_w.radii[SEGMENTS[i][3]] for i in idx])
+        d = p1 - p0
+        L = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-6)[:, None]
+        nrm = np.stack([-d[:, 1], d[:, 0]], 1) / L
+        quads = np.stack([p0 + nrm * r[:, :1], p1 + nrm * r[:, 1:], p1 - nrm * r[:, 1:],
+                          p0 - nrm * r[:, :1]], 1)
+        quads = np.round(quads * 16).astype(np.int32)
+        discs = np.round(np.concatenate([p1, r[:, 1:]], 1) * 16).astype(int).tolist()
+        ok = (L[:, 0] > 1e-5).tolist()
+    out = np.zeros(shape_hw, np.uint16 if bits else np.uint8)
+    tmp = np.zeros(shape_hw, np.uint16) if bits else out
+    j = 0
+    for i, name in enumerate(names):
+        colour = (1 << i) if bits else 1
+        if bits:
+            tmp.fill(0)
         if name == "head":
             c = kps[KP["head"]]
-            cv2.circle(m, (int(round(c[0] * 16)), int(round(c[1] * 16))),
-                       int(round(shape_w.head_radius * 16)), 1, -1, cv2.LINE_8, 4)
-            continue
-        i = SEGMENT_NAMES.index(name)
-        p0, p1 = kps[SEG_P0[i]], kps[SEG_P1[i]]
-        r0, r1 = shape_w.radii[SEGMENTS[i][3]]
-        d = p1 - p0
-        L = np.hypot(*d)
-        if L < 1e-6:
-            continue
-        n = np.array([-d[1], d[0]]) / L
-        quad = np.array([p0 + n * r0, p1 + n * r1, p1 - n * r1, p0 - n * r0])
-        cv2.fillConvexPoly(m, np.round(quad * 16).astype(np.int32), 1, cv2.LINE_8, 4)
-        cv2.circle(m, (int(round(p1[0] * 16)), int(round(p1[1] * 16))), int(round(r1 * 16)),
-                   1, -1, cv2.LINE_8, 4)
-    return m
+            cv2.circle(tmp, (int(round(c[0] * 16)), int(round(c[1] * 16))),
+                       int(round(shape_w.head_radius * 16)), colour, -1, cv2.LINE_8, 4)
+        else:
+            if ok[j]:
+                cv2.fillConvexPoly(tmp, quads[j], colour, cv2.LINE_8, 4)
+                cx, cy, rr = discs[j]
+                cv2.circle(tmp, (cx, cy), rr, colour, -1, cv2.LINE_8, 4)
+            j += 1
+        if bits:
+            np.bitwise_or(out, tmp, out=out)
+    return out
 
 
 def to_working(postures: np.ndarray, feats: FrameFeatures) -> np.ndarray:
@@ -220,19 +241,16 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     shape_w = _scaled(shape, feats.scale)
     kps = forward_keypoints(to_working(base[None], feats), shape_w, direction)[0]
     order = depth_order(direction)
-    masks = {s: _raster(feats.shape, kps, shape_w, [s]) for s in order}
+    labels = _raster(feats.shape, kps, shape_w, order, bits=True)
     h, w = feats.shape
     out = {}
     for limb in limbs:
         own = LIMB_SEGMENTS[limb]
-        rest = np.zeros(feats.shape, np.uint8)
-        for s in order:
-            if s not in own:
-                rest |= masks[s]
-        occl = np.zeros(feats.shape, np.uint8)
-        for s in order[max(order.index(s) for s in own) + 1:]:
-            occl |= masks[s]
-        residual = feats.sil * (1 - rest)
+        rest_bits = sum(1 << i for i, s in enumerate(order) if s not in own)
+        front = max(order.index(s) for s in own) + 1
+        front_bits = sum(1 << i for i in range(front, len(order)))
+        occl = (labels & front_bits) != 0
+        residual = feats.sil * ((labels & rest_bits) == 0)
         root = kps[KP[LIMBS[limb][0]]]
         reach = 1.1 * {"arm": shape_w.upper_arm + shape_w.forearm,
                        "leg": shape_w.thigh + shape_w.shank + shape_w.foot}[limb[2:]]
