@@ -28,8 +28,10 @@ class Canvas:
         if c1 <= c0 or r1 <= r0:
             return None
         ys, xs = np.mgrid[r0:r1, c0:c1]
-        px = xs / self.scale + self.x0
-        py = ys / self.scale + self.y0
+        # sub-pixel centres: averaging ``scale`` x ``scale`` of them (cv2 INTER_AREA) puts
+        # the output pixel's centre at the integer coordinate, as in OpenCV
+        px = (xs + 0.5) / self.scale - 0.5 + self.x0
+        py = (ys + 0.5) / self.scale - 0.5 + self.y0
         return (slice(r0, r1), slice(c0, c1)), px, py
 
     def paint(self, sl, cover: np.ndarray, colour: np.ndarray) -> None:

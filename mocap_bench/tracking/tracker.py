@@ -278,8 +278,8 @@ class Tracker:
 
     def _place(self, o: Observation, angles: np.ndarray, shape: BodyShape) -> np.ndarray:
         """A posture with the given angles standing in the observed blob."""
-        x = o.blob.cx / o.scale
-        y = o.blob.y1 / o.scale - _foot_drop(angles, shape)
+        x = (o.blob.cx + 0.5) / o.scale - 0.5    # working -> video pixel centres
+        y = (o.blob.y1 + 0.5) / o.scale - 0.5 - _foot_drop(angles, shape)
         return np.r_[x, y, angles]
 
     # --- global position -----------------------------------------------------------------

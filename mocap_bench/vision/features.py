@@ -52,11 +52,16 @@ class FrameFeatures:
         return self.sil.shape
 
     def to_crop(self, pts: np.ndarray) -> np.ndarray:
-        """Input-video pixels -> crop pixels (works on any (..., 2) array)."""
-        return pts * self.scale - self.origin
+        """Input-video pixels -> crop pixels (works on any (..., 2) array).
+
+        Pixel centres sit at integer coordinates in both images, as in OpenCV, whose
+        ``resize`` maps a centre ``X`` to ``(X + 0.5) s - 0.5``: without the half-pixel
+        terms a 768-pixel video (s ~ 0.44) would be read 0.6 px off.
+        """
+        return (pts + 0.5) * self.scale - 0.5 - self.origin
 
     def to_video(self, pts: np.ndarray) -> np.ndarray:
-        return (pts + self.origin) / self.scale
+        return (pts + self.origin + 0.5) / self.scale - 0.5
 
 
 def crop_box(bbox: tuple[int, int, int, int], size: tuple[int, int], margin: float

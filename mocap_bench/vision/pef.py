@@ -534,6 +534,28 @@ def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     return e_b.astype(float), e_r.astype(float)
 
 
+def edge_support(feats: FrameFeatures, ctx: LimbContext, posture: np.ndarray,
+                 shape: BodyShape, direction: int, tol: float = 1.5) -> float:
+    """How much of a limb's outline the image shows: the fraction of its contour points
+    (at ``posture``) that are visible and within ``tol`` working pixels of an edge.
+
+    A limb drawn over a part of the same colour (an arm in a skin-coloured shirt over
+    the trunk) leaves no edge: its PEF is flat there and no estimate can peak at the
+    truth.  This measures that evidence, for diagnostics and for the PEF tests.
+    """
+    shape_w = _scaled(shape, feats.scale)
+    post = to_working(np.atleast_2d(posture)[:1], feats)
+    t = ctx.template
+    radii = _seg_radii(t, shape_w)
+    x0, y0, ex, ey, L = _chain_axes(post, shape_w, direction, ctx.limb)
+    c = _coefficients(t, radii, 0.0)
+    x, y = _points(x0, y0, ex, ey, L, c)
+    xc, yc = x[..., c.ki:], y[..., c.ki:]
+    near = _gather_xy(ctx.cmaps, xc, yc)[..., 0] <= tol
+    vis = np.ones(near.shape) if ctx.omap is None else 1.0 - _gather_xy(ctx.omap, xc, yc)[..., 0]
+    return float((vis * near).sum() / near.size)
+
+
 def log_pef(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray, shape: BodyShape,
             direction: int, p: PefParams = PefParams(), shifts: np.ndarray | None = None
             ) -> np.ndarray:
