@@ -1,24 +1,18 @@
-import itertools
 import json
 
 import cv2
 import numpy as np
 import pytest
 
-from mocap_bench.body import SEGMENT_NAMES, forward_keypoints
+from mocap_bench.body import forward_keypoints
 from mocap_bench.io.tables import read_posture_csv
-from mocap_bench.pose import KP
 from mocap_bench.synth.sequence import SynthSettings, synthesize
 from mocap_bench.synth.truth import true_shape
 from mocap_bench.vision.background import median_background
 from mocap_bench.vision.blobs import BlobFollower, find_blobs
-from mocap_bench.vision.pef import (LIMB_SEGMENTS, _raster, frame_contexts, limb_context,
-                                    log_pef, to_working)
+from mocap_bench.vision.pef import LIMB_SEGMENTS, limb_context, log_pef
 from mocap_bench.vision.pipeline import FramePipeline
 from mocap_bench.vision.silhouette import foreground_mask
-
-LEG_COLS = {"l_leg": [4, 5, 6], "r_leg": [9, 10, 11]}
-LEG_ENDS = {"l_leg": ["l_knee", "l_ankle", "l_toe"], "r_leg": ["r_knee", "r_ankle", "r_toe"]}
 
 
 @pytest.fixture(scope="module")
@@ -32,54 +26,34 @@ def walks(tmp_path_factory, assets):
     return out
 
 
-def _separable(feats, base, shape, direction, limb):
-    sw = shape.scaled(feats.scale)
-    kp = forward_keypoints(to_working(base[None], feats), sw, direction)[0]
-    own = _raster(feats.shape, kp, sw, list(LIMB_SEGMENTS[limb]))
-    other = _raster(feats.shape, kp, sw, [s for s in list(SEGMENT_NAMES) + ["head"]
-                                          if s not in LIMB_SEGMENTS[limb]])
-    return (own & (1 - other)).sum() / max(own.sum(), 1)
+def test_pef_peaks_at_the_true_pose(walks):
+    """Over many frames and both directions, each observable limb's PEF maximum (searched
+    on a 1-degree grid of +-6 degrees per joint, the rest of the body at the truth) sits
+    at the ground truth: median error within 3 degrees per joint, every keypoint of the
+    limb within 2 px in most frames.
 
-
-def test_leg_pef_peaks_at_the_true_pose(walks):
-    """Over many frames and both directions, each leg's PEF maximum (searched on a 1-degree
-    grid of +-6 degrees per joint) sits within 3 degrees and 2 px of the ground truth.
-
-    Measured by ``python scripts/pef_peaks.py`` (5 sequences, +-8 deg grid, separable
-    frames): hip within 3 deg in 98-100 % of frames, knee 80-87 %, ankle 83-86 %, every
-    keypoint within 2 px in 88-89 %; on these two sequences the knee reaches 69 %.  The thresholds below sit a little under what is measured:
-    the knee and ankle do not meet "within 3 degrees" in every frame.  Frames where the leg is mostly hidden (< 50 % of it outside the
-    other parts) carry no evidence and are left out.
+    Measured by ``python scripts/pef_peaks.py`` (5 sequences, +-8 deg grid; observable
+    frames): median error 1-2 deg per joint; keypoints within 2 px in 96 % (near legs),
+    99 % (far legs), 92 % (near arms); within 3 deg per joint: hip 100 %, knee 80 %,
+    ankle 82-96 %, shoulder 92 %, elbow 78 %.  The thresholds below sit a little under
+    that.  The far arm behind the trunk is observable in almost no frame (2 of 107) and
+    is left to the motion model, as in the paper.
     """
-    g = np.arange(-6, 6.01, 1.0)
-    offs = np.array(list(itertools.product(g, g, g)))
-    errs, pxs = [], []
-    for d in walks:
-        meta = json.loads((d / "meta.json").read_text())
-        gt = read_posture_csv(d / "gt_posture.csv").posture
-        shape = true_shape(d)
-        dr = meta["direction"]
-        for o in FramePipeline(d / "video.mp4").frames():
-            if o.feats is None or o.index % 4:
-                continue
-            base = gt[o.index]
-            ctxs = frame_contexts(o.feats, base, shape, dr)
-            for limb, cols in LEG_COLS.items():
-                if _separable(o.feats, base, shape, dr, limb) < 0.5:
-                    continue
-                P = np.tile(base, (len(offs), 1))
-                P[:, cols] += offs
-                best = P[np.argmax(log_pef(o.feats, ctxs[limb], P, shape, dr))]
-                errs.append(np.abs(best[cols] - base[cols]))
-                k1 = forward_keypoints(best[None], shape, dr)[0]
-                k0 = forward_keypoints(base[None], shape, dr)[0]
-                pxs.append(max(np.linalg.norm(k1[KP[e]] - k0[KP[e]]) for e in LEG_ENDS[limb]))
-    errs = np.array(errs)
-    within = (errs <= 3.0).mean(axis=0)
-    assert len(errs) >= 20
-    assert within[0] >= 0.9 and within[1] >= 0.6 and within[2] >= 0.7, within
-    assert np.mean(np.array(pxs) <= 2.0) >= 0.8
-    assert np.median(errs.max(axis=1)) <= 3.0
+    from mocap_bench.vision.pef_check import limb_peaks, summarize
+
+    peaks = [p for d in walks for p in limb_peaks(d, every=4, half_width=6.0)]
+    assert {p.near for p in peaks} == {True, False}
+    groups = {
+        "legs": ([p for p in peaks if p.limb.endswith("leg") and p.observable], (0.9, 0.6, 0.7)),
+        "near arms": ([p for p in peaks if p.limb.endswith("arm") and p.near and p.observable],
+                      (0.75, 0.55)),
+    }
+    for name, (ps, floors) in groups.items():
+        s = summarize(ps)
+        assert s["frames"] >= 15, name
+        assert np.all(s["median_deg"] <= 3.0), (name, s)
+        assert s["within2_px"] >= 0.85, (name, s)
+        assert np.all(s["within3_deg"] >= floors), (name, s)
 
 
 def test_pef_is_vectorized_consistently(walks):
