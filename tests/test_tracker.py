@@ -121,3 +121,20 @@ def test_demo_runs_and_prints_the_table(tmp_path):
         assert word in r.stdout
     assert (tmp_path / "demo" / "track" / "posture.csv").is_file()
     assert (tmp_path / "demo" / "contact_sheet.png").is_file()
+
+
+def test_real_video_walker_followed_until_she_leaves(tmp_path, assets):
+    """The shipped real video: she walks right to left past a grey box while a second man
+    jumps off it (frames ~150-230).  She is tracked from when she is in view until she
+    walks out at the left side, always moving her way, and the man is never taken for
+    her: no re-initialization elsewhere after she has left."""
+    out = tmp_path / "real"
+    summary = track_video(assets / "sports2d_demo.mp4", out, progress=False)
+    t = read_posture_csv(out / "posture.csv")
+    tracked = np.array([s != "lost" for s in t.status])
+    assert summary["direction"] == -1
+    assert tracked[60:195].mean() >= 0.9, np.flatnonzero(~tracked[60:195]) + 60
+    assert not tracked[210:].any()                      # she is gone; nobody replaces her
+    x = t.posture[:, 0]
+    ok = np.flatnonzero(tracked & np.isfinite(x))
+    assert np.all(np.diff(x[ok]) < 40)                   # never jumps back to the right

@@ -19,9 +19,13 @@ Per frame:
    weighted mean.  The far arm, mostly hidden by the trunk, gets a nearly flat PEF, so
    its estimate follows the motion model's eq. 6 prediction, as in the paper.
 5. **Failure test** -- the whole-body error of the estimate (a E_b + (1 - a) E_r) above
-   ``fail_error`` for ``fail_frames`` frames, or the walker's blob lost for longer than a
-   brief occlusion: the tracker stops ``stop_frames`` frames (status ``lost``) and then
-   re-initializes (status ``init``) as at the start.
+   ``fail_error`` for ``fail_frames`` frames (frames where something merges with her do
+   not count: the image cannot judge the fit there), the walker's blob lost for longer
+   than a brief occlusion (``coast_frames``, coasting at her pace), or her walking out of
+   the frame: the tracker stops ``stop_frames`` frames (status ``lost``) and then
+   re-initializes (status ``init``) as at the start.  ``fail_error = 0.7`` sits between
+   the error of the true pose on held-out synthetic walks (at most 0.47) and that of the
+   pose moved half a body width (0.15 H) off her (5th percentile 0.74).
 
 Initialization (§3.1): the first ``init_frames`` frames in which a walker is followed
 are buffered; their normalized silhouettes are located in the reference cycle V by
@@ -72,9 +76,9 @@ class TrackerSettings:
     swap_window: int = 12      # checks (every other frame) of the mirrored hypothesis
     swap_margin: float = 0.85  # the mirror must cost less than this fraction to win
     stop_frames: int = 4
-    fail_error: float = 0.55
+    fail_error: float = 0.7    # body error (eq. 8's a E_b + (1 - a) E_r) of a failed fit
     fail_frames: int = 3
-    coast_frames: int = 2
+    coast_frames: int = 6      # frames without her blob before a failure (0.24 s at 25 fps)
     search_x: int = 4          # global search half-width, working pixels
     search_y: int = 2
     beta: float = 0.35         # weights = PEF^beta: tempers eq. 8's sharp peak
@@ -192,7 +196,8 @@ class Tracker:
                 buffer = []
                 continue
             r = self._step(obs, state, fps, "tracking")
-            failed = (state.bad >= self.st.fail_frames or state.misses > self.st.coast_frames)
+            failed = (state.bad >= self.st.fail_frames or state.misses > self.st.coast_frames
+                      or (state.misses > 0 and follower.out_of_frame))  # she walked out
             if failed and not self.st.no_recovery:
                 r = _lost(obs, fps, f"failure ({'error' if state.bad else 'lost blob'})")
                 state = None
@@ -333,9 +338,10 @@ class Tracker:
         pred_angles = predict_mean(s.posture[2:], u_t, u_p, st.dynamics)
         if first:
             pred_angles = u_t.copy()
-        if o.feats is None:  # coast through a brief loss of the blob
+        if o.feats is None:  # coast through a brief loss of the blob, at her pace
             s.misses += 1
-            s.posture = np.r_[s.posture[:2], model.clamp(pred_angles)]
+            s.posture = np.r_[s.posture[0] + self._follower.vx / o.scale, s.posture[1],
+                              model.clamp(pred_angles)]
             return self._result(o, s, fps, status, pred_angles, None, None, np.nan)
         s.misses = 0
         # her pace from the follower's smoothed velocity: a raw blob centroid jumps when
@@ -364,7 +370,8 @@ class Tracker:
         err = np.nan   # the failure test runs once one hypothesis is being tracked
         if status == "tracking" and not deciding:
             err = self._body_error(o, s.posture, s)
-            s.bad = s.bad + 1 if err > st.fail_error else 0
+            if not occluded:  # something merged with her: the image cannot judge the fit
+                s.bad = s.bad + 1 if err > st.fail_error else 0
         r = self._result(o, s, fps, status, pred_angles, grid, offs, err)
         r.event = event
         return r

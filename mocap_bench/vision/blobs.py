@@ -151,7 +151,9 @@ class BlobFollower:
         farther away) are not chosen.
     memory_frames : for this many frames after losing the walker, only a candidate with
         her direction, pace and size can replace her (an occluder moving the other way
-        cannot); after that, whoever walks is the walker.
+        cannot); after that, whoever walks is the walker -- but once she has walked out
+        of the frame, only someone who walks in from a side (a bystander already in the
+        frame who starts moving is not the next walker).
     """
 
     def __init__(self, frame_size: tuple[int, int], confirm: int = 6, max_misses: int = 8,
@@ -175,6 +177,7 @@ class BlobFollower:
         self.lost_frame = -1
         self.occluded = False
         self.last_seen: tuple[float, int] | None = None  # (cx, frame) of her last blob
+        self.exited = False  # the walker left through a side of the frame
 
     # -- helpers --------------------------------------------------------------------------
     def _person_like(self, b: Blob) -> bool:
@@ -183,6 +186,9 @@ class BlobFollower:
     def _inside(self, b: Blob) -> bool:
         m = 2
         return b.x0 > m and b.x1 < self.W - m and b.y0 > m
+
+    def _at_border(self, b: Blob) -> bool:
+        return b.x0 <= 2 or b.x1 >= self.W - 3
 
     def _score(self, t: _Track) -> float:
         """Steady sideways motion of a confirmed person-like candidate (0 = not eligible)."""
@@ -209,6 +215,8 @@ class BlobFollower:
                 return 0.0
         if hs.std() > 0.15 * hs.mean():
             return 0.0
+        if self.exited and not self._at_border(t.blobs[0]):
+            return 0.0  # she walked out of the frame: the next walker walks in
         return abs(dx.mean()) * hs.mean()
 
     def predicted(self) -> tuple[float, float]:
@@ -234,6 +242,7 @@ class BlobFollower:
             self.tracks = []
             self.anchor, self.anchor_frame = best.blobs[-1], self.frame
             self.last_seen = (best.blobs[-1].cx, self.frame)
+            self.exited = False
             self.clean_widths = [b.w for b in bs]
             return best.blobs[-1]
         return None
@@ -291,14 +300,15 @@ class BlobFollower:
         k = self.frame - self.anchor_frame
         implied = (best.cx - self.anchor.cx) / k
         # a walker's pace changes slowly: a jump of the centroid means a merge, and a
-        # frame-to-frame step against her pace means the blob is something else (an
-        # occluder moving the other way that hides her completely)
+        # frame-to-frame stall or step backwards means the blob is something else (an
+        # occluder moving the other way that hides her completely); a jump forward is
+        # only part of her disappearing behind something
         prev_cx, prev_frame = self.last_seen if self.last_seen else (self.anchor.cx, self.anchor_frame)
-        step = (best.cx - prev_cx) / max(self.frame - prev_frame, 1)
+        along = np.sign(self.vx) * (best.cx - prev_cx) / max(self.frame - prev_frame, 1)
         self.last_seen = (best.cx, self.frame)
         self.occluded = (best.w > 1.6 * np.median(widths) or best.h > 1.3 * h
                          or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h
-                         or abs(step - self.vx) > 0.6 * abs(self.vx) + 0.005 * h)
+                         or along < 0.3 * abs(self.vx) - 0.003 * h)
         if not self.occluded:
             self.clean_widths.append(best.w)
             self.vx = 0.7 * self.vx + 0.3 * (best.cx - self.anchor.cx) / k
@@ -315,9 +325,18 @@ class BlobFollower:
         if self.walker is not None:
             self.memory = (self.vx, self.height)
             self.lost_frame = self.frame
+            self.exited = self.out_of_frame
         self.walker = None
         self.tracks = []
         self.last_seen = None
+
+    @property
+    def out_of_frame(self) -> bool:
+        """The followed walker's predicted centre is beyond a side of the frame."""
+        if self.walker is None:
+            return False
+        px, _ = self.predicted()
+        return not (0.0 < px < self.W)
 
     @property
     def direction(self) -> int:
