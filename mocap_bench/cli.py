@@ -25,7 +25,8 @@ def cmd_synth(a: argparse.Namespace) -> int:
     from .synth.sequence import SynthSettings, synthesize
 
     st = SynthSettings(seed=a.seed, direction=a.direction, size=a.size, fps=a.fps,
-                       occluder=a.occluder, cycles=a.cycles, max_frames=a.frames)
+                       occluder=a.occluder, cycles=a.cycles, max_frames=a.frames,
+                       far_shade=a.far_shade)
     meta = synthesize(a.motion, a.out, st)
     print(f"wrote {a.out}: {meta['frames']} frames {meta['size'][0]}x{meta['size'][1]} "
           f"@ {meta['fps']:g} fps, direction {meta['direction']:+d}, "
@@ -213,6 +214,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--occluder", action="store_true", help="something passes in front")
     p.add_argument("--cycles", type=int, default=None, help="loops of a one-cycle clip")
     p.add_argument("--frames", type=int, default=None, help="at most this many frames")
+    p.add_argument("--far-shade", type=float, default=0.75,
+                   help="brightness of the far arm and leg, 0.3 to 1 (1: not darkened)")
     p.set_defaults(func=cmd_synth)
     return ap
 

@@ -60,6 +60,8 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", type=int, nargs="+", default=[201, 202, 203])
     ap.add_argument("--out", default=None)
+    ap.add_argument("--far-shade", type=float, default=0.75,
+                    help="brightness of the far limbs in the renderer (1.0: not darkened)")
     a = ap.parse_args()
     td = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="heldout-"))
     rows = []
@@ -68,8 +70,9 @@ def main() -> int:
     for motion, seed, size, direction, occ in cases(a.quick, a.seeds):
         name = f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_{size[0]}_{direction}{'_occ' if occ else ''}"
         seq = td / name
-        synthesize(ROOT / "assets" / motion, seq, SynthSettings(seed=seed, size=size,
-                                                                 direction=direction, occluder=occ))
+        synthesize(ROOT / "assets" / motion, seq,
+                   SynthSettings(seed=seed, size=size, direction=direction, occluder=occ,
+                                 far_shade=a.far_shade))
         est = td / (name + "_track")
         summ = track_video(seq / "video.mp4", est, progress=False)
         r = evaluate_files(seq / "gt_posture.csv", est / "posture.csv",

@@ -30,9 +30,11 @@ def _shade(c, k: float) -> np.ndarray:
 
 
 def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
-                frame_size: tuple[int, int], supersample: int = 3
+                frame_size: tuple[int, int], supersample: int = 3, far_shade: float = 0.75
                 ) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
     """Render a person; return RGB (h, w, 3) float, alpha (h, w), and the top-left corner.
+
+    ``far_shade`` darkens the far arm and leg (1.0: as bright as the near ones).
 
     Only a crop around the person is rendered (at ``supersample`` times the resolution,
     then area-averaged), so the cost does not depend on the frame size.
@@ -113,8 +115,8 @@ def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
         cv.disc(head + fwd * 0.95 * hr + np.array([0, 0.12 * hr]), 0.16 * hr, app.skin)  # nose
         cv.disc(head + fwd * 0.55 * hr + np.array([0, -0.1 * hr]), 0.09 * hr, (40, 30, 30))
 
-    arm(far, 0.72)
-    leg(far, 0.75)
+    arm(far, 0.96 * far_shade)
+    leg(far, far_shade)
     trunk_and_head()
     leg(near, 1.0)
     arm(near, 1.0)

@@ -44,6 +44,7 @@ class SynthSettings:
     cycles: int | None = None          # loops of a one-cycle clip (default: enough to cross)
     height_frac: float | None = None   # body height / image height (default U(0.5, 0.6))
     max_frames: int | None = None
+    far_shade: float = 0.75            # brightness of the far limbs (1.0: no darkening)
 
 
 def standing_height(shape: BodyShape) -> float:
@@ -76,6 +77,8 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
         raise MocapError(f"--size {W}x{Himg} is too small (at least 64x64)")
     if not (1.0 <= st.fps <= 240.0):
         raise MocapError(f"--fps {st.fps} out of range (1 to 240)")
+    if not (0.3 <= st.far_shade <= 1.0):
+        raise MocapError(f"--far-shade {st.far_shade} out of range (0.3 to 1)")
     direction = {"right": 1, "left": -1}.get(st.direction)
     if direction is None:
         raise MocapError(f"--direction must be left or right, got {st.direction}")
@@ -134,7 +137,8 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             img = bg.copy()
             feet = kps[i, [KP["l_toe"], KP["r_toe"], KP["l_ankle"], KP["r_ankle"]], 0]
             apply_shadow(img, (feet.min(), feet.max()), ground_y, body_h)
-            rgb, alpha, (ox, oy) = draw_person(kps[i], shape.height, direction, app, (W, Himg))
+            rgb, alpha, (ox, oy) = draw_person(kps[i], shape.height, direction, app, (W, Himg),
+                                               far_shade=st.far_shade)
             h, w = alpha.shape
             roi = img[oy:oy + h, ox:ox + w]
             roi[:] = roi * (1 - alpha[..., None]) + rgb
