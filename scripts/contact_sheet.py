@@ -6,7 +6,8 @@
 
 With a synthetic sequence folder, ``--skeleton gt`` draws gt_joints2d.csv over the
 frames; with a track output folder beside a video (``--video``), ``--skeleton est``
-draws joints2d.csv.
+draws joints2d.csv.  ``--crop`` cuts each tile to a box around the drawn skeleton (the
+frame's middle when there is none), so that the body fills it.
 """
 
 from __future__ import annotations
@@ -25,6 +26,21 @@ from mocap_bench.io.tables import read_joints_csv  # noqa: E402
 from mocap_bench.video import iter_frames, open_video  # noqa: E402
 
 
+def _crop(img: np.ndarray, k: np.ndarray | None, aspect: float = 0.75) -> np.ndarray:
+    """A (height x 0.75 height) box around keypoints ``k`` (17, 2) with a margin."""
+    H, W = img.shape[:2]
+    if k is None or not np.isfinite(k).all():
+        c, h = np.array([W / 2, H / 2]), H / 2
+    else:
+        lo, hi = k.min(0), k.max(0)
+        c, h = (lo + hi) / 2, 1.35 * max(hi[1] - lo[1], (hi[0] - lo[0]) / aspect, 8)
+    h = min(h, H)
+    w = min(aspect * h, W)
+    x0 = int(np.clip(c[0] - w / 2, 0, W - w))
+    y0 = int(np.clip(c[1] - h / 2, 0, H - h))
+    return img[y0:y0 + int(h), x0:x0 + int(w)]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("src")
@@ -36,6 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--first", type=int, default=0)
     ap.add_argument("--last", type=int, default=None)
     ap.add_argument("--width", type=int, default=384, help="tile width in pixels")
+    ap.add_argument("--crop", action="store_true", help="tiles cut around the skeleton")
     a = ap.parse_args(argv)
     try:
         src = Path(a.src)
@@ -53,8 +70,11 @@ def main(argv: list[str] | None = None) -> int:
         for i, img in iter_frames(video, int(pick[0]), int(pick[-1]) + 1):
             if i not in want:
                 continue
-            if kps is not None and i in kps:
-                draw_skeleton(img, kps[i], thickness=max(1, info.height // 250))
+            k = kps.get(i) if kps is not None else None
+            if k is not None and np.isfinite(k).all():
+                draw_skeleton(img, k, thickness=max(1, info.height // 250))
+            if a.crop:
+                img = _crop(img, k)
             s = a.width / img.shape[1]
             tiles.append(cv2.resize(img, None, fx=s, fy=s, interpolation=cv2.INTER_AREA))
             labels.append(f"frame {i}")

@@ -31,12 +31,13 @@ from mocap_bench.vision.pef import body_context, log_pef  # noqa: E402
 from mocap_bench.vision.pipeline import FramePipeline  # noqa: E402
 
 
-def local_maxima(z: np.ndarray) -> int:
-    """Strict local maxima of a 2D surface (8-neighbourhood, interior points)."""
+def local_maxima(z: np.ndarray) -> list[tuple[int, int]]:
+    """Strict local maxima (row, column) of a 2D surface (8-neighbourhood, interior)."""
     c = z[1:-1, 1:-1]
     nb = [z[1 + dy:z.shape[0] - 1 + dy, 1 + dx:z.shape[1] - 1 + dx]
           for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
-    return int(np.sum(np.all([c > n for n in nb], axis=0)))
+    r, k = np.nonzero(np.all([c > n for n in nb], axis=0))
+    return [(int(a) + 1, int(b) + 1) for a, b in zip(r, k)]
 
 
 def surface(seq: Path, frame: int, dx: np.ndarray, dh: np.ndarray) -> np.ndarray:
@@ -88,8 +89,13 @@ def main() -> int:
                  f"right: its log, -(a E_b + (1-a) E_r)/s^2")
     fig.tight_layout()
     fig.savefig(a.out, dpi=100)
+    peaks = local_maxima(z)
     print(f"maximum at x offset {dx[i]:+.1f} px, thigh offset {dh[j]:+.1f} deg; "
-          f"local maxima: {local_maxima(z)}")
+          f"local maxima: {len(peaks)}")
+    for a_, b_ in peaks:
+        if (a_, b_) != (i, j):  # z is the log-PEF: how much lower the PEF is there
+            print(f"  another at x {dx[a_]:+.1f} px, thigh {dh[b_]:+.1f} deg: PEF "
+                  f"{np.exp(z[a_, b_] - z[i, j]):.1e} of the maximum")
     print(a.out)
     return 0
 
