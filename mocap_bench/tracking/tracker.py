@@ -118,9 +118,22 @@ def _lost(o: Observation, fps: float, event: str = "") -> FrameResult:
     return r
 
 
-def _mean_cost(h: list) -> float:
-    """Mean occluding-contour cost of a hypothesis [state, results, (cost, points)]."""
-    return float(h[2][0] / h[2][1]) if h[2][1] > 0 else 1.0
+def _hypothesis_costs(hyps: list[list]) -> np.ndarray:
+    """Mean occluding-contour cost of each L/R hypothesis [state, results, evidence].
+
+    ``evidence`` sums (cost, points) of the hypothesis's own pose and of its mirror.  The
+    depth order of hypothesis A is judged on A's pose and on the mirror of B's (the same
+    silhouette with A's depth order), and the other way round, so that the comparison
+    does not rest on which of the two happened to fit its legs better.
+    """
+    (a, b) = (h[2] for h in hyps)
+    own = np.array([a[0] + b[2], b[0] + a[2]])
+    n = np.array([a[1] + b[3], b[1] + a[3]])
+    return np.where(n > 0, own / np.maximum(n, 1e-9), 1.0)
+
+
+def _best(hyps: list[list]) -> list:
+    return hyps[int(np.argmin(_hypothesis_costs(hyps)))]
 
 
 def _foot_drop(angles: np.ndarray, shape: BodyShape) -> float:
@@ -172,7 +185,7 @@ class Tracker:
                     h[1].append(r)
                     h[2] += self._lr_score(obs, h[0])
                 if self._decided(hyps):
-                    state, results, _ = min(hyps, key=_mean_cost)
+                    state, results, _ = _best(hyps)
                     self._full_counts(state)
                     hyps = None
                     yield from results
@@ -205,7 +218,7 @@ class Tracker:
                 follower.lose()  # re-find her from scratch, at her remembered pace
             yield r
         if hyps is not None:  # the video ended while deciding
-            yield from min(hyps, key=_mean_cost)[1]
+            yield from _best(hyps)[1]
 
     # --- initialization ----------------------------------------------------------------------
     def _initialize(self, buffer: list[Observation], follower, fps: float) -> list[list]:
@@ -242,20 +255,23 @@ class Tracker:
             return True
         if n < self.st.decide_early:
             return False
-        a, b = sorted(_mean_cost(h) for h in hyps)
+        a, b = sorted(_hypothesis_costs(hyps))
         return a < self.st.decide_margin * b
 
     def _lr_score(self, o: Observation, s: _State) -> np.ndarray:
-        """Evidence against a hypothesis: (cost, points) on its occluding contours.
+        """Evidence about a hypothesis's depth order: (cost, points) on the occluding
+        contours of its pose, then of its pose mirrored (left and right exchanged).
 
         :func:`~mocap_bench.vision.pef.occluding_contour_cost` looks where the near leg
         crosses the far leg and the near arm the trunk -- the only places where the two
         half-cycle hypotheses differ in the image.
         """
         if o.feats is None or (self._follower is not None and self._follower.occluded):
-            return np.zeros(2)  # something in front of her: no evidence about her depth order
-        return np.array(occluding_contour_cost(o.feats, s.posture, s.shape, s.direction,
-                                               self.st.pef))
+            return np.zeros(4)  # something in front of her: no evidence about her depth order
+        m = s.posture.copy()
+        m[2:] = mirror_angles(s.posture[2:])
+        return np.array(occluding_contour_cost(o.feats, s.posture, s.shape, s.direction, self.st.pef)
+                        + occluding_contour_cost(o.feats, m, s.shape, s.direction, self.st.pef))
 
     def _full_counts(self, s: _State) -> None:
         """Resample every filter of the chosen hypothesis up to the full particle count."""
