@@ -155,7 +155,9 @@ def _figures(out: Path, figs: Path, train, novel, res) -> dict:
     f2 = figs / "fig2_pef_surface.png"
     script = Path(__file__).resolve().parents[1] / "scripts" / "fig2_pef_surface.py"
     r = subprocess.run([sys.executable, str(script), "--out", str(f2)], capture_output=True, text=True)
-    res["fig2"] = r.stdout.strip().splitlines()[0] if r.returncode == 0 and r.stdout else "failed"
+    lines = r.stdout.strip().splitlines() if r.returncode == 0 and r.stdout else []
+    # everything it printed but the figure's path: the maximum and any other local maxima
+    res["fig2"] = "; ".join(x.strip() for x in lines[:-1]) if len(lines) > 1 else "failed"
     paths["fig2_pef_surface"] = str(f2.relative_to(out))
     # Fig. 5: prediction vs refined estimate, training vs novel
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), sharey=True)
