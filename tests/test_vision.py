@@ -167,3 +167,28 @@ def test_temporal_median_is_the_per_pixel_median():
         got = temporal_median(frames)
         assert got.dtype == np.uint8 and got.shape == shape
         assert np.array_equal(got, want)
+
+
+def test_width_scale_measures_the_trunk():
+    """The radii scale recovered from model silhouettes drawn wider or thinner: within
+    8 % with the arms hanging, within 15 % with them swung 15 degrees (their elbows then
+    stick out of the trunk's outline in some of the measured rows)."""
+    from mocap_bench.body import BodyShape, SEGMENT_NAMES
+    from mocap_bench.vision.bodysize import width_scale
+    from mocap_bench.vision.pef import _raster
+
+    H = 128.0
+    hanging = np.array([0, 5, 20, 5, 0, 0, 5, -10, 10, 5], float)
+    swung = np.array([15, 20, 20, 5, 0, -15, 20, -10, 10, 5], float)
+    for w, angles, tol in ((0.85, hanging, 0.08), (1.0, hanging, 0.08), (1.3, hanging, 0.08),
+                           (0.85, swung, 0.15), (1.3, swung, 0.15)):
+        pose = np.r_[60.0, 0.0, angles]
+        shape = BodyShape.from_height(H, scales={f"{k}_r": w for k in BodyShape.from_height(1).radii})
+        post = pose.copy()
+        post[1] = 10 + shape.trunk + shape.neck + 2 * shape.head_radius  # head top at y ~ 10
+        k = forward_keypoints(post[None], shape, 1)[0]
+        sil = _raster((170, 120), k, shape, list(SEGMENT_NAMES) + ["head"])
+        rows = np.flatnonzero(sil.any(1))
+        est = width_scale([sil], [float(rows[-1] - rows[0] + 1)])
+        assert abs(est - w) < tol * w, (w, est)
+    assert np.isnan(width_scale([np.zeros((10, 10))], [10.0]))

@@ -57,7 +57,8 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
         raise MocapError(f"{video}: nobody was tracked in the video")
     summary = {
         "frames": n, "fps": n / dt, "direction": tracker.direction,
-        "body_height_px": tracker.body_height, "reinitializations": tracker.reinitializations,
+        "body_height_px": tracker.body_height, "body_width_scale": tracker.width_scale,
+        "reinitializations": tracker.reinitializations,
         "seed": seed, "settings": st.to_dict(), "video": str(video),
         "video_fps": tracker.pipeline.info.fps, "model": str(model or DEFAULT_MODEL),
         "working_scale": tracker.pipeline.scale,

@@ -49,6 +49,7 @@ from ..body import BodyShape, forward_keypoints
 from ..errors import MocapError
 from ..motion.model import MotionModel
 from ..pose import ANGLE_IDX, KP, LIMBS, mirror_angles
+from ..vision.bodysize import width_scale
 from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,
                           occluding_contour_cost)
 from ..vision.pipeline import FramePipeline, Observation
@@ -85,6 +86,7 @@ class TrackerSettings:
     layers: int = 2            # annealing layers per leg (1 = plain CONDENSATION)
     arm_layers: int = 1        # the arms' evidence is weak; a second layer buys little
     phase_gain: float = 0.25
+    estimate_width: bool = True  # scale the model's radii to the silhouette's trunk width
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     pef: PefParams = field(default_factory=PefParams)
     no_recovery: bool = False
@@ -156,6 +158,7 @@ class Tracker:
         self.V = np.asarray(model.extras["ref_cycle"], np.float32)
         self.reinitializations = 0
         self.body_height = float("nan")
+        self.width_scale = float("nan")
         self.direction = 0
         self.pipeline: FramePipeline | None = None
         self._follower = None
@@ -225,7 +228,12 @@ class Tracker:
         direction = follower.direction
         heights = [o.blob.h / o.scale for o in buffer]
         H = float(np.median(heights))
-        shape = BodyShape.from_height(H)
+        w = 1.0
+        if self.st.estimate_width:
+            w = width_scale([o.feats.sil for o in buffer], [o.blob.h for o in buffer])
+            w = float(np.clip(w, 0.9, 1.5)) if np.isfinite(w) else 1.0
+        self.width_scale = w
+        shape = BodyShape.from_height(H, scales={f"{k}_r": w for k in BodyShape.from_height(1.0).radii})
         self.body_height, self.direction = H, direction
         images = [normalized_silhouette(o.feats.sil, direction) for o in buffer]
         phi, dphi, _ = locate_phase(images, self.V, fps)[0]
