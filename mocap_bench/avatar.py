@@ -92,8 +92,8 @@ def _fill(a: np.ndarray) -> np.ndarray:
 
 
 def motion_from_posture(path: str | Path, summary: str | Path | None = None) -> AvatarMotion:
-    """Read posture.csv as avatar motion; body height and direction from ``summary``
-    (default: the summary.json beside it, when present)."""
+    """Read posture.csv as avatar motion; body height, width scale and direction from
+    ``summary`` (default: the summary.json beside it, when present)."""
     path = Path(path)
     if path.is_dir():
         path = path / "posture.csv"
@@ -102,19 +102,24 @@ def motion_from_posture(path: str | Path, summary: str | Path | None = None) -> 
     if not known.any():
         raise MocapError(f"{path}: no frame with a complete posture")
     summ = Path(summary) if summary else path.parent / "summary.json"
-    height_px, direction = None, None
+    height_px, direction, width = None, None, 1.0
     if summ.is_file():
         try:
             s = json.loads(summ.read_text())
             height_px, direction = float(s.get("body_height_px", "nan")), int(s.get("direction", 0))
-        except (ValueError, json.JSONDecodeError):
+            width = float(s.get("body_width_scale", 1.0))
+        except (ValueError, TypeError, json.JSONDecodeError):
             pass
+    if not np.isfinite(width) or not 0.5 <= width <= 2.0:
+        width = 1.0
     xy = t.xy[known]
     if not direction:
         direction = 1 if xy[-1, 0] >= xy[0, 0] else -1
     if not height_px or not np.isfinite(height_px):
         height_px = 3.0 * float(np.nanmedian(np.abs(np.diff(xy[:, 1]))) + 60.0)  # rough guess
-    shape = BodyShape.from_height(AVATAR_HEIGHT)
+    # the tracked body's width too (its cones as wide as the ones the tracker fitted)
+    shape = BodyShape.from_height(AVATAR_HEIGHT, scales={f"{r}_r": width for r in
+                                                         BodyShape.from_height(1.0).radii})
     k = AVATAR_HEIGHT / height_px
     ang = _fill(np.where(known[:, None], t.angles, np.nan))
     p = _fill(np.where(known[:, None], t.xy, np.nan))
