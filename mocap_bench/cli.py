@@ -26,7 +26,7 @@ def cmd_synth(a: argparse.Namespace) -> int:
 
     st = SynthSettings(seed=a.seed, direction=a.direction, size=a.size, fps=a.fps,
                        occluder=a.occluder, cycles=a.cycles, max_frames=a.frames,
-                       far_shade=a.far_shade)
+                       far_shade=a.far_shade, radius_scale=a.radius_scale)
     meta = synthesize(a.motion, a.out, st)
     print(f"wrote {a.out}: {meta['frames']} frames {meta['size'][0]}x{meta['size'][1]} "
           f"@ {meta['fps']:g} fps, direction {meta['direction']:+d}, "
@@ -216,6 +216,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", type=int, default=None, help="at most this many frames")
     p.add_argument("--far-shade", type=float, default=0.75,
                    help="brightness of the far arm and leg, 0.3 to 1 (1: not darkened)")
+    p.add_argument("--radius-scale", type=float, default=None,
+                   help="how wide the walker is, 0.5 to 2 (default: random per seed)")
     p.set_defaults(func=cmd_synth)
     return ap
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Track held-out synthetic walks and print the eval table (issue 5's targets).
 
-    python scripts/eval_heldout.py [--quick] [--seeds 1 2 ...] [--out DIR]
+    python scripts/eval_heldout.py [--quick] [--seeds 1 2 ...] [--out DIR] [--far-shade K]
+        [--radius-scale R] [--fps F] [--height-frac H]
 
 Sequences are rendered from motion the default model never saw (``0walk_forward`` and
 the last 4 s of the C3D, see scripts/build_default_model.py), with bodies the model never
@@ -62,6 +63,11 @@ def main() -> int:
     ap.add_argument("--out", default=None)
     ap.add_argument("--far-shade", type=float, default=0.75,
                     help="brightness of the far limbs in the renderer (1.0: not darkened)")
+    ap.add_argument("--radius-scale", type=float, default=None,
+                    help="every walker this wide (default: random per seed, 0.85 to 1.2)")
+    ap.add_argument("--fps", type=float, default=25.0)
+    ap.add_argument("--height-frac", type=float, default=None,
+                    help="body height / frame height (default: 0.5 to 0.6 per seed)")
     a = ap.parse_args()
     td = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="heldout-"))
     rows = []
@@ -72,7 +78,8 @@ def main() -> int:
         seq = td / name
         synthesize(ROOT / "assets" / motion, seq,
                    SynthSettings(seed=seed, size=size, direction=direction, occluder=occ,
-                                 far_shade=a.far_shade))
+                                 far_shade=a.far_shade, radius_scale=a.radius_scale,
+                                 fps=a.fps, height_frac=a.height_frac))
         est = td / (name + "_track")
         summ = track_video(seq / "video.mp4", est, progress=False)
         r = evaluate_files(seq / "gt_posture.csv", est / "posture.csv",

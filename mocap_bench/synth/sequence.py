@@ -11,7 +11,7 @@ import json
 import os
 import shutil
 import tempfile
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import cv2
@@ -45,6 +45,7 @@ class SynthSettings:
     height_frac: float | None = None   # body height / image height (default U(0.5, 0.6))
     max_frames: int | None = None
     far_shade: float = 0.75            # brightness of the far limbs (1.0: no darkening)
+    radius_scale: float | None = None  # limb and trunk widths (default: U(0.85, 1.2) per seed)
 
 
 def standing_height(shape: BodyShape) -> float:
@@ -84,6 +85,10 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
         raise MocapError(f"--direction must be left or right, got {st.direction}")
     rng = np.random.default_rng(st.seed)
     app = random_appearance(rng)
+    if st.radius_scale is not None:
+        if not (0.5 <= st.radius_scale <= 2.0):
+            raise MocapError(f"--radius-scale {st.radius_scale} out of range (0.5 to 2)")
+        app = replace(app, radius_scale=float(st.radius_scale))
     frac = st.height_frac or float(rng.uniform(0.5, 0.6))
     nominal = frac * Himg / 0.99
     shape = BodyShape.from_height(nominal, scales=app.scales)
