@@ -118,8 +118,7 @@ def motion_from_posture(path: str | Path, summary: str | Path | None = None) -> 
     if not height_px or not np.isfinite(height_px):
         height_px = 3.0 * float(np.nanmedian(np.abs(np.diff(xy[:, 1]))) + 60.0)  # rough guess
     # the tracked body's width too (its cones as wide as the ones the tracker fitted)
-    shape = BodyShape.from_height(AVATAR_HEIGHT, scales={f"{r}_r": width for r in
-                                                         BodyShape.from_height(1.0).radii})
+    shape = BodyShape.from_height(AVATAR_HEIGHT, width=width)
     k = AVATAR_HEIGHT / height_px
     ang = _fill(np.where(known[:, None], t.angles, np.nan))
     p = _fill(np.where(known[:, None], t.xy, np.nan))

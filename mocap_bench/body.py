@@ -79,13 +79,16 @@ class BodyShape:
     radii: dict
 
     @classmethod
-    def from_height(cls, height: float, scales: dict | None = None) -> "BodyShape":
-        """Anthropometric body of the given height (Winter 2009), optionally rescaled."""
+    def from_height(cls, height: float, scales: dict | None = None, width: float = 1.0
+                    ) -> "BodyShape":
+        """Anthropometric body of the given height (Winter 2009), optionally rescaled:
+        ``scales`` per segment, ``width`` on every radius (a wider or thinner build)."""
         if not np.isfinite(height) or height <= 0:
             raise ValueError(f"body height must be positive, got {height}")
         s = scales or {}
         lengths = {k: v * height * s.get(k, 1.0) for k, v in _FRACTIONS.items()}
-        radii = {k: (r0 * height * s.get(k + "_r", 1.0), r1 * height * s.get(k + "_r", 1.0))
+        radii = {k: (r0 * height * width * s.get(k + "_r", 1.0),
+                     r1 * height * width * s.get(k + "_r", 1.0))
                  for k, (r0, r1) in _RADII.items()}
         return cls(height=float(height), radii=radii, **lengths)
 
@@ -169,6 +172,20 @@ _MIX, _OFF, _CHAIN = _fk_matrices()
 _ARM_KPS = [KP[f"{s}_{n}"] for s in "lr" for n in ("shoulder", "elbow", "wrist")]
 
 
+def segment_angles(posture: np.ndarray, segments: list[int] | None = None) -> np.ndarray:
+    """Absolute angles from the downward vertical (radians) of the segments each joint
+    angle drives: (N, 12) postures -> (N, S).
+
+    Segment ``i`` is the one angle ``i`` (contract order) turns -- upper arm, forearm,
+    thigh, shank, foot per side -- so a limb's segments are its angles' indices
+    (``[ANGLE_IDX[n] for n in LIMBS[limb]]``); ``None``: all ten.
+    """
+    q = np.atleast_2d(np.asarray(posture, dtype=float))[:, 2:]
+    if segments is None:
+        return q @ _MIX + _OFF
+    return q @ _MIX[:, segments] + _OFF[segments]
+
+
 def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> np.ndarray:
     """The 17 keypoints of postures: (N, 12) -> (N, 17, 2) pixels.
 
@@ -187,7 +204,7 @@ def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> 
     matrix products.
     """
     p = np.atleast_2d(np.asarray(posture, dtype=float))
-    ab = p[:, 2:] @ _MIX + _OFF                               # (N, 10) radians
+    ab = segment_angles(p)                                     # (N, 10) radians
     lens = np.tile([shape.upper_arm, shape.forearm, shape.thigh, shape.shank, shape.foot], 2)
     out = np.empty((len(p), len(KEYPOINT_NAMES), 2))
     out[..., 0] = p[:, :1] + (direction * np.sin(ab) * lens) @ _CHAIN

@@ -35,11 +35,11 @@ from mocap_bench.body import BodyShape  # noqa: E402
 from mocap_bench.io.tables import read_posture_csv  # noqa: E402
 from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
 from mocap_bench.vision.pef import frame_contexts, log_pef  # noqa: E402
+from mocap_bench.vision.pef_check import COLS  # noqa: E402
 from mocap_bench.vision.pipeline import FramePipeline  # noqa: E402
 from mocap_bench.video import iter_frames  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-LIMB_COLS = {"l_arm": [2, 3], "r_arm": [7, 8], "l_leg": [4, 5, 6], "r_leg": [9, 10, 11]}
 COUNTS = {"l_arm": 300, "r_arm": 300, "l_leg": 100, "r_leg": 100}
 
 
@@ -81,7 +81,7 @@ def main() -> int:
                 t0 = time.perf_counter()
                 ctxs = frame_contexts(ft, base, shape, meta["direction"])
                 t_ctx += time.perf_counter() - t0
-                for limb, cols in LIMB_COLS.items():
+                for limb, cols in COLS.items():
                     ctx = ctxs[limb]
                     P = np.tile(base, (COUNTS[limb], 1))
                     P[:, cols] += rng.normal(0, 5, (COUNTS[limb], len(cols)))

@@ -74,10 +74,11 @@ def main(argv: list[str] | None = None) -> int:
             if k is not None and np.isfinite(k).all():
                 draw_skeleton(img, k, thickness=max(1, info.height // 250))
             if a.crop:  # every tile the same size, whatever the box's rounding
-                img = cv2.resize(_crop(img, k), (a.width, int(round(a.width / 0.75))),
-                                 interpolation=cv2.INTER_AREA)
-            s = a.width / img.shape[1]
-            tiles.append(cv2.resize(img, None, fx=s, fy=s, interpolation=cv2.INTER_AREA))
+                tiles.append(cv2.resize(_crop(img, k), (a.width, int(round(a.width / 0.75))),
+                                        interpolation=cv2.INTER_AREA))
+            else:
+                s = a.width / img.shape[1]
+                tiles.append(cv2.resize(img, None, fx=s, fy=s, interpolation=cv2.INTER_AREA))
             labels.append(f"frame {i}")
         out = Path(a.out) if a.out else (src if src.is_dir() else src.parent) / "contact_sheet.png"
         cv2.imwrite(str(out), contact_sheet(tiles, a.cols, labels))

@@ -183,7 +183,7 @@ def test_width_scale_measures_the_trunk():
     for w, angles, tol in ((0.85, hanging, 0.08), (1.0, hanging, 0.08), (1.3, hanging, 0.08),
                            (0.85, swung, 0.15), (1.3, swung, 0.15)):
         pose = np.r_[60.0, 0.0, angles]
-        shape = BodyShape.from_height(H, scales={f"{k}_r": w for k in BodyShape.from_height(1).radii})
+        shape = BodyShape.from_height(H, width=w)
         post = pose.copy()
         post[1] = 10 + shape.trunk + shape.neck + 2 * shape.head_radius  # head top at y ~ 10
         k = forward_keypoints(post[None], shape, 1)[0]

@@ -50,6 +50,7 @@ from ..errors import MocapError
 from ..motion.model import MotionModel
 from ..pose import ANGLE_IDX, KP, LIMBS, mirror_angles
 from ..vision.bodysize import width_scale
+from ..vision.features import working_to_video
 from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,
                           occluding_contour_cost)
 from ..vision.pipeline import FramePipeline, Observation
@@ -118,6 +119,13 @@ def _lost(o: Observation, fps: float, event: str = "") -> FrameResult:
     r = FrameResult.unknown(o.index, o.index / fps, event=event)
     r.obs = o
     return r
+
+
+def _mirrored(posture: np.ndarray) -> np.ndarray:
+    """The same silhouette with left and right exchanged (the other half-cycle)."""
+    m = posture.copy()
+    m[2:] = mirror_angles(posture[2:])
+    return m
 
 
 def _hypothesis_costs(hyps: list[list]) -> np.ndarray:
@@ -233,7 +241,7 @@ class Tracker:
             w = width_scale([o.feats.sil for o in buffer], [o.blob.h for o in buffer])
             w = float(np.clip(w, 0.9, 1.5)) if np.isfinite(w) else 1.0
         self.width_scale = w
-        shape = BodyShape.from_height(H, scales={f"{k}_r": w for k in BodyShape.from_height(1.0).radii})
+        shape = BodyShape.from_height(H, width=w)
         self.body_height, self.direction = H, direction
         images = [normalized_silhouette(o.feats.sil, direction) for o in buffer]
         phi, dphi, _ = locate_phase(images, self.V, fps)[0]
@@ -276,10 +284,13 @@ class Tracker:
         """
         if o.feats is None or (self._follower is not None and self._follower.occluded):
             return np.zeros(4)  # something in front of her: no evidence about her depth order
-        m = s.posture.copy()
-        m[2:] = mirror_angles(s.posture[2:])
+        return self._depth_evidence(o, s)
+
+    def _depth_evidence(self, o: Observation, s: _State) -> np.ndarray:
+        """(cost, points) on the occluding contours of the estimate, then of its mirror."""
         return np.array(occluding_contour_cost(o.feats, s.posture, s.shape, s.direction, self.st.pef)
-                        + occluding_contour_cost(o.feats, m, s.shape, s.direction, self.st.pef))
+                        + occluding_contour_cost(o.feats, _mirrored(s.posture), s.shape,
+                                                 s.direction, self.st.pef))
 
     def _full_counts(self, s: _State) -> None:
         """Resample every filter of the chosen hypothesis up to the full particle count."""
@@ -307,8 +318,8 @@ class Tracker:
 
     def _place(self, o: Observation, angles: np.ndarray, shape: BodyShape) -> np.ndarray:
         """A posture with the given angles standing in the observed blob."""
-        x = (o.blob.cx + 0.5) / o.scale - 0.5    # working -> video pixel centres
-        y = (o.blob.y1 + 0.5) / o.scale - 0.5 - _foot_drop(angles, shape)
+        x = working_to_video(o.blob.cx, o.scale)
+        y = working_to_video(o.blob.y1, o.scale) - _foot_drop(angles, shape)
         return np.r_[x, y, angles]
 
     # --- global position -----------------------------------------------------------------
@@ -411,11 +422,7 @@ class Tracker:
         st = self.st
         if o.index % 2 or st.swap_window <= 0 or self._follower.occluded:
             return ""
-        m = s.posture.copy()
-        m[2:] = mirror_angles(s.posture[2:])
-        a = occluding_contour_cost(o.feats, s.posture, s.shape, s.direction, st.pef)
-        b = occluding_contour_cost(o.feats, m, s.shape, s.direction, st.pef)
-        s.lr = (s.lr + [(a[0], a[1], b[0], b[1])])[-st.swap_window:]
+        s.lr = (s.lr + [tuple(self._depth_evidence(o, s))])[-st.swap_window:]
         if len(s.lr) < st.swap_window:
             return ""
         h = np.array(s.lr)
@@ -424,7 +431,7 @@ class Tracker:
         own, other = h[:, 0].sum() / h[:, 1].sum(), h[:, 2].sum() / h[:, 3].sum()
         if other >= st.swap_margin * own:
             return ""
-        s.posture = m
+        s.posture = _mirrored(s.posture)
         s.phase = (s.phase + self.model.T / 2) % self.model.T
         f = s.filters
         for a_, b_ in (("l_leg", "r_leg"), ("l_arm", "r_arm")):

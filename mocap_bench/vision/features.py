@@ -52,16 +52,26 @@ class FrameFeatures:
         return self.sil.shape
 
     def to_crop(self, pts: np.ndarray) -> np.ndarray:
-        """Input-video pixels -> crop pixels (works on any (..., 2) array).
-
-        Pixel centres sit at integer coordinates in both images, as in OpenCV, whose
-        ``resize`` maps a centre ``X`` to ``(X + 0.5) s - 0.5``: without the half-pixel
-        terms a 768-pixel video (s ~ 0.44) would be read 0.6 px off.
-        """
-        return (pts + 0.5) * self.scale - 0.5 - self.origin
+        """Input-video pixels -> crop pixels (works on any (..., 2) array)."""
+        return video_to_working(pts, self.scale) - self.origin
 
     def to_video(self, pts: np.ndarray) -> np.ndarray:
-        return (pts + self.origin + 0.5) / self.scale - 0.5
+        return working_to_video(pts + self.origin, self.scale)
+
+
+def video_to_working(v: np.ndarray | float, scale: float) -> np.ndarray | float:
+    """Input-video coordinates -> working-scale frame coordinates.
+
+    Pixel centres sit at integer coordinates in both images, as in OpenCV, whose
+    ``resize`` maps a centre ``X`` to ``(X + 0.5) s - 0.5``: without the half-pixel terms
+    a 768-pixel video (s ~ 0.44) would be read 0.6 px off.
+    """
+    return (v + 0.5) * scale - 0.5
+
+
+def working_to_video(w: np.ndarray | float, scale: float) -> np.ndarray | float:
+    """Working-scale frame coordinates -> input-video coordinates (inverse of the above)."""
+    return (w + 0.5) / scale - 0.5
 
 
 def crop_box(bbox: tuple[int, int, int, int], size: tuple[int, int], margin: float

@@ -34,8 +34,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..body import SEGMENTS, SEGMENT_NAMES, BodyShape, depth_order, forward_keypoints
-from ..pose import KP, LIMBS
+from ..body import (SEGMENTS, SEGMENT_NAMES, BodyShape, depth_order, forward_keypoints,
+                    near_side, segment_angles)
+from ..pose import ANGLE_IDX, KP, LIMBS
 from .features import FrameFeatures
 
 SEG_P0 = np.array([KP[a] for _, a, _, _ in SEGMENTS])
@@ -306,16 +307,7 @@ def _contour_cost(g: np.ndarray, nx: np.ndarray, ny: np.ndarray, tau: float, ori
     return 1.0 - (1.0 - d) * ((1.0 - orient) + orient * align)
 
 
-_CHAIN = {  # per limb kind: the segment lengths and how each absolute angle is formed
-    "arm": (("upper_arm", "forearm"), ("shoulder", "elbow")),
-    "leg": (("thigh", "shank", "foot"), ("hip", "knee", "ankle")),
-}
-# absolute segment angle (deg) = joint angles @ _MIX + _OFF (DESIGN.md §2): an arm hangs
-# from the shoulder, upper = shoulder, fore = shoulder + elbow; a leg from the pelvis,
-# thigh = hip, shank = hip - knee, foot = ankle + shank + 90
-_MIX = {"arm": np.array([[1.0, 1.0], [0.0, 1.0]]),
-        "leg": np.array([[1.0, 1.0, 1.0], [0.0, -1.0, -1.0], [0.0, 0.0, 1.0]])}
-_OFF = {"arm": np.zeros(2), "leg": np.array([0.0, 0.0, 90.0])}
+_LENGTHS = {"arm": ("upper_arm", "forearm"), "leg": ("thigh", "shank", "foot")}
 
 
 def _chain_axes(post_w: np.ndarray, shape_w: BodyShape, direction: int, limb: str
@@ -324,24 +316,20 @@ def _chain_axes(post_w: np.ndarray, shape_w: BodyShape, direction: int, limb: st
     and their lengths L (S,).
 
     The same kinematics as :func:`body.forward_keypoints` (DESIGN.md §2), for one chain
-    only, as a few whole-array operations: the absolute angles are a linear mix of the
-    joint angles, and each cone starts where the previous one ends.
+    only: the absolute angles from :func:`body.segment_angles`, and each cone starting
+    where the previous one ends.
     """
-    from ..pose import ANGLE_IDX
-
-    side, kind = limb[0], limb[2:]
-    lengths, joints = _CHAIN[kind]
-    q = post_w[:, [2 + ANGLE_IDX[f"{side}_{j}"] for j in joints]]
-    r = np.radians(q @ _MIX[kind] + _OFF[kind]).astype(np.float32)
+    kind = limb[2:]
+    r = segment_angles(post_w, [ANGLE_IDX[n] for n in LIMBS[limb]]).astype(np.float32)
     ex, ey = direction * np.sin(r), np.cos(r)
-    L = np.array([getattr(shape_w, n) for n in lengths], np.float32)
+    L = np.array([getattr(shape_w, n) for n in _LENGTHS[kind]], np.float32)
     rx, ry = post_w[:, 0], post_w[:, 1]
     if kind == "arm":
         ry = ry - shape_w.trunk + shape_w.shoulder_drop
     x0 = np.empty_like(ex)
     y0 = np.empty_like(ey)
     x0[:, 0], y0[:, 0] = rx, ry
-    for j in range(1, len(lengths)):
+    for j in range(1, len(L)):
         x0[:, j] = x0[:, j - 1] + L[j - 1] * ex[:, j - 1]
         y0[:, j] = y0[:, j - 1] + L[j - 1] * ey[:, j - 1]
     return x0, y0, ex, ey, L
@@ -432,14 +420,39 @@ def _points(x0, y0, ex, ey, L, c: _Coeffs) -> tuple[np.ndarray, np.ndarray]:
     return (x0[..., None] + ex * along - ey * c.B, y0[..., None] + ey * along + ex * c.B)
 
 
+def _unit_axes(p0: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(x0, y0, ex, ey, L), each (N, S), of cones with proximal points p0 and axis vectors
+    d (N, S, 2): the form :func:`_points` takes."""
+    L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
+    return (p0[..., 0], p0[..., 1], d[..., 0] / np.maximum(L, 1e-6),
+            d[..., 1] / np.maximum(L, 1e-6), L)
+
+
+def _cones(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray, shape: BodyShape,
+           direction: int) -> tuple:
+    """What every evaluation of a context starts from: the working-scale body, the radii
+    of the context's cones, their axes (x0, y0, ex, ey, L) for N postures in video
+    pixels, and the keypoints (whole-body contexts only, else None)."""
+    shape_w = _scaled(shape, feats.scale)
+    post = to_working(np.atleast_2d(postures), feats)
+    t = ctx.template
+    kps = None
+    if ctx.head:
+        kps = forward_keypoints(post, shape_w, direction).astype(np.float32)
+        p0 = kps[:, SEG_P0[t.seg]]                     # (N, S, 2)
+        axes = _unit_axes(p0, kps[:, SEG_P1[t.seg]] - p0)
+    else:
+        axes = _chain_axes(post, shape_w, direction, ctx.limb)
+    return shape_w, _seg_radii(t, shape_w), axes, kps
+
+
 def _contour_points(p0: np.ndarray, d: np.ndarray, t: Template, radii: np.ndarray
                     ) -> tuple[np.ndarray, ...]:
     """Contour sample points (x, y) and their unit outward normals (nx, ny), (N, S, Kc),
     of a template's cones with proximal points p0 and axes d (N, S, 2)."""
     c = _coefficients(t, radii, 0.0)
-    L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
-    ex, ey = d[..., 0] / np.maximum(L, 1e-6), d[..., 1] / np.maximum(L, 1e-6)
-    x, y = _points(p0[..., 0], p0[..., 1], ex, ey, L, c)
+    x0, y0, ex, ey, L = _unit_axes(p0, d)
+    x, y = _points(x0, y0, ex, ey, L, c)
     A, B = c.A[:, c.ki:], c.B[:, c.ki:]
     rho = np.sqrt(A ** 2 + B ** 2) + 1e-9
     a, b = A / rho, B / rho
@@ -463,20 +476,8 @@ def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     from the cone's doubled axis angle and the point's fixed doubled normal offset, so no
     normals are computed.
     """
-    shape_w = _scaled(shape, feats.scale)
-    post = to_working(np.atleast_2d(postures), feats)
-    t = ctx.template
-    radii = _seg_radii(t, shape_w)  # (S, 2)
-    if ctx.head:
-        kps = forward_keypoints(post, shape_w, direction).astype(np.float32)
-        p0 = kps[:, SEG_P0[t.seg]]                     # (N, S, 2)
-        d = kps[:, SEG_P1[t.seg]] - p0
-        L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)    # (N, S)
-        ex, ey = d[..., 0] / np.maximum(L, 1e-6), d[..., 1] / np.maximum(L, 1e-6)
-        x0, y0 = p0[..., 0], p0[..., 1]
-    else:
-        x0, y0, ex, ey, L = _chain_axes(post, shape_w, direction, ctx.limb)
-    c = _coefficients(t, radii, p.orient)
+    shape_w, radii, (x0, y0, ex, ey, L), kps = _cones(feats, ctx, postures, shape, direction)
+    c = _coefficients(ctx.template, radii, p.orient)
     x, y = _points(x0, y0, ex, ey, L, c)
     if shifts is not None:
         if len(x) != 1:
@@ -543,13 +544,9 @@ def edge_support(feats: FrameFeatures, ctx: LimbContext, posture: np.ndarray,
     the trunk) leaves no edge: its PEF is flat there and no estimate can peak at the
     truth.  This measures that evidence, for diagnostics and for the PEF tests.
     """
-    shape_w = _scaled(shape, feats.scale)
-    post = to_working(np.atleast_2d(posture)[:1], feats)
-    t = ctx.template
-    radii = _seg_radii(t, shape_w)
-    x0, y0, ex, ey, L = _chain_axes(post, shape_w, direction, ctx.limb)
-    c = _coefficients(t, radii, 0.0)
-    x, y = _points(x0, y0, ex, ey, L, c)
+    _, radii, axes, _ = _cones(feats, ctx, np.atleast_2d(posture)[:1], shape, direction)
+    c = _coefficients(ctx.template, radii, 0.0)
+    x, y = _points(*axes, c)
     xc, yc = x[..., c.ki:], y[..., c.ki:]
     near = _gather_xy(ctx.cmaps, xc, yc)[..., 0] <= tol
     vis = np.ones(near.shape) if ctx.omap is None else 1.0 - _gather_xy(ctx.omap, xc, yc)[..., 0]
@@ -584,8 +581,6 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
     mirrored to the tracked pose over the first 30 tracked frames from 1.06 to 1.15
     (10th percentile), and at the true pose the worst ratio from 0.96 to 1.07.
     """
-    from ..body import near_side
-
     shape_w = _scaled(shape, feats.scale)
     post = to_working(np.atleast_2d(posture), feats)
     kps = forward_keypoints(post, shape_w, direction)

@@ -24,12 +24,12 @@ import numpy as np
 
 from ..body import forward_keypoints, near_side
 from ..io.tables import read_posture_csv
-from ..pose import KP
+from ..pose import IDX, KP, LIMBS
 from ..synth.truth import true_shape
 from .pef import PefParams, edge_support, frame_contexts, log_pef
 from .pipeline import FramePipeline
 
-COLS = {"l_arm": [2, 3], "r_arm": [7, 8], "l_leg": [4, 5, 6], "r_leg": [9, 10, 11]}
+COLS = {limb: [IDX[n] for n in names] for limb, names in LIMBS.items()}  # posture columns
 ENDS = {"l_leg": ["l_knee", "l_ankle", "l_toe"], "r_leg": ["r_knee", "r_ankle", "r_toe"],
         "l_arm": ["l_elbow", "l_wrist"], "r_arm": ["r_elbow", "r_wrist"]}
 OBSERVABLE = 0.5
