@@ -24,8 +24,9 @@ Per frame:
    than a brief occlusion (``coast_frames``, coasting at her pace), or her walking out of
    the frame: the tracker stops ``stop_frames`` frames (status ``lost``) and then
    re-initializes (status ``init``) as at the start.  ``fail_error = 0.7`` sits between
-   the error of the true pose on held-out synthetic walks (at most 0.47) and that of the
-   pose moved half a body width (0.15 H) off her (5th percentile 0.74).
+   the error of the true pose on the tuning walks (at most 0.48) and that of the pose
+   moved half a body width (0.15 H) off her (5th percentile 0.74):
+   ``python scripts/calibrate_failure.py``.
 
 Initialization (§3.1): the first ``init_frames`` frames in which a walker is followed
 are buffered; their normalized silhouettes are located in the reference cycle V by

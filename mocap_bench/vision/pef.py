@@ -576,10 +576,13 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
     normal: the image gradient across the hypothesized occluding outline, with no edge
     threshold so that weak internal edges still count, saturating at a step of about 64
     grey levels per pixel so that a few strong edges of clutter cannot outweigh them, and
-    found even when the tracked limb sits a pixel or two off its edge.  On the tuning
-    walks (seeds 201-216, 64 sequences) these choices raised the cost ratio of the
-    mirrored to the tracked pose over the first 30 tracked frames from 1.06 to 1.15
-    (10th percentile), and at the true pose the worst ratio from 0.96 to 1.07.
+    found even when the tracked limb sits a pixel or two off its edge.
+    ``python scripts/lr_margin.py --seeds 207 ... 216`` (40 tuning walks): at the true
+    pose the mirror costs at least 6 % more in every 25-frame window; at the tracked pose,
+    over the first 30 tracked frames, the wrong order costs more in every walk (10th
+    percentile of the ratio 1.12).  In development the earlier cost (the gradient at the
+    outline only, unscaled) gave worst and 10th-percentile ratios of 0.96 and 1.06 on
+    seeds 201-216.
     """
     shape_w = _scaled(shape, feats.scale)
     post = to_working(np.atleast_2d(posture), feats)
