@@ -26,7 +26,7 @@ def cmd_synth(a: argparse.Namespace) -> int:
 
     st = SynthSettings(seed=a.seed, direction=a.direction, size=a.size, fps=a.fps,
                        occluder=a.occluder, cycles=a.cycles, max_frames=a.frames,
-                       far_shade=a.far_shade, radius_scale=a.radius_scale)
+                       far_shade=a.far_shade, radius_scale=a.radius_scale, look=a.look)
     meta = synthesize(a.motion, a.out, st)
     print(f"wrote {a.out}: {meta['frames']} frames {meta['size'][0]}x{meta['size'][1]} "
           f"@ {meta['fps']:g} fps, direction {meta['direction']:+d}, "
@@ -218,6 +218,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="brightness of the far arm and leg, 0.3 to 1 (1: not darkened)")
     p.add_argument("--radius-scale", type=float, default=None,
                    help="how wide the walker is, 0.5 to 2 (default: random per seed)")
+    from .synth.looks import LOOKS
+    p.add_argument("--look", choices=LOOKS, default="colour",
+                   help="appearance class: grayscale, dark clothes on a light floor, clothes "
+                        "the background's colour, a low sun's shadow, other arm behaviour ...")
     p.set_defaults(func=cmd_synth)
     return ap
 

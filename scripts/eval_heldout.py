@@ -2,13 +2,16 @@
 """Track held-out synthetic walks and print the eval table (issue 5's targets).
 
     python scripts/eval_heldout.py [--quick] [--seeds 1 2 ...] [--out DIR] [--far-shade K]
-        [--radius-scale R] [--fps F] [--height-frac H]
+        [--radius-scale R] [--fps F] [--height-frac H] [--looks colour gray ... | all]
 
 Sequences are rendered from motion the default model never saw (``0walk_forward`` and
 the last 4 s of the C3D, see scripts/build_default_model.py), with bodies the model never
 saw (random proportions, clothes, hair per seed), at 384x288 and 768x576, both
 directions, with and without an occluder.  Prints one row per sequence and the means,
-then the frames needed to track again after the occluder.
+then the frames needed to track again after the occluder.  With ``--looks`` every case is
+rendered in each appearance class (synth/looks.py) and a last table gives one row per
+class (legs, arms, the near arm alone, coverage, swapped frames, body-height error) and
+one for all.  Tuning seeds and report seeds are kept apart: tune on 2xx, report 3xx+.
 """
 
 from __future__ import annotations
@@ -23,8 +26,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from mocap_bench.errors import MocapError  # noqa: E402
 from mocap_bench.evaluate import evaluate_files  # noqa: E402
 from mocap_bench.io.tables import read_posture_csv  # noqa: E402
+from mocap_bench.synth.looks import LOOKS  # noqa: E402
 from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
 from mocap_bench.tracking.run import track_video  # noqa: E402
 
@@ -68,29 +73,65 @@ def main() -> int:
     ap.add_argument("--fps", type=float, default=25.0)
     ap.add_argument("--height-frac", type=float, default=None,
                     help="body height / frame height (default: 0.5 to 0.6 per seed)")
+    ap.add_argument("--looks", nargs="+", default=["colour"],
+                    help=f"appearance classes ({', '.join(LOOKS)}, or all)")
     a = ap.parse_args()
+    looks = list(LOOKS) if a.looks == ["all"] else a.looks
     td = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="heldout-"))
     rows = []
     print(f"{'sequence':44s} {'legs':>5s} {'arms':>5s} {'cov%':>5s} {'swap%':>5s} {'kp%H':>5s} "
           f"{'fps':>5s} {'recov':>5s}")
-    for motion, seed, size, direction, occ in cases(a.quick, a.seeds):
-        name = f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_{size[0]}_{direction}{'_occ' if occ else ''}"
-        seq = td / name
-        synthesize(ROOT / "assets" / motion, seq,
-                   SynthSettings(seed=seed, size=size, direction=direction, occluder=occ,
-                                 far_shade=a.far_shade, radius_scale=a.radius_scale,
-                                 fps=a.fps, height_frac=a.height_frac))
-        est = td / (name + "_track")
-        summ = track_video(seq / "video.mp4", est, progress=False)
-        r = evaluate_files(seq / "gt_posture.csv", est / "posture.csv",
-                           seq / "gt_joints2d.csv", est / "joints2d.csv")
-        rec = recovery_frames(seq, est / "posture.csv") if occ else float("nan")
-        rows.append((r.legs, r.arms, r.coverage, r.swap_rate, r.kp_error_pct, summ["fps"], rec))
-        print(f"{name:44s} {r.legs:5.2f} {r.arms:5.2f} {100 * r.coverage:5.1f} "
-              f"{100 * r.swap_rate:5.1f} {r.kp_error_pct:5.2f} {summ['fps']:5.0f} {rec:5.0f}")
-    m = np.nanmean(np.array(rows, float), axis=0)
+    per_look: dict[str, list] = {}
+    for look in looks:
+        for motion, seed, size, direction, occ in cases(a.quick, a.seeds):
+            name = (f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_"
+                    f"{size[0]}_{direction}{'_occ' if occ else ''}"
+                    f"{'' if look == 'colour' else '_' + look}")
+            seq = td / name
+            synthesize(ROOT / "assets" / motion, seq,
+                       SynthSettings(seed=seed, size=size, direction=direction, occluder=occ,
+                                     far_shade=a.far_shade, radius_scale=a.radius_scale,
+                                     fps=a.fps, height_frac=a.height_frac, look=look))
+            est = td / (name + "_track")
+            try:
+                summ = track_video(seq / "video.mp4", est, progress=False)
+            except MocapError as e:  # counted as a sequence with nothing tracked
+                print(f"{name:44s} FAILED: {e}", flush=True)
+                row = (np.nan, np.nan, 0.0, np.nan, np.nan, np.nan, np.nan, np.nan, -100.0)
+                rows.append(row)
+                per_look.setdefault(look, []).append(row)
+                continue
+            r = evaluate_files(seq / "gt_posture.csv", est / "posture.csv",
+                               seq / "gt_joints2d.csv", est / "joints2d.csv")
+            rec = recovery_frames(seq, est / "posture.csv") if occ else float("nan")
+            meta = json.loads((seq / "meta.json").read_text())
+            near = "r" if meta["direction"] > 0 else "l"
+            near_arm = np.mean([r.per_joint[f"{near}_shoulder"], r.per_joint[f"{near}_elbow"]])
+            h_err = 100 * (summ["body_height_px"] / meta["body_height_px"] - 1)
+            row = (r.legs, r.arms, r.coverage, r.swap_rate, r.kp_error_pct, summ["fps"], rec,
+                   near_arm, h_err)
+            rows.append(row)
+            per_look.setdefault(look, []).append(row)
+            print(f"{name:44s} {r.legs:5.2f} {r.arms:5.2f} {100 * r.coverage:5.1f} "
+                  f"{100 * r.swap_rate:5.1f} {r.kp_error_pct:5.2f} {summ['fps']:5.0f} {rec:5.0f}"
+                  f"  near-arm {near_arm:5.2f} height {h_err:+5.1f}%", flush=True)
+    with np.errstate(all="ignore"):
+        m = np.nanmean(np.array(rows, float), axis=0)
     print(f"{'mean':44s} {m[0]:5.2f} {m[1]:5.2f} {100 * m[2]:5.1f} {100 * m[3]:5.1f} "
           f"{m[4]:5.2f} {m[5]:5.0f} {m[6]:5.1f}")
+    if len(looks) > 1 or looks != ["colour"]:
+        print()
+        print(f"{'class':14s} {'n':>3s} {'legs':>5s} {'arms':>5s} {'near-arm':>8s} {'cov%':>5s} "
+              f"{'swap%':>5s} {'|height err|%':>13s} {'kp%H':>5s}")
+        groups = list(per_look.items()) + [("all", rows)]
+        for look, rr in groups:
+            x = np.array(rr, float)
+            print(f"{look:14s} {len(x):3d} {np.nanmean(x[:, 0]):5.2f} {np.nanmean(x[:, 1]):5.2f} "
+                  f"{np.nanmean(x[:, 7]):8.2f} {100 * np.mean(x[:, 2]):5.1f} "
+                  f"{100 * np.nanmean(x[:, 3]):5.1f} {np.mean(np.abs(x[:, 8])):13.1f} "
+                  f"{np.nanmean(x[:, 4]):5.2f}")
+        print("(legs, arms, near-arm, swap and kp over the sequences that tracked; a failed "
+              "sequence counts as coverage 0 and height error 100 %)")
     print(f"sequences and tracks in {td}")
     return 0
 

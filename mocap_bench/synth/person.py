@@ -30,11 +30,13 @@ def _shade(c, k: float) -> np.ndarray:
 
 
 def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
-                frame_size: tuple[int, int], supersample: int = 3, far_shade: float = 0.75
-                ) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
+                frame_size: tuple[int, int], supersample: int = 3, far_shade: float = 0.75,
+                bag: tuple | None = None) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
     """Render a person; return RGB (h, w, 3) float, alpha (h, w), and the top-left corner.
 
-    ``far_shade`` darkens the far arm and leg (1.0: as bright as the near ones).
+    ``far_shade`` darkens the far arm and leg (1.0: as bright as the near ones);
+    ``bag`` (RGB) hangs a shoulder bag at the near hip, in front of the trunk and legs
+    and behind the near arm.
 
     Only a crop around the person is rendered (at ``supersample`` times the resolution,
     then area-averaged), so the cost does not depend on the frame size.
@@ -119,6 +121,11 @@ def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
     leg(far, far_shade)
     trunk_and_head()
     leg(near, 1.0)
+    if bag is not None:
+        up = k["neck"] - k["pelvis"]
+        top = k["pelvis"] + 0.05 * up - fwd * 0.02 * H
+        cv.capsule(top, top + np.array([0.0, 0.07 * H]), 0.055 * H, 0.06 * H, bag, shade=0.2)
+        cv.capsule(k[f"{near}_shoulder"], top, 0.006 * H, 0.006 * H, _shade(bag, 0.7), shade=0.1)
     arm(near, 1.0)
     rgb = cv2.resize(cv.rgb, (int(w), int(h)), interpolation=cv2.INTER_AREA)
     alpha = cv2.resize(cv.alpha, (int(w), int(h)), interpolation=cv2.INTER_AREA)

@@ -42,14 +42,19 @@ def _texture(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
     return fractal_noise(rng, h, w, octaves=4, base=8)
 
 
-def make_background(rng: np.random.Generator, w: int, h: int, ground_y: float) -> np.ndarray:
+def make_background(rng: np.random.Generator, w: int, h: int, ground_y: float,
+                    wall: np.ndarray | None = None, floor: np.ndarray | None = None
+                    ) -> np.ndarray:
     """A cluttered indoor/outdoor-like background, float RGB (h, w, 3) in 0..255.
 
     A shaded wall with posters, windows, poles and plants, a textured floor below the
     horizon with perspective tile lines, and a skirting line -- enough edges and colours
-    to mislead an edge-only or colour-only tracker.
+    to mislead an edge-only or colour-only tracker.  ``wall`` / ``floor`` (RGB) replace
+    the random base colours (the random draws are made all the same, so the rest of
+    the scene does not change).
     """
-    wall = np.asarray(rng.uniform(90, 200, 3))
+    wall_drawn = np.asarray(rng.uniform(90, 200, 3))
+    wall = wall_drawn if wall is None else np.asarray(wall, float)
     img = np.ones((h, w, 3)) * wall
     img *= (1.0 + 0.12 * fractal_noise(rng, h, w)[..., None])
     img *= np.linspace(1.1, 0.9, h)[:, None, None]
@@ -79,7 +84,8 @@ def make_background(rng: np.random.Generator, w: int, h: int, ground_y: float) -
         cv2.ellipse(m, c, ax, 0, 0, 360, 1, -1)
         n = fractal_noise(rng, h, w, 4, 16)
         img[m > 0] = green * (1 + 0.3 * n[m > 0, None])
-    floor = np.asarray(rng.uniform(60, 190, 3))
+    floor_drawn = np.asarray(rng.uniform(60, 190, 3))
+    floor = floor_drawn if floor is None else np.asarray(floor, float)
     fh = h - horizon
     ft = floor * (1 + 0.15 * fractal_noise(rng, fh, w, 4, 16)[..., None])
     ft *= np.linspace(0.85, 1.1, fh)[:, None, None]

@@ -27,6 +27,7 @@ from ..motion.sequence import MotionSequence
 from ..motion.variation import add_arm_swing, loop_cycles
 from ..pose import KP
 from .appearance import random_appearance
+from .looks import LOOKS, arm_behaviour, cast_shadow, draw_look, dress, finish
 from .person import FOOT_RADIUS, draw_person
 from .scene import apply_shadow, camera, make_background, make_occluder, vignette_map
 from .trajectory import walk_trajectory
@@ -46,6 +47,7 @@ class SynthSettings:
     max_frames: int | None = None
     far_shade: float = 0.75            # brightness of the far limbs (1.0: no darkening)
     radius_scale: float | None = None  # limb and trunk widths (default: U(0.85, 1.2) per seed)
+    look: str = "colour"               # appearance class (synth/looks.py)
 
 
 def standing_height(shape: BodyShape) -> float:
@@ -83,8 +85,11 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     direction = {"right": 1, "left": -1}.get(st.direction)
     if direction is None:
         raise MocapError(f"--direction must be left or right, got {st.direction}")
+    if st.look not in LOOKS:
+        raise MocapError(f"--look must be one of {', '.join(LOOKS)}, got {st.look}")
     rng = np.random.default_rng(st.seed)
-    app = random_appearance(rng)
+    look = draw_look(st.look, st.seed)
+    app = dress(random_appearance(rng), look)
     if st.radius_scale is not None:
         if not (0.5 <= st.radius_scale <= 2.0):
             raise MocapError(f"--radius-scale {st.radius_scale} out of range (0.5 to 2)")
@@ -109,7 +114,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     n = min(n_cross, seq.n_frames - start)
     if n < 10:
         raise MocapError(f"{seq.source}: motion too short to render a walk ({n} frames)")
-    angles = seq.angles[start:start + n]
+    angles = arm_behaviour(seq.angles[start:start + n], look, direction)
     travel = travel[start:start + n] - travel[start]
     pel_h = pel_h[start:start + n]
     x0 = margin + half_w if direction > 0 else W - margin - half_w
@@ -122,7 +127,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     except MocapError:
         period = None
     phase = phase_from_strikes(n, strikes, period)
-    bg = make_background(rng, W, Himg, ground_y)
+    bg = make_background(rng, W, Himg, ground_y, look.wall, look.floor)
     occ = make_occluder(rng, W, Himg, xy[:, 0], body_h, ground_y, direction) if st.occluder else None
     blur = float(rng.uniform(0.4, 0.9))
     noise = float(rng.uniform(2.0, 5.0))
@@ -143,8 +148,13 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             feet = kps[i, [KP["l_toe"], KP["r_toe"], KP["l_ankle"], KP["r_ankle"]], 0]
             apply_shadow(img, (feet.min(), feet.max()), ground_y, body_h)
             rgb, alpha, (ox, oy) = draw_person(kps[i], shape.height, direction, app, (W, Himg),
-                                               far_shade=st.far_shade)
+                                               far_shade=st.far_shade,
+                                               bag=app.shoes if look.bag else None)
             h, w = alpha.shape
+            if look.cast is not None:
+                full = np.zeros((Himg, W), np.float32)
+                full[oy:oy + h, ox:ox + w] = alpha
+                cast_shadow(img, full, ground_y, look.cast)
             roi = img[oy:oy + h, ox:ox + w]
             roi[:] = roi * (1 - alpha[..., None]) + rgb
             if occ is not None:
@@ -153,10 +163,10 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
                 px = kps[i, :, 0]
                 if b > px.min() and a < px.max():
                     occluded.append(i)
-            frame = camera(img, rng, blur, noise, vig)
+            frame = finish(camera(img, rng, blur, noise, vig), look)
             vw.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
         vw.release()
-        clean = camera(bg, rng, blur, noise * 0.5, vig)
+        clean = finish(camera(bg, rng, blur, noise * 0.5, vig), look)
         cv2.imwrite(str(tmp / "background.png"), cv2.cvtColor(clean, cv2.COLOR_RGB2BGR))
         frames = np.arange(n)
         table = PostureTable(frames, frames / st.fps, ["gt"] * n, xy, phase, angles,
@@ -169,7 +179,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             "nominal_height_px": round(shape.height, 4),
             "source_motion": seq.source, "source_start_frame": start,
             "ground_y": round(ground_y, 2), "speed_px_s": round(speed, 2),
-            "occluder_frames": occluded,
+            "occluder_frames": occluded, "look": st.look,
             "appearance": {k: v for k, v in asdict(app).items() if k != "extra"},
             "generator": "mocap-bench synth",
         }

@@ -6,11 +6,20 @@ walk decays by ``g`` per frame": ``q_t - u_t = g (q_{t-1} - u_{t-1}) + noise``.
 Eq. 7: with probability ``q`` a child joint (elbow, knee, ankle) follows eq. 6; with
 ``1 - q`` it is drawn from the motion constraint given its (new) parent joint.  Every
 sample is clamped to the valid intervals (paper §2.2).
+
+**Arms.**  The arm statistics come from one or two training clips, so their stds sit at
+the floor and their range is narrow; a walker who holds the elbows bent at 80 deg is
+outside it.  With the legs' ``g = 0.75`` the eq. 6 mean pulls a deviation from the mean
+walk back by a quarter every frame and the image can never win.  The arms therefore
+keep their deviation longer (``g_arm`` = 0.95: a held pose persists for seconds, while a
+particle set started at the prior -- the far arm, whose PEF is flat behind the trunk --
+still follows the motion model), and the tracker widens the spread of a limb whose
+weights collapse (``scale``; tracker._update_limb).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -38,6 +47,13 @@ class DynamicsParams:
     q: float = 0.8
     conditional: str = "phase"
     random_walk: bool = False   # ablation: q_t ~ G(q_{t-1}, l (s_t + s_{t-1}))
+    g_arm: float = 0.95         # eq. 6's g (and b = -g) for shoulders and elbows
+
+    def for_limb(self, names: tuple[str, ...]) -> "DynamicsParams":
+        """The parameters of one limb: arms keep their deviation from the mean walk."""
+        if names[0].endswith("shoulder") and self.g_arm != self.g:
+            return replace(self, g=self.g_arm, b=1.0 - self.a - self.g_arm)
+        return self
 
 
 def predict_mean(q_prev: np.ndarray, u_t: np.ndarray, u_prev: np.ndarray,
@@ -50,8 +66,13 @@ def predict_mean(q_prev: np.ndarray, u_t: np.ndarray, u_prev: np.ndarray,
 
 def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
               phase: float, phase_prev: float, p: DynamicsParams, rng: np.random.Generator,
-              scale: float = 1.0) -> np.ndarray:
-    """Sample new (N, d) particles of one limb's joints ``names`` (eq. 6 and 7)."""
+              scale: float = 1.0, intervals: np.ndarray | None = None) -> np.ndarray:
+    """Sample new (N, d) particles of one limb's joints ``names`` (eq. 6 and 7).
+
+    ``scale`` multiplies eq. 6's std; ``intervals`` (10, 2) replaces the model's valid
+    intervals for the clamp.
+    """
+    p = p.for_limb(names)
     cols = [ANGLE_IDX[n] for n in names]
     u_t, s_t = model.at_phase(np.array(phase))
     u_p, s_p = model.at_phase(np.array(phase_prev))
@@ -74,6 +95,7 @@ def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
             else:
                 mu, sd = model.conditionals[f"{parent}->{child}"](par)
             out[use, j] = mu + np.maximum(sd, 1.0) * rng.standard_normal(use.size)
-    lo = model.intervals[cols, 0]
-    hi = model.intervals[cols, 1]
+    iv = model.intervals if intervals is None else intervals
+    lo = iv[cols, 0]
+    hi = iv[cols, 1]
     return np.clip(out, lo, hi)

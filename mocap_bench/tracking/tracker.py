@@ -88,6 +88,13 @@ class TrackerSettings:
     layers: int = 2            # annealing layers per leg (1 = plain CONDENSATION)
     arm_layers: int = 1        # the arms' evidence is weak; a second layer buys little
     phase_gain: float = 0.25
+    # arms: the valid intervals of the walking arm (shoulder, elbow), wider than the
+    # training clips' range (elbows held bent, hands in pockets), and an adaptive spread
+    arm_limits: tuple = ((-60.0, 70.0), (0.0, 130.0))
+    collapse_ess: float = 0.1  # ESS / N below which the arm's weights have collapsed ...
+    max_spread: float = 3.0    # ... and eq. 6's std grows by 1.5x per frame, up to this
+    arm_explore: float = 0.1   # fraction of extra arm particles drawn over the whole range
+    explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
     estimate_width: bool = True  # scale the model's radii to the silhouette's trunk width
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     pef: PefParams = field(default_factory=PefParams)
@@ -112,6 +119,7 @@ class _State:
     bad: int = 0
     misses: int = 0
     lr: list = field(default_factory=list)   # recent (cost, points, mirrored cost, points)
+    spread: dict = field(default_factory=dict)  # per limb: eq. 6 std multiplier
     swaps: int = 0
 
 
@@ -165,12 +173,28 @@ class Tracker:
         self.st = settings
         self.rng = np.random.default_rng(settings.seed)
         self.V = np.asarray(model.extras["ref_cycle"], np.float32)
+        self.intervals = self._intervals(model, settings)
         self.reinitializations = 0
         self.body_height = float("nan")
         self.width_scale = float("nan")
         self.direction = 0
         self.pipeline: FramePipeline | None = None
         self._follower = None
+
+    @staticmethod
+    def _intervals(model: MotionModel, st: "TrackerSettings") -> np.ndarray:
+        """The model's valid intervals (paper §2.2), the arms' widened to ``arm_limits``.
+
+        The learned arm range is that of one or two clips (elbow 4-35 deg in the default
+        model); a walker holding the elbows at 80 deg would be clamped out of reach.
+        """
+        iv = model.intervals.copy()
+        for s_ in "lr":
+            for j, n in enumerate(("shoulder", "elbow")):
+                i = ANGLE_IDX[f"{s_}_{n}"]
+                iv[i, 0] = min(iv[i, 0], st.arm_limits[j][0])
+                iv[i, 1] = max(iv[i, 1], st.arm_limits[j][1])
+        return iv
 
     # --- public --------------------------------------------------------------------------
     def run(self, video: str | Path, background: str | Path | None = None
@@ -313,7 +337,7 @@ class Tracker:
             n = max(10, int(round(n * fraction)))
             cols = [ANGLE_IDX[x] for x in names]
             parts = u[cols] + 2.0 * np.maximum(s[cols], 2.0) * self.rng.standard_normal((n, len(cols)))
-            parts = np.clip(parts, self.model.intervals[cols, 0], self.model.intervals[cols, 1])
+            parts = np.clip(parts, self.intervals[cols, 0], self.intervals[cols, 1])
             filters[limb] = LimbState(limb, names, parts, np.zeros(n), float(n), u[cols])
         return _State(shape, direction, phi - dphi, dphi, post, filters)
 
@@ -439,6 +463,7 @@ class Tracker:
             fa, fb = f[a_], f[b_]
             f[a_] = LimbState(a_, fa.names, fb.particles, fb.logw, fb.ess, fb.estimate)
             f[b_] = LimbState(b_, fb.names, fa.particles, fa.logw, fa.ess, fa.estimate)
+        s.spread = {("r" if k[0] == "l" else "l") + k[1:]: v for k, v in s.spread.items()}
         s.lr = []
         s.swaps += 1
         return "left/right swap corrected"
@@ -453,11 +478,14 @@ class Tracker:
         if ess(logw) < 0.5 * n:
             idx = systematic_resample(normalize(logw), self.rng)
             parts, logw = parts[idx], np.zeros(n)
+        arm = limb.endswith("arm")
+        spread = s.spread.get(limb, 1.0) if arm else 1.0
         if not first:
-            parts = propagate(parts, f.names, self.model, s.phase, phase_prev, st.dynamics, self.rng)
+            parts = propagate(parts, f.names, self.model, s.phase, phase_prev, st.dynamics,
+                              self.rng, scale=spread, intervals=self.intervals)
 
         def weigh(pp: np.ndarray) -> np.ndarray:
-            P = np.tile(base, (n, 1))
+            P = np.tile(base, (len(pp), 1))
             P[:, cols] = pp
             lp = log_pef(o.feats, ctx, P, s.shape, s.direction, st.pef)
             if st.linear_weights:  # no radial term: the weight falls linearly with the error
@@ -466,19 +494,49 @@ class Tracker:
 
         ll = weigh(parts)
         logw = logw + ll
+        if arm and not first and st.arm_explore > 0:
+            parts, logw = self._explore(parts, logw, ll, cols, weigh)
         for layer in range(1, st.arm_layers if limb.endswith("arm") else st.layers):
             idx = systematic_resample(normalize(logw), self.rng)
             spread = np.std(parts, axis=0) * 0.5 + 0.5
             parts = parts[idx] + spread * self.rng.standard_normal(parts.shape)
-            parts = np.clip(parts, self.model.intervals[[c - 2 for c in cols], 0],
-                            self.model.intervals[[c - 2 for c in cols], 1])
+            parts = np.clip(parts, self.intervals[[c - 2 for c in cols], 0],
+                            self.intervals[[c - 2 for c in cols], 1])
             logw = weigh(parts)
         w = normalize(logw)
+        if arm:  # the image disagrees with the prediction: look further next frame
+            collapsed = 1.0 / np.sum(w * w) < st.collapse_ess * n
+            s.spread[limb] = (min(st.max_spread, 1.5 * spread) if collapsed
+                              else max(1.0, 0.85 * spread))
         est = weighted_mean(parts, w)
         s.filters[limb] = LimbState(limb, f.names, parts, logw - logw.max(), 1.0 / np.sum(w * w), est)
         out = base.copy()
         out[cols] = est
         return out
+
+    def _explore(self, parts: np.ndarray, logw: np.ndarray, ll: np.ndarray, cols: list[int],
+                 weigh) -> tuple[np.ndarray, np.ndarray]:
+        """Let the image win where it disagrees with the motion model (arms).
+
+        A few particles (``arm_explore`` of the set) are drawn uniformly over the arm's
+        valid intervals and weighed.  Only when the best of them beats the best tracked
+        particle's log-PEF by ``explore_margin`` do they replace the lightest particles
+        (an arm held bent at 90 deg, far from the prior's 20 deg, is found in a frame or
+        two); otherwise they are dropped, so an arm the image cannot see (the far arm
+        behind the trunk, a flat PEF) keeps following eq. 6 unbiased.
+        """
+        n = len(parts)
+        k = max(1, int(round(self.st.arm_explore * n)))
+        iv = self.intervals[[c - 2 for c in cols]]
+        cand = iv[:, 0] + (iv[:, 1] - iv[:, 0]) * self.rng.random((k, len(cols)))
+        lc = weigh(cand)
+        if lc.max() <= ll.max() + self.st.beta * self.st.explore_margin:
+            return parts, logw
+        idx = np.argsort(logw)[:k]
+        parts, logw = parts.copy(), logw.copy()
+        parts[idx] = cand
+        logw[idx] = lc + (logw.max() - ll.max())
+        return parts, logw
 
     def _update_phase(self, s: _State) -> None:
         """Nudge the phase toward the mean pose that best matches the estimated legs."""

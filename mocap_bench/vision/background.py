@@ -80,6 +80,20 @@ def temporal_median(frames: list[np.ndarray]) -> np.ndarray:
     return med
 
 
+def temporal_spread(frames: list[np.ndarray], bg: np.ndarray) -> np.ndarray:
+    """Per-pixel robust temporal spread of the frames about the background (float32).
+
+    ``1.4826 * median_t |f_t - bg|`` (the largest channel difference): the noise a pixel
+    shows when nothing passes -- flickering foliage and compression noise on texture
+    are large, a steady wall is small.  A walker covering the pixel in fewer than half
+    the samples does not move the median.
+    """
+    from .silhouette import difference
+
+    d = [difference(f, bg) for f in frames]
+    return 1.4826 * temporal_median(d).astype(np.float32)
+
+
 def median_background(video: str | Path, scale: float = 1.0, samples: int = 40,
                       start: int = 0, stop: int | None = None) -> np.ndarray:
     """Temporal median of ``samples`` frames spread over the video, at ``scale``."""

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import MocapError
 from ..video import iter_frames, open_video
 from .background import (load_background, median_background, sample_frames, scale_frame,
-                         temporal_median)
+                         temporal_median, temporal_spread)
 from .blobs import Blob, BlobFollower, find_blobs, person_fill
 from .features import FrameFeatures, crop_box, extract_features, working_scale
 from .silhouette import SilhouetteParams, foreground_mask
@@ -46,12 +46,13 @@ class Observation:
 
 
 def estimate_walker_height(frames: list[np.ndarray], bg: np.ndarray,
-                           p: SilhouetteParams = SilhouetteParams()) -> float | None:
+                           p: SilhouetteParams = SilhouetteParams(),
+                           noise: np.ndarray | None = None) -> float | None:
     """Median height (pixels of these frames) of the tallest person-like blob per frame."""
     H = bg.shape[0]
     hs = []
     for f in frames:
-        blobs, _ = find_blobs(foreground_mask(f, bg, p), min_area=int(0.002 * bg.size / 3))
+        blobs, _ = find_blobs(foreground_mask(f, bg, p, noise), min_area=int(0.002 * bg.size / 3))
         ok = [b.h for b in blobs if b.h >= 0.12 * H and b.h >= 1.15 * b.w and person_fill(b)
               and b.x0 > 1 and b.x1 < bg.shape[1] - 1]
         if ok:
@@ -83,7 +84,8 @@ class FramePipeline:
         if len(sampled) < 3:
             raise MocapError(f"{self.video}: too few frames ({len(sampled)}) to track")
         bg0 = scale_frame(bg_full, s0) if bg_full is not None else temporal_median(sampled)
-        h0 = estimate_walker_height(sampled, bg0, sil_params)
+        noise0 = temporal_spread(sampled, bg0)
+        h0 = estimate_walker_height(sampled, bg0, sil_params, noise0)
         if h0 is None:
             raise MocapError(f"{self.video}: nobody found walking in the video "
                              "(no person-sized moving blob)")
@@ -96,6 +98,7 @@ class FramePipeline:
         else:
             self.bg = scale_frame(bg0, self.scale / s0)
         self.size_w = (self.bg.shape[1], self.bg.shape[0])
+        self.noise = cv2.resize(noise0, self.size_w, interpolation=cv2.INTER_LINEAR)
         self.min_area = int(0.0015 * self.size_w[0] * self.size_w[1])
 
     def new_follower(self) -> BlobFollower:
@@ -123,7 +126,8 @@ class FramePipeline:
             rx0, ry0, rx1, ry1 = 0, 0, W, H
         if rx1 - rx0 < 8 or ry1 - ry0 < 8:
             rx0, ry0, rx1, ry1 = 0, 0, W, H
-        mask = foreground_mask(fw[ry0:ry1, rx0:rx1], self.bg[ry0:ry1, rx0:rx1], self.sil_params)
+        mask = foreground_mask(fw[ry0:ry1, rx0:rx1], self.bg[ry0:ry1, rx0:rx1], self.sil_params,
+                               self.noise[ry0:ry1, rx0:rx1])
         blobs, lab = find_blobs(mask, self.min_area, offset=(rx0, ry0))
         blob = follower.update(blobs)
         feats = None

@@ -1,10 +1,38 @@
 """Foreground silhouette by background subtraction, with shadow suppression.
 
-A pixel is foreground when it differs from the background by more than a noise-adaptive
-threshold (a multiple of the frame's robust difference spread), unless it looks like a
-shadow: darker than the background by a factor in ``[0.35, 0.95]`` with nearly the same
-chromaticity (Cucchiara et al. 2003's HSV shadow test, in normalized RGB).  A small
-opening removes speckle; a closing fills thin gaps between limbs and clothes.
+A pixel is foreground when it differs from the background by more than a threshold
+that adapts to the noise: a multiple of the *pixel's own* temporal spread (when the
+background was estimated from sampled frames, :func:`background.temporal_spread`) and
+of the frame's robust difference spread, never below ``min_thr`` grey levels.  One
+global threshold (as before, with a floor of 22 levels) loses clothes a few grey levels
+from the wall; a per-pixel one keeps them where the background is steady and stays
+strict where it flickers (foliage, compression noise on texture).
+
+A candidate is a **shadow** only when it has what makes a shadow (Cucchiara et al.
+2003; Sanin, Sanderson & Lovell 2012, "Shadow detection: a survey and comparative
+evaluation of recent methods"):
+
+* it is darker than the background by a factor in ``[shadow_lo, shadow_hi]``;
+* its chromaticity is that of the background (normalized RGB) -- a test that says
+  nothing in a grayscale video, where every pixel has the background's chromaticity,
+  so it is never used alone;
+* the background's **texture survives** inside it: the local normalized
+  cross-correlation between frame and background (a ``ncc_win`` window) is above
+  ``shadow_ncc``.  A shadow dims the floor's tiles and grain; dark trousers replace
+  them.  Where the background is flat (local spread below ``flat_std`` or ``k_flat``
+  times the pixel's noise: texture drowned in noise correlates with nothing) there is no
+  texture to judge, and the pixel is called a shadow only when the background is
+  coloured enough for the chromaticity test to mean something.
+
+**Hysteresis**: clothes a few grey levels from the background behind them are below
+any threshold that rejects noise.  As in Canny's edge linking, pixels above a weak
+threshold (``k_weak`` times the noise, at least ``weak_thr``) are kept when they are
+connected to a strong pixel, so a low-contrast shirt joined to the legs and head
+survives while isolated weak noise does not; thin weak rims (a strong region's blurred
+edge, partly covered pixels) are opened away first so the outline does not grow.  Holes enclosed by the silhouette are
+filled (a person has none in profile).
+
+A small opening removes speckle; a closing fills thin gaps between limbs and clothes.
 """
 
 from __future__ import annotations
@@ -17,43 +45,137 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SilhouetteParams:
-    k_noise: float = 4.0        # threshold = max(min_thr, k_noise * robust sigma)
-    min_thr: float = 22.0
+    k_noise: float = 4.0        # threshold = max(min_thr, k_noise * sigma) ...
+    k_pixel: float = 4.0        # ... and k_pixel * the pixel's temporal spread
+    min_thr: float = 12.0
     shadow_lo: float = 0.35     # brightness ratio range of a shadow
     shadow_hi: float = 0.95
     shadow_chroma: float = 0.045
+    shadow_ncc: float = 0.55    # texture correlation a shadow keeps
+    ncc_win: int = 7
+    flat_std: float = 2.0       # background spread (grey levels) below which it is flat ...
+    k_flat: float = 2.0         # ... or below this many times the pixel's noise
+    colour_sat: float = 0.06    # background chromaticity away from grey for a colour test
+    k_weak: float = 2.5         # hysteresis: weak pixels joined to strong ones
+    weak_thr: float = 6.0
+    fill_holes: bool = True
     open_px: int = 2
     close_px: int = 3
 
 
-def foreground_mask(frame: np.ndarray, bg: np.ndarray,
-                    p: SilhouetteParams = SilhouetteParams()) -> np.ndarray:
-    """Binary foreground (uint8 0/1) of a BGR frame against a BGR background."""
+def difference(frame: np.ndarray, bg: np.ndarray) -> np.ndarray:
+    """Per-pixel largest channel difference (uint8)."""
     diff = cv2.absdiff(frame, bg)
+    if diff.ndim == 2:
+        return diff
     b_, g_, r_ = cv2.split(diff)
-    d = cv2.max(cv2.max(b_, g_), r_)
+    return cv2.max(cv2.max(b_, g_), r_)
+
+
+def _robust_sigma(d: np.ndarray) -> float:
     hist = cv2.calcHist([d], [0], None, [256], [0, 256]).ravel()
     med = float(np.searchsorted(np.cumsum(hist), 0.5 * hist.sum()))
-    sigma = 1.4826 * med  # most pixels are background: the median difference is noise
+    return 1.4826 * med  # most pixels are background: the median difference is noise
+
+
+def texture_correlation(frame: np.ndarray, bg: np.ndarray, win: int = 7
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Local normalized cross-correlation of frame and background luminance, and the
+    background's local standard deviation (both float32, the frame's size).
+
+    Box-filtered moments (five ``cv2.boxFilter`` calls): ``ncc = cov(f, b) /
+    sqrt(var f var b)`` over a ``win`` x ``win`` window.
+    """
+    f = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(np.float32) if frame.ndim == 3 else frame.astype(np.float32)
+    b = cv2.cvtColor(bg, cv2.COLOR_BGR2GRAY).astype(np.float32) if bg.ndim == 3 else bg.astype(np.float32)
+    k = (win, win)
+    mf, mb = cv2.boxFilter(f, -1, k), cv2.boxFilter(b, -1, k)
+    vf = cv2.boxFilter(f * f, -1, k) - mf * mf
+    vb = cv2.boxFilter(b * b, -1, k) - mb * mb
+    cov = cv2.boxFilter(f * b, -1, k) - mf * mb
+    vb = np.maximum(vb, 0.0)
+    ncc = cov / np.sqrt(np.maximum(vf, 1e-3) * np.maximum(vb, 1e-3))
+    return ncc, np.sqrt(vb)
+
+
+def foreground_mask(frame: np.ndarray, bg: np.ndarray,
+                    p: SilhouetteParams = SilhouetteParams(),
+                    noise: np.ndarray | None = None) -> np.ndarray:
+    """Binary foreground (uint8 0/1) of a BGR frame against a BGR background.
+
+    ``noise``: the background's per-pixel temporal spread (grey levels, float32, the
+    frame's size), from :func:`~mocap_bench.vision.background.temporal_spread`.
+    """
+    d = difference(frame, bg)
+    sigma = _robust_sigma(d)
     thr = max(p.min_thr, p.k_noise * sigma)
-    fg = d > thr
+    weak_thr = max(p.weak_thr, p.k_weak * sigma)
+    if noise is not None:
+        df = d.astype(np.float32)
+        fg = df > np.maximum(thr, p.k_pixel * noise)
+        weak = df > np.maximum(weak_thr, p.k_weak * noise)
+    else:
+        fg = d > thr
+        weak = d > weak_thr
+    if p.k_weak > 0:
+        # weak-only pixels in thin rims are the blurred edge of a strong region (partial
+        # cover): an opening drops them, so that only whole low-contrast regions join
+        rim_free = cv2.morphologyEx((weak & ~fg).astype(np.uint8), cv2.MORPH_OPEN, _disc(2))
+        fg = _hysteresis(fg, fg | (rim_free > 0))
     idx = np.flatnonzero(fg)
     if idx.size:
-        # shadow test on the candidates only (normalized-RGB chromaticity, brightness ratio)
         f = frame.reshape(-1, 3)[idx].astype(np.float32)
         b = bg.reshape(-1, 3)[idx].astype(np.float32)
         fs = f.sum(axis=1) + 1.0
         bs = b.sum(axis=1) + 1.0
         ratio = fs / bs
-        chroma = np.abs(f / fs[:, None] - b / bs[:, None]).sum(axis=1)
-        shadow = (ratio > p.shadow_lo) & (ratio < p.shadow_hi) & (chroma < p.shadow_chroma)
-        fg.ravel()[idx[shadow]] = False
+        cand = (ratio > p.shadow_lo) & (ratio < p.shadow_hi)
+        if cand.any():
+            chroma = np.abs(f / fs[:, None] - b / bs[:, None]).sum(axis=1)
+            cand &= chroma < p.shadow_chroma
+        if cand.any():
+            ncc, bstd = texture_correlation(frame, bg, p.ncc_win)
+            ncc, bstd = ncc.ravel()[idx], bstd.ravel()[idx]
+            sat = np.abs(b / bs[:, None] - 1.0 / 3.0).sum(axis=1)
+            floor = p.flat_std if noise is None else np.maximum(p.flat_std,
+                                                                p.k_flat * noise.ravel()[idx])
+            textured = bstd >= floor
+            shadow = cand & np.where(textured, ncc > p.shadow_ncc, sat > p.colour_sat)
+            fg.ravel()[idx[shadow]] = False
     m = fg.astype(np.uint8)
     if p.open_px:
         m = cv2.morphologyEx(m, cv2.MORPH_OPEN, _disc(p.open_px))
     if p.close_px:
         m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, _disc(p.close_px))
+    if p.fill_holes:
+        m = _fill_holes(m)
     return m
+
+
+def _hysteresis(strong: np.ndarray, weak: np.ndarray) -> np.ndarray:
+    """Weak pixels connected (8-neighbourhood) to a strong one, and the strong ones."""
+    n, lab = cv2.connectedComponents(weak.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return strong
+    keep = np.zeros(n, bool)
+    keep[np.unique(lab[strong])] = True
+    keep[0] = False
+    return keep[lab]
+
+
+def _fill_holes(m: np.ndarray) -> np.ndarray:
+    """Fill background regions of a 0/1 mask that do not touch the border."""
+    inv = (1 - m).astype(np.uint8)
+    n, lab = cv2.connectedComponents(inv, connectivity=4)
+    if n <= 2:
+        return m
+    border = np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])
+    hole = np.ones(n, bool)
+    hole[border] = False
+    hole[0] = False  # label 0 is the foreground itself
+    out = m.copy()
+    out[hole[lab]] = 1
+    return out
 
 
 _DISCS: dict[int, np.ndarray] = {}
