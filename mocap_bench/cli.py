@@ -61,6 +61,8 @@ def cmd_learn(a: argparse.Namespace) -> int:
 def cmd_track(a: argparse.Namespace) -> int:
     from .tracking.run import track_video
 
+    if a.height_m is not None and not (0.5 <= a.height_m <= 2.5):
+        raise MocapError(f"--height-m {a.height_m} out of range (0.5 to 2.5 m)")
     sinks = []
     if a.rrd or a.live:
         from .io.rerun_log import RerunSink
@@ -74,7 +76,7 @@ def cmd_track(a: argparse.Namespace) -> int:
         sinks.append(LiveViewer())
     summary = track_video(a.video, a.out, model=a.model, background=a.background,
                           arm_particles=a.arm_particles, leg_particles=a.leg_particles,
-                          seed=a.seed, sinks=sinks)
+                          seed=a.seed, sinks=sinks, height_m=a.height_m)
     if a.rrd:
         print(f"wrote {a.rrd}")
     if a.live:
@@ -87,6 +89,16 @@ def cmd_track(a: argparse.Namespace) -> int:
     print(f"wrote {a.out}: {summary['frames']} frames at {summary['fps']:.1f} frames/s, "
           f"direction {summary['direction']:+d}, body {summary['body_height_px']:.0f} px, "
           f"{summary['reinitializations']} re-initializations")
+    g = summary.get("gait") or {}
+    if "cadence_spm" in g:
+        line = f"gait: cadence {g['cadence_spm']:.1f} steps/min"
+        if "step_length_h" in g:
+            line += f", step length {g['step_length_h']['mean']:.3f} body heights"
+        if "speed_h_per_s" in g:
+            line += f", speed {g['speed_h_per_s']:.2f} body heights/s"
+        if "speed_m_per_s" in g:
+            line += f" ({g['speed_m_per_s']:.2f} m/s)"
+        print(line)
     return 0
 
 
@@ -168,6 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rrd", default=None, help="write a rerun recording (.rrd)")
     p.add_argument("--live", action="store_true",
                    help="stream to rerun's web viewer and show the avatar in the viser page")
+    p.add_argument("--height-m", type=float, default=None,
+                   help="the walker's height in metres: gait parameters in metres too")
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("record", help="rerun recording of an existing track folder (no re-tracking)")

@@ -32,6 +32,7 @@ from mocap_bench.io.tables import read_posture_csv  # noqa: E402
 from mocap_bench.synth.looks import LOOKS  # noqa: E402
 from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
 from mocap_bench.tracking.run import track_video  # noqa: E402
+from mocap_bench.tracking.tracker import TrackerSettings  # noqa: E402
 
 HELD_OUT = ["deepmimic/0walk_forward.txt", "treadmill_events.c3d@8:"]
 
@@ -75,7 +76,11 @@ def main() -> int:
                     help="body height / frame height (default: 0.5 to 0.6 per seed)")
     ap.add_argument("--looks", nargs="+", default=["colour"],
                     help=f"appearance classes ({', '.join(LOOKS)}, or all)")
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="tracker settings to change (TrackerSettings fields), e.g. swap_window=0")
     a = ap.parse_args()
+    settings = TrackerSettings(**{k: type(getattr(TrackerSettings(), k))(v) for k, v in
+                                  (kv.split("=", 1) for kv in a.set)})
     looks = list(LOOKS) if a.looks == ["all"] else a.looks
     td = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="heldout-"))
     rows = []
@@ -94,7 +99,7 @@ def main() -> int:
                                      fps=a.fps, height_frac=a.height_frac, look=look))
             est = td / (name + "_track")
             try:
-                summ = track_video(seq / "video.mp4", est, progress=False)
+                summ = track_video(seq / "video.mp4", est, progress=False, settings=settings)
             except MocapError as e:  # counted as a sequence with nothing tracked
                 print(f"{name:44s} FAILED: {e}", flush=True)
                 row = (np.nan, np.nan, 0.0, np.nan, np.nan, np.nan, np.nan, np.nan, -100.0)

@@ -120,3 +120,25 @@ def test_cli_bad_input_one_line_no_traceback(tmp_path, assets, args):
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert not (tmp_path / "out").exists()
     assert not list(tmp_path.glob(".synth-*"))
+
+
+def test_looks_change_what_they_say(tmp_path, assets):
+    """synth --look: gray output is grayscale; arms change the ground-truth elbows; the
+    the default look still writes its ground truth, gait events included."""
+    from mocap_bench.pose import ANGLE_IDX
+    from mocap_bench.synth.looks import draw_look
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    m = assets / "deepmimic/0walk_forward.txt"
+    gray = synthesize(m, tmp_path / "g", SynthSettings(seed=5, look="gray", max_frames=12))
+    cap = cv2.VideoCapture(str(tmp_path / "g" / "video.mp4"))
+    ok, fr = cap.read()
+    assert ok and np.abs(fr.astype(int) - fr[..., :1].astype(int)).max() <= 6  # mp4v chroma
+    assert gray["look"] == "gray"
+    seed = next(s for s in range(100) if draw_look("arms", s).arms == "bent")
+    synthesize(m, tmp_path / "a", SynthSettings(seed=seed, look="arms", max_frames=12))
+    el = read_posture_csv(tmp_path / "a" / "gt_posture.csv").angles[:, ANGLE_IDX["l_elbow"]]
+    assert el.min() > 45
+    a = synthesize(m, tmp_path / "c1", SynthSettings(seed=5, max_frames=12))
+    assert a["look"] == "colour"
+    assert (tmp_path / "c1" / "gt_gait_events.csv").read_text().startswith("frame,time_s,side,event")

@@ -138,3 +138,70 @@ def test_real_video_walker_followed_until_she_leaves(tmp_path, assets):
     x = t.posture[:, 0]
     ok = np.flatnonzero(tracked & np.isfinite(x))
     assert np.all(np.diff(x[ok]) < 40)                   # never jumps back to the right
+
+
+def test_track_folder_has_events_confidence_and_gait(held_out):
+    """gait_events.csv, posture_sd.csv and summary.json ``gait`` follow DESIGN.md §3, and
+    the detected foot strikes sit on the synthetic walker's own foot contacts."""
+    from mocap_bench.io.tables import EVENTS_HEADER, SD_HEADER, read_events_csv
+    from mocap_bench.motion.gait import match_events
+
+    seq, out, summary = held_out
+    assert (out / "gait_events.csv").read_text().splitlines()[0] == ",".join(EVENTS_HEADER)
+    lines = (out / "posture_sd.csv").read_text().splitlines()
+    assert lines[0] == ",".join(SD_HEADER)
+    t = read_posture_csv(out / "posture.csv")
+    assert len(lines) - 1 == len(t.frame)
+    rows = [r.split(",") for r in lines[1:]]
+    tracked = [i for i, st in enumerate(t.status) if st == "tracking"]
+    sd = np.array([[float(v) for v in rows[i][1:11]] for i in tracked])
+    es = np.array([[float(v) for v in rows[i][11:]] for i in tracked])
+    assert np.all(sd >= 0) and np.all(es >= 1) and np.all(es <= 300)
+    lost = [i for i, st in enumerate(t.status) if st == "lost"]
+    assert all(v == "" for i in lost for v in rows[i][1:])
+    g = summary["gait"]
+    assert {"cadence_spm", "stride_time_s", "step_length_h", "speed_h_per_s"} <= set(g)
+    gt = read_events_csv(seq / "gt_gait_events.csv")
+    est = read_events_csv(out / "gait_events.csv")
+    m = match_events(gt, est, tol=2)
+    assert m["foot_strike"]["n"] >= 2 and m["foot_strike"]["recall"] >= 0.6, m
+    # cadence against the ground truth's own strikes
+    fs = sorted(e.frame for e in gt if e.event == "foot_strike")
+    meta = json.loads((seq / "meta.json").read_text())
+    cad_gt = 60.0 / (np.median(np.diff(fs)) / meta["fps"])
+    assert abs(g["cadence_spm"] / cad_gt - 1) < 0.1, (g["cadence_spm"], cad_gt)
+
+
+def test_step_check_finds_a_slip_within_the_step():
+    """The forward foot alternates; a bounce (the same foot ahead twice) is a slip, found
+    as soon as the feet are apart again, and reported once."""
+    from mocap_bench.tracking.steps import StepCheck
+
+    t = np.arange(120)
+    d = 0.35 * np.sin(2 * np.pi * t / 36)           # alternating steps, 18 frames each
+    sc = StepCheck()
+    assert not any(sc.update(v) for v in d) and sc.steps >= 6
+    bounce = d.copy()
+    bounce[54:72] = np.abs(bounce[54:72]) * np.sign(bounce[50])  # one step bounces back
+    sc = StepCheck()
+    found = [i for i, v in enumerate(bounce) if sc.update(v)]
+    assert len(found) == 1 and 54 <= found[0] <= 64, found
+    assert not any(sc.update(v) for v in np.abs(d[:10]) * 0 + 0.01)  # feet together: nothing
+
+
+def test_explore_lets_the_image_win_only_when_it_is_better(assets):
+    """Arms: candidates over the whole range replace the lightest particles only when the
+    best of them beats the tracked set by the margin; else the set is untouched."""
+    from mocap_bench.tracking.tracker import Tracker, TrackerSettings
+
+    tr = Tracker(MotionModel.load(assets / "model_default.npz"), TrackerSettings(seed=1))
+    parts = np.tile([10.0, 20.0], (50, 1))
+    logw = np.zeros(50)
+    far = lambda pp: -np.abs(pp[:, 1] - 90.0)              # noqa: E731  the image: elbow 90
+    p2, w2 = tr._explore(parts, logw, far(parts), [2 + 0, 2 + 1], far)
+    best = int(np.argmax(w2))
+    assert (p2[:, 1] != 20).sum() == 5                      # 10 % of the set entered
+    assert abs(p2[best, 1] - 90) < 70 - 1.0                 # the heaviest is nearer the image
+    flat = lambda pp: np.zeros(len(pp))                     # noqa: E731  the far arm: flat PEF
+    p3, w3 = tr._explore(parts, logw, flat(parts), [2, 3], flat)
+    assert np.array_equal(p3, parts) and np.array_equal(w3, logw)

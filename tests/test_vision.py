@@ -192,3 +192,32 @@ def test_width_scale_measures_the_trunk():
         est = width_scale([sil], [float(rows[-1] - rows[0] + 1)])
         assert abs(est - w) < tol * w, (w, est)
     assert np.isnan(width_scale([np.zeros((10, 10))], [10.0]))
+
+
+def test_dark_trousers_on_a_light_textured_floor_are_not_shadow():
+    """Grayscale: dark clothes have the background's chromaticity and a shadow-like
+    brightness ratio; they replace the floor's texture, a shadow keeps it."""
+    rng = np.random.default_rng(1)
+    tex = cv2.GaussianBlur(rng.normal(0, 25, (120, 160)), (0, 0), 1.0)
+    g = np.clip(170 + tex, 0, 255)
+    bg = np.repeat(g[..., None], 3, 2).astype(np.uint8)
+    f = bg.astype(float)
+    f[20:100, 40:60] = 60.0 + rng.normal(0, 1.5, (80, 20, 1))      # dark trousers, smooth
+    f[90:100, 70:140] *= 0.55                                       # a shadow, texture kept
+    f = np.clip(f, 0, 255).astype(np.uint8)
+    m = foreground_mask(f, bg)
+    assert m[25:95, 44:56].mean() > 0.95
+    assert m[92:98, 80:135].mean() < 0.1
+
+
+def test_low_contrast_shirt_joined_to_strong_parts_is_kept():
+    """Hysteresis: a shirt 9 grey levels off the wall survives where it joins the
+    high-contrast legs; isolated weak noise of the same size does not."""
+    bg = np.full((120, 160, 3), 120, np.uint8)
+    f = bg.copy()
+    f[10:60, 40:60] = 129          # shirt, weak
+    f[60:110, 42:58] = 40          # trousers, strong
+    f[20:40, 110:130] = 129        # something weak on its own
+    m = foreground_mask(f, bg)
+    assert m[15:55, 44:56].mean() > 0.9 and m[65:105, 45:55].mean() > 0.95
+    assert m[22:38, 112:128].mean() < 0.05

@@ -144,3 +144,47 @@ def velocities(angles: np.ndarray, fps: float, window: int = 5) -> np.ndarray:
             elif len(r) >= 2:
                 out[r, j] = np.gradient(a[r, j]) * fps
     return out
+
+
+EVENTS_HEADER: tuple[str, ...] = ("frame", "time_s", "side", "event")
+SD_HEADER: tuple[str, ...] = (("frame",) + tuple(a + "_sd" for a in ANGLE_NAMES)
+                              + ("l_arm_ess", "r_arm_ess", "l_leg_ess", "r_leg_ess"))
+
+
+def write_events_csv(path: str | Path, events, fps: float) -> None:
+    """``gait_events.csv`` (DESIGN.md §3) from GaitEvent objects, atomically."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(EVENTS_HEADER)
+    for e in events:
+        w.writerow([int(e.frame), _fmt(e.frame / fps, 4), e.side, e.event])
+    write_text(path, buf.getvalue())
+
+
+def read_events_csv(path: str | Path) -> list:
+    """GaitEvent objects of a ``gait_events.csv`` (header checked)."""
+    from ..motion.gait import GaitEvent
+
+    p = Path(path)
+    if p.is_file() and p.read_text().strip() == ",".join(EVENTS_HEADER):
+        return []  # a walk too short for any event
+    rows = _read_rows(p, EVENTS_HEADER)
+    out = []
+    for r in rows:
+        if len(r) != 4 or r[2] not in ("l", "r") or r[3] not in ("foot_strike", "foot_off"):
+            raise MocapError(f"{p}: bad row {r}")
+        try:
+            out.append(GaitEvent(int(r[0]), r[2], r[3]))
+        except ValueError:
+            raise MocapError(f"{p}: bad frame number {r[0]!r}") from None
+    return out
+
+
+def write_sd_csv(path: str | Path, frames: np.ndarray, sd: np.ndarray, ess: np.ndarray) -> None:
+    """``posture_sd.csv`` (DESIGN.md §3): (N, 10) angle spreads and (N, 4) limb ESS."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(SD_HEADER)
+    for i in range(len(frames)):
+        w.writerow([int(frames[i])] + [_fmt(v, 3) for v in sd[i]] + [_fmt(v, 1) for v in ess[i]])
+    write_text(path, buf.getvalue())

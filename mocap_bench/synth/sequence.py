@@ -19,7 +19,9 @@ import numpy as np
 
 from ..body import BodyShape, forward_keypoints
 from ..errors import MocapError
-from ..io.tables import PostureTable, velocities, write_joints_csv, write_posture_csv
+from ..io.tables import (PostureTable, velocities, write_events_csv, write_joints_csv,
+                         write_posture_csv)
+from ..motion.gait import events_from_contacts
 from ..motion.cycles import estimate_period
 from ..motion.events import foot_strikes, phase_from_strikes
 from ..motion.io import load_motion
@@ -30,7 +32,7 @@ from .appearance import random_appearance
 from .looks import LOOKS, arm_behaviour, cast_shadow, draw_look, dress, finish
 from .person import FOOT_RADIUS, draw_person
 from .scene import apply_shadow, camera, make_background, make_occluder, vignette_map
-from .trajectory import walk_trajectory
+from .trajectory import contact_points, walk_trajectory
 
 
 @dataclass
@@ -173,6 +175,10 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
                              velocities(angles, st.fps))
         write_posture_csv(tmp / "gt_posture.csv", table)
         write_joints_csv(tmp / "gt_joints2d.csv", frames, kps)
+        cp = contact_points(kps, FOOT_RADIUS * shape.height)[..., 1]  # heel, toe per side
+        sole = np.stack([cp[:, :2].max(1), cp[:, 2:].max(1)], 1)
+        write_events_csv(tmp / "gt_gait_events.csv",
+                         events_from_contacts(sole, ground_y, body_h, st.fps), st.fps)
         meta = {
             "fps": st.fps, "size": [W, Himg], "direction": direction,
             "body_height_px": round(body_h, 2), "frames": n, "seed": st.seed,
@@ -185,7 +191,8 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
         }
         (tmp / "meta.json").write_text(json.dumps(meta, indent=1))
         out.mkdir(parents=True, exist_ok=True)
-        for f in ("video.mp4", "background.png", "gt_posture.csv", "gt_joints2d.csv", "meta.json"):
+        for f in ("video.mp4", "background.png", "gt_posture.csv", "gt_joints2d.csv",
+                  "gt_gait_events.csv", "meta.json"):
             os.replace(tmp / f, out / f)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

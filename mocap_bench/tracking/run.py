@@ -18,7 +18,8 @@ DEFAULT_MODEL = "model_default.npz"
 
 def track_video(video, out, model=None, background=None, arm_particles: int = 300,
                 leg_particles: int = 100, seed: int = 0, settings: TrackerSettings | None = None,
-                sinks: list | None = None, progress: bool = True) -> dict:
+                sinks: list | None = None, progress: bool = True,
+                height_m: float | None = None) -> dict:
     """Track ``video`` into the folder ``out``; returns the summary dictionary.
 
     ``sinks`` are extra consumers of the FrameResult stream (objects with ``add(result)``
@@ -36,7 +37,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
     last_print = t0
     for r in tracker.run(video, background):
         if writer is None:
-            writer = TrackWriter(out, tracker.pipeline.info.fps)
+            writer = TrackWriter(out, tracker.pipeline.info.fps, height_m)
         writer.add(r)
         for s in sinks or []:
             s.add(r)
@@ -64,7 +65,9 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
         "working_scale": tracker.pipeline.scale,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
-    writer.close(summary)
+    if height_m:
+        summary["height_m"] = height_m
+    summary = writer.close(summary)
     for s in sinks or []:
         s.close()
     return summary

@@ -60,6 +60,7 @@ from .condensation import ess, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate
 from .refcycle import locate_phase, normalized_silhouette
 from .results import FrameResult, LimbState
+from .steps import StepCheck
 
 LEG_ORDER = ("l_leg", "r_leg")
 ARM_ORDER = ("l_arm", "r_arm")
@@ -76,7 +77,11 @@ class TrackerSettings:
     decide_frames: int = 30    # frames (init included) both L/R hypotheses run at most
     decide_early: int = 15     # ... and at least, when one of them is clearly better:
     decide_margin: float = 0.85  # its mean occluding-contour cost below this fraction
-    swap_window: int = 12      # checks (every other frame) of the mirrored hypothesis
+    # checks (every other frame) of the mirrored hypothesis while tracking; 0 = off (the
+    # default): on the real clip it mirrored a correct track for 40 frames (frames 83-123,
+    # legs 23 deg off), on 24 tuning walks it changed nothing; the step check
+    # (steps.py) repairs a half-cycle slip instead
+    swap_window: int = 0
     swap_margin: float = 0.85  # the mirror must cost less than this fraction to win
     stop_frames: int = 4
     fail_error: float = 0.7    # body error (eq. 8's a E_b + (1 - a) E_r) of a failed fit
@@ -88,6 +93,7 @@ class TrackerSettings:
     layers: int = 2            # annealing layers per leg (1 = plain CONDENSATION)
     arm_layers: int = 1        # the arms' evidence is weak; a second layer buys little
     phase_gain: float = 0.25
+    step_check: bool = True    # mirror the legs when the same foot is ahead twice (steps.py)
     # arms: the valid intervals of the walking arm (shoulder, elbow), wider than the
     # training clips' range (elbows held bent, hands in pockets), and an adaptive spread
     arm_limits: tuple = ((-60.0, 70.0), (0.0, 130.0))
@@ -120,6 +126,7 @@ class _State:
     misses: int = 0
     lr: list = field(default_factory=list)   # recent (cost, points, mirrored cost, points)
     spread: dict = field(default_factory=dict)  # per limb: eq. 6 std multiplier
+    steps: StepCheck = field(default_factory=StepCheck)
     swaps: int = 0
 
 
@@ -427,6 +434,14 @@ class Tracker:
         self._update_phase(s)
         # while both L/R hypotheses run, they are compared directly: no mirror test
         event = self._check_swap(o, s) if status == "tracking" and not deciding else ""
+        if event:
+            s.steps.mirrored()
+        if status == "tracking" and not deciding and self.st.step_check:
+            k = forward_keypoints(s.posture[None], s.shape, s.direction)[0]
+            d = s.direction * (k[KP["l_ankle"], 0] - k[KP["r_ankle"], 0]) / s.shape.height
+            if s.steps.update(float(d)):
+                self._mirror_state(s)
+                event = "step slip repaired (the same foot ahead twice)"
         err = np.nan   # the failure test runs once one hypothesis is being tracked
         if status == "tracking" and not deciding:
             err = self._body_error(o, s.posture, s)
@@ -456,6 +471,12 @@ class Tracker:
         own, other = h[:, 0].sum() / h[:, 1].sum(), h[:, 2].sum() / h[:, 3].sum()
         if other >= st.swap_margin * own:
             return ""
+        self._mirror_state(s)
+        s.lr = []
+        return "left/right swap corrected"
+
+    def _mirror_state(self, s: _State) -> None:
+        """Exchange left and right: the posture, the filters, the phase by half a cycle."""
         s.posture = _mirrored(s.posture)
         s.phase = (s.phase + self.model.T / 2) % self.model.T
         f = s.filters
@@ -464,9 +485,7 @@ class Tracker:
             f[a_] = LimbState(a_, fa.names, fb.particles, fb.logw, fb.ess, fb.estimate)
             f[b_] = LimbState(b_, fb.names, fa.particles, fa.logw, fa.ess, fa.estimate)
         s.spread = {("r" if k[0] == "l" else "l") + k[1:]: v for k, v in s.spread.items()}
-        s.lr = []
         s.swaps += 1
-        return "left/right swap corrected"
 
     def _update_limb(self, o: Observation, s: _State, limb: str, ctx, base: np.ndarray,
                      phase_prev: float, first: bool) -> np.ndarray:

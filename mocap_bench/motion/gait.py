@@ -1,0 +1,226 @@
+"""Gait events and parameters from 2D keypoints (DESIGN.md §3 ``gait_events.csv``, ``gait``).
+
+**Events from a track** -- Zeni, Richards & Higginson (2008, Gait & Posture 27:710):
+foot strike is when the foot is farthest *ahead* of the pelvis, foot off when the toe is
+farthest *behind* it, both along the walking direction.  In a side view the pelvis and
+the feet are keypoints, so both are peaks of ``dir * (x_foot - x_pelvis)``; the strike
+instant takes the ankle's peak plus :data:`~mocap_bench.motion.events.ZENI_LAG` of the
+stride (measured on the shipped C3D against its own force-plate-free events).  Peaks are
+found per contiguous run of tracked frames and never at a run's ends.
+
+**Events from ground truth** -- the synthetic walker's feet touch a known ground line,
+so its contacts are exact: a foot is in contact while its lowest sole point is within
+``tol`` body heights of the ground (0.6 %: a toe skimming the floor in swing, 1-2 % of
+the height in real gait, is not contact); strike = the first frame of a contact run, off =
+the last.
+
+**Parameters** -- cadence (steps per minute) from the intervals between consecutive
+strikes of alternate feet; stride time from same-side strikes; step length at each
+strike as the distance between the two ankles along the walking direction, in body
+heights; stance % per side from strike -> off over the stride; speed from the pelvis's
+progression (body heights per second, and metres per second when the height in metres
+is known).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..pose import KP
+from .events import ZENI_LAG
+
+
+@dataclass(frozen=True)
+class GaitEvent:
+    frame: int
+    side: str    # "l" / "r"
+    event: str   # "foot_strike" / "foot_off"
+
+
+def _runs(ok: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) of the runs of True."""
+    d = np.diff(np.r_[0, ok.astype(int), 0])
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+
+
+def _peaks(f: np.ndarray, distance: int) -> np.ndarray:
+    """Interior local maxima of ``f`` at least ``distance`` apart and prominent (30 % of
+    the range), with a sub-frame parabolic refinement."""
+    from scipy.signal import find_peaks  # only when events are asked for (start-up time)
+
+    if len(f) < 3 or not np.all(np.isfinite(f)):
+        return np.array([])
+    p, _ = find_peaks(f, distance=max(1, distance), prominence=0.3 * (np.ptp(f) + 1e-12))
+    p = p[(p > 0) & (p < len(f) - 1)]
+    a, b, c = f[p - 1], f[p], f[p + 1]
+    den = a - 2 * b + c
+    return p + np.where(np.abs(den) > 1e-12, 0.5 * (a - c) / np.where(den == 0, 1, den), 0.0)
+
+
+def events_from_keypoints(kps: np.ndarray, direction: int, fps: float,
+                          min_stride_s: float = 0.6) -> list[GaitEvent]:
+    """Foot strikes and foot offs of a track's (N, 17, 2) keypoints (NaN = untracked)."""
+    ok = np.all(np.isfinite(kps.reshape(len(kps), -1)), axis=1)
+    dist = int(min_stride_s * fps)
+    out: list[GaitEvent] = []
+    for a, b in _runs(ok):
+        k = kps[a:b]
+        pel = k[:, KP["pelvis"], 0]
+        for s in "lr":
+            ahead = direction * (k[:, KP[f"{s}_ankle"], 0] - pel)
+            behind = -direction * (k[:, KP[f"{s}_toe"], 0] - pel)
+            st = _peaks(ahead, dist)
+            period = float(np.median(np.diff(st))) if len(st) > 1 else 1.1 * fps
+            st = st + ZENI_LAG * period
+            out += [GaitEvent(a + int(round(t)), s, "foot_strike") for t in st if a + round(t) < b]
+            out += [GaitEvent(a + int(round(t)), s, "foot_off") for t in _peaks(behind, dist)]
+    return sorted(out, key=lambda e: (e.frame, e.side, e.event))
+
+
+def events_from_foot_speed(kps: np.ndarray, direction: int, fps: float,
+                           stop: float = 0.5) -> list[GaitEvent]:
+    """Foot strikes and offs from where the feet stop and start in the image.
+
+    With a static camera the stance foot stays put while the pelvis moves on at the
+    walking speed V: a foot strike is where the swinging ankle's forward image speed
+    falls below ``stop`` V, a foot off where the toe's rises above it (central
+    differences over 3 frames, sub-frame by linear interpolation of the crossing).
+    """
+    ok = np.all(np.isfinite(kps.reshape(len(kps), -1)), axis=1)
+    out: list[GaitEvent] = []
+    for a, b in _runs(ok):
+        if b - a < 8:
+            continue
+        k = kps[a:b]
+        vp = direction * np.gradient(k[:, KP["pelvis"], 0])
+        V = float(np.median(vp))
+        if V <= 0:
+            continue
+        for s in "lr":
+            for kp, kind, sign in ((f"{s}_ankle", "foot_strike", -1), (f"{s}_toe", "foot_off", 1)):
+                x = direction * k[:, KP[kp], 0]
+                v = np.convolve(np.gradient(x), np.ones(3) / 3, mode="same") / V - stop
+                # strike: v goes from + to -; off: from - to +
+                c = np.flatnonzero((np.sign(v[:-1]) == -sign) & (np.sign(v[1:]) == sign))
+                c = c[(c > 1) & (c < len(v) - 3)]
+                for i in c:
+                    t = i + v[i] / (v[i] - v[i + 1])
+                    out.append(GaitEvent(a + int(round(t)), s, kind))
+    return sorted(out, key=lambda e: (e.frame, e.side, e.event))
+
+
+def events_from_contacts(sole_y: np.ndarray, ground_y: float, height: float,
+                         fps: float, tol: float = 0.006, min_s: float = 0.12) -> list[GaitEvent]:
+    """Exact events of a walker whose lowest sole point per side is ``sole_y`` (N, 2)
+    (image y, down), on a ground line at ``ground_y``: contact within ``tol`` heights.
+
+    A contact run touching the first or last frame has no strike / off there (its start
+    or end is not seen).  Gaps and runs shorter than ``min_s`` seconds are flicker of a
+    sole grazing the tolerance band (a toe rolling off, a heel landing over two frames):
+    gaps are closed, then short runs dropped.
+    """
+    out: list[GaitEvent] = []
+    n = len(sole_y)
+    k = max(1, int(round(min_s * fps)))
+    for j, s in enumerate("lr"):
+        contact = sole_y[:, j] >= ground_y - tol * height
+        for a, b in _runs(~contact):
+            if a > 0 and b < n and b - a <= k:
+                contact[a:b] = True
+        for a, b in _runs(contact):
+            if b - a <= k and a > 0 and b < n:
+                contact[a:b] = False
+        for a, b in _runs(contact):
+            if a > 0:
+                out.append(GaitEvent(int(a), s, "foot_strike"))
+            if b < n:
+                out.append(GaitEvent(int(b - 1), s, "foot_off"))
+    return sorted(out, key=lambda e: (e.frame, e.side, e.event))
+
+
+def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction: int, fps: float,
+                    body_height_px: float, height_m: float | None = None) -> dict:
+    """Cadence, stride time, step length, stance % and speed (DESIGN.md §3 ``gait``).
+
+    Empty dict when there are fewer than two strikes.
+    """
+    strikes = [e for e in events if e.event == "foot_strike"]
+    if len(strikes) < 2:
+        return {}
+    t = np.array([e.frame for e in strikes], float)
+    sides = [e.side for e in strikes]
+    alt = [t[i + 1] - t[i] for i in range(len(t) - 1) if sides[i + 1] != sides[i]]
+    stride = [b - a for s in "lr" for a, b in zip(*(lambda x: (x[:-1], x[1:]))(
+        [e.frame for e in strikes if e.side == s]))]
+    out: dict = {}
+    if alt:
+        step_s = float(np.median(alt)) / fps
+        out["cadence_spm"] = 60.0 / step_s
+    if stride:
+        st = np.array(stride, float) / fps
+        out["stride_time_s"] = {"mean": float(st.mean()), "sd": float(st.std())}
+    elif "cadence_spm" in out:
+        out["stride_time_s"] = {"mean": 120.0 / out["cadence_spm"], "sd": float("nan")}
+    steps = []
+    for e in strikes:
+        k = kps[e.frame]
+        if np.all(np.isfinite(k)):
+            steps.append(abs(k[KP["l_ankle"], 0] - k[KP["r_ankle"], 0]) / body_height_px)
+    if steps:
+        out["step_length_h"] = {"mean": float(np.mean(steps)), "sd": float(np.std(steps))}
+    stance = {}
+    for s in "lr":
+        ev = sorted((e.frame, e.event) for e in events if e.side == s)
+        fs = [f for f, k in ev if k == "foot_strike"]
+        pct = []
+        for a, b in zip(fs[:-1], fs[1:]):
+            offs = [f for f, k in ev if k == "foot_off" and a < f < b]
+            if offs:
+                pct.append(100.0 * (offs[0] - a) / (b - a))
+        if pct:
+            stance[s] = float(np.mean(pct))
+    if stance:
+        out["stance_pct"] = stance
+    ok = np.all(np.isfinite(kps[:, KP["pelvis"]]), axis=1)
+    speeds = []
+    for a, b in _runs(ok):
+        if b - a >= max(3, int(0.5 * fps)):
+            x = kps[a:b, KP["pelvis"], 0]
+            speeds.append((direction * (x[-1] - x[0]), (b - a - 1)))
+    if speeds:
+        dist = sum(d for d, _ in speeds)
+        frames = sum(n for _, n in speeds)
+        out["speed_h_per_s"] = float(dist / body_height_px / (frames / fps))
+    if height_m:
+        if "step_length_h" in out:
+            out["step_length_m"] = {k: v * height_m for k, v in out["step_length_h"].items()}
+        if "speed_h_per_s" in out:
+            out["speed_m_per_s"] = out["speed_h_per_s"] * height_m
+    return out
+
+
+def match_events(gt: list[GaitEvent], est: list[GaitEvent], tol: int = 2) -> dict:
+    """Score estimated events against ground truth, per kind: the offset (est - gt,
+    frames) of each ground-truth event's nearest same-side, same-kind estimate and the
+    recall within ``tol`` frames.  Ground-truth events outside the estimated span do
+    not count."""
+    out = {}
+    if not est:
+        return out
+    lo, hi = min(e.frame for e in est) - tol, max(e.frame for e in est) + tol
+    for kind in ("foot_strike", "foot_off"):
+        offs = []
+        for g in gt:
+            if g.event != kind or not (lo <= g.frame <= hi):
+                continue
+            cands = [e.frame - g.frame for e in est if e.event == kind and e.side == g.side]
+            if cands:
+                offs.append(min(cands, key=abs))
+        if offs:
+            o = np.array(offs, float)
+            out[kind] = {"n": len(o), "mean_offset": float(o.mean()),
+                         "mean_abs_offset": float(np.abs(o).mean()),
+                         "recall": float(np.mean(np.abs(o) <= tol))}
+    return out
