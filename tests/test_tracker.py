@@ -194,7 +194,7 @@ def test_explore_lets_the_image_win_only_when_it_is_better(assets):
     best of them beats the tracked set by the margin; else the set is untouched."""
     from mocap_bench.tracking.tracker import Tracker, TrackerSettings
 
-    tr = Tracker(MotionModel.load(assets / "model_default.npz"), TrackerSettings(seed=1))
+    tr = Tracker(MotionModel.load(assets / "model_default.npz"), TrackerSettings(seed=1, arm_explore=0.1))
     parts = np.tile([10.0, 20.0], (50, 1))
     logw = np.zeros(50)
     far = lambda pp: -np.abs(pp[:, 1] - 90.0)              # noqa: E731  the image: elbow 90

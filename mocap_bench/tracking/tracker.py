@@ -99,7 +99,10 @@ class TrackerSettings:
     arm_limits: tuple = ((-60.0, 70.0), (0.0, 130.0))
     collapse_ess: float = 0.1  # ESS / N below which the arm's weights have collapsed ...
     max_spread: float = 3.0    # ... and eq. 6's std grows by 1.5x per frame, up to this
-    arm_explore: float = 0.1   # fraction of extra arm particles drawn over the whole range
+    # fraction of extra arm particles drawn over the whole range (0 = off, the default:
+    # on tuning walks with held bent arms 0.1 cut the arms' error 22.9 -> 11.2 deg, but on
+    # the real clip it raised it 8.9 -> 14.8 deg against MediaPipe, and the legs' 9.5 -> 10.9)
+    arm_explore: float = 0.0
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
     estimate_width: bool = True  # scale the model's radii to the silhouette's trunk width
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
