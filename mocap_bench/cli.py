@@ -232,7 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="brightness of the far arm and leg, 0.3 to 1 (1: not darkened)")
     p.add_argument("--radius-scale", type=float, default=None,
                    help="how wide the walker is, 0.5 to 2 (default: random per seed)")
-    from .synth.looks import LOOKS
+    from .synth import LOOKS
     p.add_argument("--look", choices=LOOKS, default="colour",
                    help="appearance class: grayscale, dark clothes on a light floor, clothes "
                         "the background's colour, a low sun's shadow, other arm behaviour ...")

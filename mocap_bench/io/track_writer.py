@@ -16,6 +16,7 @@ import numpy as np
 
 from ..motion.gait import events_from_keypoints, gait_parameters
 from ..pose import ANGLE_IDX
+from ..tracking.condensation import normalize, weighted_mean
 from ..tracking.results import FrameResult
 from .atomic import write_text
 from .tables import (PostureTable, velocities, write_events_csv, write_joints_csv,
@@ -39,9 +40,8 @@ def limb_spread(r: FrameResult) -> tuple[np.ndarray, np.ndarray]:
         f = r.limbs.get(limb)
         if f is None or len(f.particles) == 0:
             continue
-        w = np.exp(f.logw - np.max(f.logw))
-        w /= w.sum()
-        mu = w @ f.particles
+        w = normalize(f.logw)
+        mu = weighted_mean(f.particles, w)
         sd[[ANGLE_IDX[n] for n in f.names]] = np.sqrt(w @ (f.particles - mu) ** 2)
         es[j] = f.ess
     return sd, es

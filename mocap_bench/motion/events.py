@@ -9,7 +9,6 @@ knee angles: ``thigh * sin(hip) + shank * sin(hip - knee)``; body size cancels.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from ..pose import ANGLE_IDX
 
@@ -26,6 +25,23 @@ def ankle_forward(angles: np.ndarray, side: str) -> np.ndarray:
     return 0.245 * np.sin(hip) + 0.246 * np.sin(hip - knee)
 
 
+def refined_peaks(f: np.ndarray, distance: int) -> np.ndarray:
+    """Local maxima of ``f`` at least ``distance`` samples apart and prominent (30 % of
+    its range), at sub-sample positions by a parabola through each peak and its two
+    neighbours.  Empty when ``f`` has a non-finite value.  (``scipy.signal`` is
+    imported here, not at start-up.)"""
+    from scipy.signal import find_peaks
+
+    if len(f) < 3 or not np.all(np.isfinite(f)):
+        return np.array([])
+    p, _ = find_peaks(f, distance=max(1, distance), prominence=0.3 * (np.ptp(f) + 1e-12))
+    p = p[(p > 0) & (p < len(f) - 1)]  # find_peaks never returns the ends; kept explicit
+    a, b, c = f[p - 1], f[p], f[p + 1]
+    den = a - 2 * b + c
+    ok = np.abs(den) > 1e-12
+    return p + np.where(ok, 0.5 * (a - c) / np.where(ok, den, 1.0), 0.0)
+
+
 def foot_strikes(angles: np.ndarray, fps: float, side: str = "l",
                  min_period_s: float = 0.6, lag: float = ZENI_LAG) -> np.ndarray:
     """Frame indices (float, sub-frame by parabolic fit) of foot strikes of one side.
@@ -33,20 +49,7 @@ def foot_strikes(angles: np.ndarray, fps: float, side: str = "l",
     The ankle-most-forward instant plus ``lag`` cycles (:data:`ZENI_LAG`); pass
     ``lag=0`` for the raw Zeni instant.
     """
-    f = ankle_forward(angles, side)
-    if not np.all(np.isfinite(f)):
-        return np.array([])
-    peaks, _ = find_peaks(f, distance=max(1, int(min_period_s * fps)),
-                          prominence=0.3 * (np.ptp(f) + 1e-12))
-    out = []
-    for p in peaks:
-        if 0 < p < len(f) - 1:
-            a, b, c = f[p - 1], f[p], f[p + 1]
-            den = a - 2 * b + c
-            out.append(p + (0.5 * (a - c) / den if abs(den) > 1e-12 else 0.0))
-        else:
-            out.append(float(p))
-    out = np.asarray(out)
+    out = refined_peaks(ankle_forward(angles, side), int(min_period_s * fps))
     period = np.median(np.diff(out)) if len(out) > 1 else 1.13 * fps
     return out + lag * period
 

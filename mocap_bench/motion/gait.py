@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..pose import KP
-from .events import ZENI_LAG
+from .events import ZENI_LAG, refined_peaks
 
 
 @dataclass(frozen=True)
@@ -45,20 +45,6 @@ def _runs(ok: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
 
 
-def _peaks(f: np.ndarray, distance: int) -> np.ndarray:
-    """Interior local maxima of ``f`` at least ``distance`` apart and prominent (30 % of
-    the range), with a sub-frame parabolic refinement."""
-    from scipy.signal import find_peaks  # only when events are asked for (start-up time)
-
-    if len(f) < 3 or not np.all(np.isfinite(f)):
-        return np.array([])
-    p, _ = find_peaks(f, distance=max(1, distance), prominence=0.3 * (np.ptp(f) + 1e-12))
-    p = p[(p > 0) & (p < len(f) - 1)]
-    a, b, c = f[p - 1], f[p], f[p + 1]
-    den = a - 2 * b + c
-    return p + np.where(np.abs(den) > 1e-12, 0.5 * (a - c) / np.where(den == 0, 1, den), 0.0)
-
-
 def events_from_keypoints(kps: np.ndarray, direction: int, fps: float,
                           min_stride_s: float = 0.6) -> list[GaitEvent]:
     """Foot strikes and foot offs of a track's (N, 17, 2) keypoints (NaN = untracked)."""
@@ -71,43 +57,11 @@ def events_from_keypoints(kps: np.ndarray, direction: int, fps: float,
         for s in "lr":
             ahead = direction * (k[:, KP[f"{s}_ankle"], 0] - pel)
             behind = -direction * (k[:, KP[f"{s}_toe"], 0] - pel)
-            st = _peaks(ahead, dist)
+            st = refined_peaks(ahead, dist)
             period = float(np.median(np.diff(st))) if len(st) > 1 else 1.1 * fps
             st = st + ZENI_LAG * period
             out += [GaitEvent(a + int(round(t)), s, "foot_strike") for t in st if a + round(t) < b]
-            out += [GaitEvent(a + int(round(t)), s, "foot_off") for t in _peaks(behind, dist)]
-    return sorted(out, key=lambda e: (e.frame, e.side, e.event))
-
-
-def events_from_foot_speed(kps: np.ndarray, direction: int, fps: float,
-                           stop: float = 0.5) -> list[GaitEvent]:
-    """Foot strikes and offs from where the feet stop and start in the image.
-
-    With a static camera the stance foot stays put while the pelvis moves on at the
-    walking speed V: a foot strike is where the swinging ankle's forward image speed
-    falls below ``stop`` V, a foot off where the toe's rises above it (central
-    differences over 3 frames, sub-frame by linear interpolation of the crossing).
-    """
-    ok = np.all(np.isfinite(kps.reshape(len(kps), -1)), axis=1)
-    out: list[GaitEvent] = []
-    for a, b in _runs(ok):
-        if b - a < 8:
-            continue
-        k = kps[a:b]
-        vp = direction * np.gradient(k[:, KP["pelvis"], 0])
-        V = float(np.median(vp))
-        if V <= 0:
-            continue
-        for s in "lr":
-            for kp, kind, sign in ((f"{s}_ankle", "foot_strike", -1), (f"{s}_toe", "foot_off", 1)):
-                x = direction * k[:, KP[kp], 0]
-                v = np.convolve(np.gradient(x), np.ones(3) / 3, mode="same") / V - stop
-                # strike: v goes from + to -; off: from - to +
-                c = np.flatnonzero((np.sign(v[:-1]) == -sign) & (np.sign(v[1:]) == sign))
-                c = c[(c > 1) & (c < len(v) - 3)]
-                for i in c:
-                    t = i + v[i] / (v[i] - v[i + 1])
-                    out.append(GaitEvent(a + int(round(t)), s, kind))
+            out += [GaitEvent(a + int(round(t)), s, "foot_off") for t in refined_peaks(behind, dist)]
     return sorted(out, key=lambda e: (e.frame, e.side, e.event))
 
 

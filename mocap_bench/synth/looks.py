@@ -36,10 +36,8 @@ import cv2
 import numpy as np
 
 from ..pose import ANGLE_IDX
+from . import LOOKS
 from .appearance import Appearance
-
-LOOKS = ("colour", "gray", "dark_on_light", "light_on_dark", "matched", "low_contrast",
-         "low_sun", "arms")
 
 
 @dataclass

@@ -48,6 +48,7 @@ import numpy as np
 
 from ..body import BodyShape, forward_keypoints
 from ..errors import MocapError
+from ..motion.events import ankle_forward
 from ..motion.model import MotionModel
 from ..pose import ANGLE_IDX, KP, LIMBS, mirror_angles
 from ..vision.bodysize import width_scale
@@ -440,8 +441,10 @@ class Tracker:
         if event:
             s.steps.mirrored()
         if status == "tracking" and not deciding and self.st.step_check:
-            k = forward_keypoints(s.posture[None], s.shape, s.direction)[0]
-            d = s.direction * (k[KP["l_ankle"], 0] - k[KP["r_ankle"], 0]) / s.shape.height
+            # the feet's signed separation in body heights, from the angles alone (the
+            # tracker's body has the Winter thigh and shank that ankle_forward assumes)
+            a = s.posture[None, 2:]
+            d = ankle_forward(a, "l")[0] - ankle_forward(a, "r")[0]
             if s.steps.update(float(d)):
                 self._mirror_state(s)
                 event = "step slip repaired (the same foot ahead twice)"
