@@ -28,7 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.errors import MocapError  # noqa: E402
 from mocap_bench.evaluate import evaluate_files  # noqa: E402
-from mocap_bench.io.tables import read_posture_csv  # noqa: E402
+from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
+from mocap_bench.motion.gait import match_events  # noqa: E402
 from mocap_bench.synth.looks import LOOKS  # noqa: E402
 from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
 from mocap_bench.tracking.run import track_video  # noqa: E402
@@ -96,6 +97,7 @@ def main() -> int:
     print(f"{'sequence':44s} {'legs':>5s} {'arms':>5s} {'cov%':>5s} {'swap%':>5s} {'kp%H':>5s} "
           f"{'fps':>5s} {'recov':>5s}")
     per_look: dict[str, list] = {}
+    strikes = [0, 0]   # foot strikes within +-2 frames of the ground truth, and all
     for look in looks:
         for motion, seed, size, direction, occ in cases(a.quick, a.seeds):
             name = (f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_"
@@ -122,13 +124,20 @@ def main() -> int:
             near = "r" if meta["direction"] > 0 else "l"
             near_arm = np.mean([r.per_joint[f"{near}_shoulder"], r.per_joint[f"{near}_elbow"]])
             h_err = 100 * (summ["body_height_px"] / meta["body_height_px"] - 1)
+            ev = match_events(read_events_csv(seq / "gt_gait_events.csv"),
+                              read_events_csv(est / "gait_events.csv"), tol=2).get("foot_strike")
+            if ev:  # strikes within +-2 frames of the walker's own contacts, over all walks
+                strikes[0] += int(round(ev["recall"] * ev["n"]))
+                strikes[1] += ev["n"]
+            strike_txt = f"{ev['recall']:.2f} of {ev['n']}" if ev else "-"
             row = (r.legs, r.arms, r.coverage, r.swap_rate, r.kp_error_pct, summ["fps"], rec,
                    near_arm, h_err)
             rows.append(row)
             per_look.setdefault(look, []).append(row)
             print(f"{name:44s} {r.legs:5.2f} {r.arms:5.2f} {100 * r.coverage:5.1f} "
                   f"{100 * r.swap_rate:5.1f} {r.kp_error_pct:5.2f} {summ['fps']:5.0f} {rec:5.0f}"
-                  f"  near-arm {near_arm:5.2f} height {h_err:+5.1f}%", flush=True)
+                  f"  near-arm {near_arm:5.2f} height {h_err:+5.1f}%  strikes {strike_txt}",
+                  flush=True)
     with np.errstate(all="ignore"):
         m = np.nanmean(np.array(rows, float), axis=0)
     print(f"{'mean':44s} {m[0]:5.2f} {m[1]:5.2f} {100 * m[2]:5.1f} {100 * m[3]:5.1f} "
@@ -146,6 +155,9 @@ def main() -> int:
                   f"{np.nanmean(x[:, 4]):5.2f}")
         print("(legs, arms, near-arm, swap and kp over the sequences that tracked; a failed "
               "sequence counts as coverage 0 and height error 100 %)")
+    if strikes[1]:
+        print(f"foot strikes within +-2 frames of the walker's own contacts: {strikes[0]} of "
+              f"{strikes[1]} ({100 * strikes[0] / strikes[1]:.0f} %)")
     print(f"sequences and tracks in {td}")
     return 0
 
