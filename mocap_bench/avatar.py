@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .body import BodyShape
+from .body import FOOT_REST_AXIS, BodyShape
 from .errors import MocapError
 from .io.tables import PostureTable, read_posture_csv
 from .pose import ANGLE_IDX
@@ -55,7 +55,7 @@ def avatar_segments(shape: BodyShape) -> list[AvatarSegment]:
             AvatarSegment(f"{s}_thigh", "pelvis", (x * hw, 0, 0), shape.thigh, *r["thigh"], f"{s}_hip", side=s),
             AvatarSegment(f"{s}_shank", f"{s}_thigh", (0, -shape.thigh, 0), shape.shank, *r["shank"], f"{s}_knee", side=s),
             AvatarSegment(f"{s}_foot", f"{s}_shank", (0, -shape.shank, 0), shape.foot, *r["foot"], f"{s}_ankle",
-                          (0, 0, 1), side=s),
+                          FOOT_REST_AXIS, side=s),
             AvatarSegment(f"{s}_upper_arm", "trunk", (x * sw, shape.trunk - shape.shoulder_drop, 0),
                           shape.upper_arm, *r["upper_arm"], f"{s}_shoulder", side=s),
             AvatarSegment(f"{s}_forearm", f"{s}_upper_arm", (0, -shape.upper_arm, 0), shape.forearm,

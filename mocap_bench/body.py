@@ -10,7 +10,12 @@ chain of 2D rotations in image space:
   walking direction ``dir``, DESIGN.md §2) points along ``(dir * sin a, cos a)`` in image
   coordinates (y down);
 * absolute angles from the joint angles: ``thigh = hip``, ``shank = hip - knee``,
-  ``foot = ankle + shank + 90``, ``upperarm = shoulder``, ``forearm = shoulder + elbow``.
+  ``sole = ankle + shank + 90`` (the clinical ankle, DESIGN.md §2: the sole, heel -> toe,
+  is perpendicular to the shank at ankle 0), ``upperarm = shoulder``,
+  ``forearm = shoulder + elbow``;
+* the anatomical foot: the ankle joint sits ``ankle_height`` above the sole and
+  ``heel`` ahead of the heel's back, the toe tip on the sole line ``0.110 H`` ahead of the
+  ankle, so the ankle -> toe line points :data:`FOOT_TILT_DEG` (19.5 deg) below the sole.
 
 Segment lengths and radii are fixed fractions of the body height ``H`` taken from the
 anthropometric table of Winter (2009), *Biomechanics and Motor Control of Human Movement*,
@@ -38,7 +43,9 @@ _FRACTIONS = {
     "head_radius": 0.065,       # chin 0.870 H, top of head 1.0 H
     "thigh": 0.530 - 0.285,
     "shank": 0.285 - 0.039,
-    "foot": 0.110,              # ankle joint to toe tip (0.152 H heel to toe)
+    "foot": float(np.hypot(0.110, 0.039)),  # ankle joint centre to the toe tip
+    "ankle_height": 0.039,      # ankle joint centre above the sole
+    "heel": 0.152 - 0.110,      # back of the heel behind the ankle, along the sole
     "upper_arm": 0.186,
     "forearm": 0.146 + 0.5 * 0.108,  # the wrist keypoint sits at the middle of the hand
 }
@@ -49,8 +56,15 @@ _RADII = {  # (proximal, distal) half widths seen in profile, fractions of heigh
     "forearm": (0.024, 0.017),
     "thigh": (0.055, 0.036),
     "shank": (0.036, 0.024),
-    "foot": (0.026, 0.021),
+    "foot": (0.026, 0.018),     # the shoe, heel to toe tip (body.foot_cone)
 }
+
+FOOT_TILT_DEG = float(np.degrees(np.arctan2(0.039, 0.110)))
+"""How far the ankle -> toe line points below the sole (heel -> toe), degrees."""
+FOOT_REST_AXIS = (0.0, -float(np.sin(np.radians(FOOT_TILT_DEG))),
+                  float(np.cos(np.radians(FOOT_TILT_DEG))))
+"""Rest direction of the 3D foot, ankle -> toe, in the y-up z-forward avatar/BVH frame:
+ahead and :data:`FOOT_TILT_DEG` down, so that at ankle 0 the sole is level."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +88,8 @@ class BodyShape:
     thigh: float
     shank: float
     foot: float
+    ankle_height: float
+    heel: float
     upper_arm: float
     forearm: float
     radii: dict
@@ -101,7 +117,7 @@ class BodyShape:
     @property
     def hip_height(self) -> float:
         """Height of the hip-joint centre above the sole when standing straight."""
-        return self.thigh + self.shank + self.radii["foot"][0]
+        return self.thigh + self.shank + self.ankle_height
 
 
 # Segments drawn for the model: name, proximal keypoint, distal keypoint, radius key.
@@ -146,7 +162,8 @@ def _fk_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     ``MIX`` (10, 10): contract angles -> absolute segment angles, per side [upper arm,
     forearm, thigh, shank, foot] = [sh, sh + el, hip, hip - kn, an + hip - kn] (+90 deg
-    on the foot, ``OFF``); ``CHAIN`` (10, 17): which segment vectors add up to each
+    on the sole, minus :data:`FOOT_TILT_DEG` for the ankle -> toe line: ``OFF``);
+    ``CHAIN`` (10, 17): which segment vectors add up to each
     keypoint (elbow = shoulder + upper arm, ..., toe = hip + thigh + shank + foot).
     """
     mix = np.zeros((10, 10))
@@ -160,7 +177,7 @@ def _fk_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         mix[hip, th] = 1
         mix[hip, shk], mix[kn, shk] = 1, -1
         mix[an, ft], mix[hip, ft], mix[kn, ft] = 1, 1, -1
-        off[ft] = 90.0
+        off[ft] = 90.0 - FOOT_TILT_DEG
         for kp, segs in ((f"{side}_elbow", (ua,)), (f"{side}_wrist", (ua, fa)),
                          (f"{side}_knee", (th,)), (f"{side}_ankle", (th, shk)),
                          (f"{side}_toe", (th, shk, ft))):
@@ -239,8 +256,67 @@ def keypoints_to_posture(kps: np.ndarray, direction: int) -> np.ndarray:
         out[:, IDX[f"{side}_elbow"]] = wrap180(fa - ua)
         out[:, IDX[f"{side}_hip"]] = th
         out[:, IDX[f"{side}_knee"]] = wrap180(th - sh)
-        out[:, IDX[f"{side}_ankle"]] = wrap180(ft - sh - 90.0)
+        out[:, IDX[f"{side}_ankle"]] = wrap180(ft + FOOT_TILT_DEG - sh - 90.0)
     return out
+
+
+def sole_frame(ankle: np.ndarray, toe: np.ndarray, direction: int
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors of a foot's sole, (..., 2) each: ``u`` heel -> toe and ``up`` its
+    normal toward the ankle (image y down).
+
+    The sole is the ankle -> toe line turned :data:`FOOT_TILT_DEG` up (DESIGN.md §2:
+    the toe tip is on the sole, the ankle joint above it).
+    """
+    u = direction_vectors(absolute_angles(toe - ankle, direction) + FOOT_TILT_DEG, direction)
+    up = direction * np.stack([u[..., 1], -u[..., 0]], -1)
+    return u, up
+
+
+def sole_length(shape: BodyShape) -> float:
+    """Heel to toe tip along the sole (0.152 H for the average body)."""
+    return shape.heel + float(np.sqrt(max(shape.foot ** 2 - shape.ankle_height ** 2, 0.0)))
+
+
+def foot_sole(kps: np.ndarray, shape: BodyShape, direction: int, side: str
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Heel and toe of one foot on its sole line, (N, 2) each, from keypoints (N, 17, 2):
+    the points that touch the ground in stance (heel strike, foot flat, push-off)."""
+    k = np.asarray(kps, dtype=float)
+    ank, toe = k[..., KP[f"{side}_ankle"], :], k[..., KP[f"{side}_toe"], :]
+    u, _ = sole_frame(ank, toe, direction)
+    return toe - sole_length(shape) * u, toe
+
+
+def foot_cone(ankle: np.ndarray, toe: np.ndarray, shape: BodyShape, direction: int
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Proximal and distal centres of the foot's cone, (..., 2) each.
+
+    The model's foot is a shoe: a cone from the heel to the toe tip whose underside is
+    the sole, so its centres sit the cone's radii above the heel and the toe.  It turns
+    with the ankle like the ankle -> toe line but starts behind the ankle joint.
+    """
+    u, up = sole_frame(ankle, toe, direction)
+    r0, r1 = shape.radii["foot"]
+    return toe - sole_length(shape) * u + r0 * up, toe + r1 * up
+
+
+_FOOT_SEGS = [i for i, s in enumerate(SEGMENTS) if s[3] == "foot"]
+_SEG_P0 = np.array([KP[a] for _, a, _, _ in SEGMENTS])
+_SEG_P1 = np.array([KP[b] for _, _, b, _ in SEGMENTS])
+
+
+def cone_ends(kps: np.ndarray, shape: BodyShape, direction: int,
+              segments: np.ndarray | list[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Proximal and distal centres (..., S, 2) of the model's cones (``SEGMENTS`` order,
+    or the listed indices): keypoint to keypoint, except the feet (:func:`foot_cone`)."""
+    idx = np.arange(len(SEGMENTS)) if segments is None else np.asarray(segments, int)
+    p0 = kps[..., _SEG_P0[idx], :].copy()
+    p1 = kps[..., _SEG_P1[idx], :].copy()
+    for j in np.flatnonzero(np.isin(idx, _FOOT_SEGS)):
+        a, b = foot_cone(p0[..., j, :], p1[..., j, :], shape, direction)
+        p0[..., j, :], p1[..., j, :] = a, b
+    return p0, p1
 
 
 def near_side(direction: int) -> str:
@@ -281,8 +357,7 @@ class Projection:
 def project(posture: np.ndarray, shape: BodyShape, direction: int) -> Projection:
     """Project every segment of N postures to image quads and the head to a disc."""
     kps = forward_keypoints(posture, shape, direction)
-    p0 = np.stack([kps[:, KP[a]] for _, a, _, _ in SEGMENTS], axis=1)
-    p1 = np.stack([kps[:, KP[b]] for _, _, b, _ in SEGMENTS], axis=1)
+    p0, p1 = cone_ends(kps, shape, direction)
     radii = np.array([shape.radii[r] for *_, r in SEGMENTS])
     axis = p1 - p0
     length = np.linalg.norm(axis, axis=-1, keepdims=True)

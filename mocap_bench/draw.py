@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from .pose import KP, SKELETON_EDGES
+from .pose import ANGLE_IDX, KP, LIMBS, SKELETON_EDGES
 
 SIDE_COLOURS = {"l": (255, 160, 40), "r": (40, 80, 255), "c": (60, 220, 60)}  # BGR
 
@@ -43,3 +43,51 @@ def contact_sheet(tiles: list[np.ndarray], cols: int, labels: list[str] | None =
             cv2.putText(t, labels[k], (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1)
         sheet[r * h:(r + 1) * h, c * w:(c + 1) * w] = t
     return sheet
+
+
+def segment_limb(segment: str) -> str | None:
+    """The tracked limb a model segment belongs to (``l_shank`` -> ``l_leg``; trunk and
+    head: None)."""
+    if segment[1:2] != "_":
+        return None
+    return f"{segment[0]}_{'arm' if 'arm' in segment else 'leg'}"
+
+
+def limb_confidence(sd: np.ndarray, sure: float = 3.0, unsure: float = 12.0,
+                    floor: float = 0.25) -> dict[str, float]:
+    """Opacity per limb from one frame's angle spreads (10,) in degrees (posture_sd.csv):
+    1 when its joints' mean spread is ``sure`` or less, down to ``floor`` at ``unsure``
+    or more (or unknown), linearly between -- a limb the particles disagree on is drawn
+    faded."""
+    out = {}
+    for limb, names in LIMBS.items():
+        m = float(np.mean([sd[ANGLE_IDX[n]] for n in names]))
+        t = 1.0 if not np.isfinite(m) else np.clip((unsure - m) / (unsure - sure), 0.0, 1.0)
+        out[limb] = float(floor + (1.0 - floor) * t) if np.isfinite(m) else floor
+    return out
+
+
+def draw_model(img: np.ndarray, posture: np.ndarray, shape, direction: int,
+               alpha: dict[str, float] | None = None, thickness: int = 1) -> np.ndarray:
+    """Draw the body model's outline (its cones, the feet as shoes, the head) for one
+    posture (12,) on a BGR image in place; each limb blended at its ``alpha``
+    (:func:`limb_confidence`), left blue, right red, trunk and head green."""
+    from .body import SEGMENTS, project
+
+    pr = project(np.asarray(posture, float)[None], shape, direction)
+    alpha = alpha or {}
+    for k, (name, *_rest) in enumerate(SEGMENTS):
+        limb = segment_limb(name)
+        side = name[0] if limb else "c"
+        a = alpha.get(limb, 1.0) if limb else 1.0
+        q = np.round(pr.quads[0, k] * 16).astype(np.int32)
+        if a >= 0.999:
+            cv2.polylines(img, [q], True, SIDE_COLOURS[side], thickness, cv2.LINE_AA, shift=4)
+            continue
+        layer = img.copy()
+        cv2.polylines(layer, [q], True, SIDE_COLOURS[side], thickness, cv2.LINE_AA, shift=4)
+        cv2.addWeighted(layer, a, img, 1.0 - a, 0.0, dst=img)
+    c = pr.head_center[0]
+    cv2.circle(img, (int(round(c[0])), int(round(c[1]))), int(round(pr.head_radius)),
+               SIDE_COLOURS["c"], thickness, cv2.LINE_AA)
+    return img

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .avatar import AvatarMotion, avatar_segments, joint_rotation_deg, motion_from_posture
+from .body import FOOT_REST_AXIS
 from .errors import MocapError
 from .io.gltf import COLOURS, cone_mesh
 
@@ -33,6 +34,24 @@ def _qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     p = np.r_[0.0, v]
     qc = q * np.array([1, -1, -1, -1])
     return _qmul(_qmul(q, p), qc)[1:]
+
+
+def _strike_marks(folder: Path, m: AvatarMotion, segs) -> tuple[np.ndarray, np.ndarray]:
+    """Points (K, 3) at the striking heel of every foot strike in gait_events.csv (the
+    avatar's heel at that frame, on the feet trail), coloured by side, and colours (K, 3)."""
+    from .io.tables import read_events_csv
+
+    path = folder / "gait_events.csv"
+    pts, cols = [], []
+    if path.is_file():
+        heel_back = -(m.shape.heel) * np.array([0.0, 0.0, 1.0]) + np.array([0.0, -m.shape.ankle_height, 0.0])
+        for e in read_events_csv(path):
+            if e.event != "foot_strike" or not 0 <= e.frame < len(m.times):
+                continue
+            p, q = avatar_pose(m, e.frame, segs)[f"{e.side}_foot"]
+            pts.append(p + _qrot(q, heel_back))
+            cols.append([40, 80, 255] if e.side == "l" else [255, 60, 40])
+    return (np.array(pts, np.float32).reshape(-1, 3), np.array(cols, np.uint8).reshape(-1, 3))
 
 
 def avatar_pose(m: AvatarMotion, i: int, segs) -> dict:
@@ -145,11 +164,15 @@ def serve(src: str | Path, host: str = "127.0.0.1", port: int = 8080, gt: str | 
         pose = avatar_pose(m, i, segs)
         for s in ("l_foot", "r_foot"):
             p, q = pose[s]
-            toes.append(p + _qrot(q, np.array([0, 0, m.shape.foot])))
+            toes.append(p + _qrot(q, m.shape.foot * np.array(FOOT_REST_AXIS)))
     toes = np.array(toes)
     server.scene.add_point_cloud("/feet_trail", points=toes.astype(np.float32),
                                  colors=np.tile([[250, 200, 40]], (len(toes), 1)).astype(np.uint8),
                                  point_size=0.015)
+    strikes = _strike_marks(folder, m, segs)
+    if len(strikes[0]):
+        server.scene.add_point_cloud("/foot_strikes", points=strikes[0], colors=strikes[1],
+                                     point_size=0.05)
     frames = _video_frames(folder, video, n)
     img = None
     sign = 1.0 if m.direction > 0 else -1.0   # the side camera sees the walk as the video does

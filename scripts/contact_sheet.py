@@ -6,7 +6,9 @@
 
 With a synthetic sequence folder, ``--skeleton gt`` draws gt_joints2d.csv over the
 frames; with a track output folder beside a video (``--video``), ``--skeleton est``
-draws joints2d.csv.  ``--crop`` cuts each tile to a box around the drawn skeleton (the
+draws joints2d.csv, and ``--skeleton model`` the tracked body model itself (its cones,
+the feet as shoes on their soles) from posture.csv and summary.json, each limb faded by
+its particle spread in posture_sd.csv (a limb the tracker is unsure of is drawn faint).  ``--crop`` cuts each tile to a box around the drawn skeleton (the
 frame's middle when there is none), so that the body fills it.
 """
 
@@ -20,7 +22,7 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from mocap_bench.draw import contact_sheet, draw_skeleton  # noqa: E402
+from mocap_bench.draw import contact_sheet, draw_model, draw_skeleton, limb_confidence  # noqa: E402
 from mocap_bench.errors import MocapError  # noqa: E402
 from mocap_bench.io.tables import read_joints_csv  # noqa: E402
 from mocap_bench.video import iter_frames, open_video  # noqa: E402
@@ -41,6 +43,25 @@ def _crop(img: np.ndarray, k: np.ndarray | None, aspect: float = 0.75) -> np.nda
     return img[y0:y0 + int(h), x0:x0 + int(w)]
 
 
+def _track_model(track: Path):
+    """The tracked body, direction, postures and spreads of a track folder."""
+    import json
+
+    from mocap_bench.body import BodyShape
+    from mocap_bench.io.tables import read_posture_csv, read_sd_csv
+
+    summ = json.loads((track / "summary.json").read_text())
+    shape = BodyShape.from_height(float(summ["body_height_px"]),
+                                  width=float(summ.get("body_width_scale", 1.0)))
+    t = read_posture_csv(track / "posture.csv")
+    post = {int(f): p for f, p in zip(t.frame, t.posture)}
+    sd = {}
+    if (track / "posture_sd.csv").is_file():
+        f, s, _ = read_sd_csv(track / "posture_sd.csv")
+        sd = {int(a): b for a, b in zip(f, s)}
+    return shape, int(summ["direction"]), post, sd
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("src")
@@ -48,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--video", default=None, help="video when SRC is a track output folder")
     ap.add_argument("--n", type=int, default=12)
     ap.add_argument("--cols", type=int, default=4)
-    ap.add_argument("--skeleton", choices=["gt", "est", "none"], default="none")
+    ap.add_argument("--skeleton", choices=["gt", "est", "model", "none"], default="none")
     ap.add_argument("--first", type=int, default=0)
     ap.add_argument("--last", type=int, default=None)
     ap.add_argument("--width", type=int, default=384, help="tile width in pixels")
@@ -65,13 +86,20 @@ def main(argv: list[str] | None = None) -> int:
             f = src / ("gt_joints2d.csv" if a.skeleton == "gt" else "joints2d.csv")
             frames, k = read_joints_csv(f)
             kps = dict(zip(frames.tolist(), k))
+        model = _track_model(src) if a.skeleton == "model" else None
         tiles, labels = [], []
         want = set(pick.tolist())
         for i, img in iter_frames(video, int(pick[0]), int(pick[-1]) + 1):
             if i not in want:
                 continue
             k = kps.get(i) if kps is not None else None
-            if k is not None and np.isfinite(k).all():
+            if model is not None:
+                shape, direction, post, sd = model
+                if i in post and np.isfinite(post[i]).all():
+                    draw_model(img, post[i], shape, direction,
+                               limb_confidence(sd.get(i, np.full(10, np.nan))),
+                               thickness=max(1, info.height // 300))
+            elif k is not None and np.isfinite(k).all():
                 draw_skeleton(img, k, thickness=max(1, info.height // 250))
             if a.crop:  # every tile the same size, whatever the box's rounding
                 tiles.append(cv2.resize(_crop(img, k), (a.width, int(round(a.width / 0.75))),

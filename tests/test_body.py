@@ -3,7 +3,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from mocap_bench.body import (BodyShape, SEGMENT_NAMES, depth_order, forward_keypoints,
+from mocap_bench.body import (BodyShape, SEGMENT_NAMES, depth_order, foot_sole, forward_keypoints,
                               keypoints_to_posture, project)
 from mocap_bench.pose import KP, angle_limits
 
@@ -45,8 +45,16 @@ def test_conventions_of_design_section_2():
         knee = k[KP["l_knee"]] - k[KP["l_hip"]]
         assert np.sign(knee[0]) == direction       # knee ahead in the walking direction
         assert knee[1] > 0                          # below the hip (y down)
-        toe = k[KP["r_toe"]] - k[KP["r_ankle"]]     # neutral ankle: foot level, pointing ahead
-        assert abs(toe[1]) < 1e-9 and np.sign(toe[0]) == direction
+        # the clinical neutral ankle (DESIGN.md §2): the sole level, the toe tip on it,
+        # the ankle joint 0.039 H above it, the heel 0.042 H behind the ankle
+        toe = k[KP["r_toe"]] - k[KP["r_ankle"]]
+        assert np.isclose(toe[1], 0.039 * shape.height) and np.sign(toe[0]) == direction
+        assert np.isclose(abs(toe[0]), 0.110 * shape.height)
+        heel, tip = foot_sole(k[None], shape, direction, "r")
+        assert np.isclose(heel[0, 1], tip[0, 1])
+        assert np.isclose(direction * (k[KP["r_ankle"]][0] - heel[0, 0]), 0.042 * shape.height)
+        # pelvis height = thigh + shank + ankle height: the sole 0.530 H below it
+        assert np.isclose(tip[0, 1] - k[KP["pelvis"]][1], 0.530 * shape.height)
         assert k[KP["head"]][1] < k[KP["neck"]][1] < k[KP["pelvis"]][1]
     # knee flexion puts the shank behind the thigh line
     p2 = np.zeros((1, 12))
@@ -58,7 +66,7 @@ def test_conventions_of_design_section_2():
 def test_anthropometric_proportions():
     s = BodyShape.from_height(1.0)
     top = s.trunk + s.neck + 2 * s.head_radius + s.hip_height
-    assert 0.97 < top < 1.03  # sole to crown is the body height
+    assert abs(top - 1.0) < 1e-9  # sole to crown is the body height (Winter 2009)
     assert abs(s.thigh - 0.245) < 1e-9 and abs(s.upper_arm - 0.186) < 1e-9
 
 

@@ -131,3 +131,24 @@ def test_bvh_without_legs_is_rejected(tmp_path):
                  " End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.04\n0 0 0\n0 0 0\n")
     with pytest.raises(MocapError, match="leg joints"):
         load_motion(f)
+
+
+def test_peaks_and_derivative_match_scipy_signal():
+    """Our find_peaks and Savitzky-Golay derivative (written to keep scipy.signal's 0.4 s
+    import out of every track) give scipy's answers, ties and plateaus included."""
+    from scipy.signal import find_peaks as scipy_peaks, savgol_filter
+
+    from mocap_bench.io.tables import savgol_derivative
+    from mocap_bench.motion.events import find_peaks
+
+    rng = np.random.default_rng(0)
+    for t in range(600):
+        n = int(rng.integers(3, 200))
+        f = (np.cumsum(rng.standard_normal(n)) if t % 2
+             else np.sin(np.arange(n) / rng.uniform(2, 9)) + 0.3 * rng.standard_normal(n))
+        if t % 5 == 0:
+            f = np.round(f)   # plateaus and equal heights
+        d, prom = int(rng.integers(1, 20)), 0.3 * np.ptp(f)
+        assert np.array_equal(find_peaks(f, d, prom), scipy_peaks(f, distance=d, prominence=prom)[0])
+        if n >= 5:
+            assert np.allclose(savgol_derivative(f, 5), savgol_filter(f, 5, 2, deriv=1))

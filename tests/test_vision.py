@@ -37,11 +37,14 @@ def test_pef_peaks_at_the_true_pose(walks):
     99 % (far legs), 92 % (near arms); within 3 deg per joint: hip 100 %, knee 80 %,
     ankle 82-96 %, shoulder 92 %, elbow 78 %.  The thresholds below sit a little under
     that.  The far arm behind the trunk is observable in almost no frame (2 of 107) and
-    is left to the motion model, as in the paper.
+    is left to the motion model, as in the paper.  On these two walks, every 2nd frame
+    (the foot a heel-to-toe shoe, body.foot_cone): legs median 1/2/1 deg, within 3 deg
+    99/78/90 %; near arms 1/3 deg, within 3 deg 97/56 % (39 frames; every 4th frame
+    gave 19, too few for a stable median).
     """
     from mocap_bench.vision.pef_check import limb_peaks, summarize
 
-    peaks = [p for d in walks for p in limb_peaks(d, every=4, half_width=6.0)]
+    peaks = [p for d in walks for p in limb_peaks(d, every=2, half_width=6.0)]
     assert {p.near for p in peaks} == {True, False}
     groups = {
         "legs": ([p for p in peaks if p.limb.endswith("leg") and p.observable], (0.9, 0.6, 0.7)),
@@ -142,7 +145,8 @@ def test_real_video_walker_followed_and_not_hijacked(assets):
 
 def test_limb_chain_matches_the_full_kinematics():
     from mocap_bench.body import BodyShape
-    from mocap_bench.vision.pef import SEG_P0, SEG_P1, _template, limb_chain, PefParams
+    from mocap_bench.body import cone_ends
+    from mocap_bench.vision.pef import _template, limb_chain, PefParams
 
     rng = np.random.default_rng(5)
     shape = BodyShape.from_height(130.0)
@@ -152,8 +156,9 @@ def test_limb_chain_matches_the_full_kinematics():
         for limb, segs in LIMB_SEGMENTS.items():
             t = _template(segs, PefParams())
             p0, d = limb_chain(P, shape, direction, limb)
-            assert np.allclose(p0, k[:, SEG_P0[t.seg]], atol=1e-3)
-            assert np.allclose(d, k[:, SEG_P1[t.seg]] - k[:, SEG_P0[t.seg]], atol=1e-3)
+            a, b = cone_ends(k, shape, direction, t.seg)
+            assert np.allclose(p0, a, atol=1e-3)
+            assert np.allclose(d, b - a, atol=1e-3)
 
 
 def test_temporal_median_is_the_per_pixel_median():
@@ -187,7 +192,7 @@ def test_width_scale_measures_the_trunk():
         post = pose.copy()
         post[1] = 10 + shape.trunk + shape.neck + 2 * shape.head_radius  # head top at y ~ 10
         k = forward_keypoints(post[None], shape, 1)[0]
-        sil = _raster((170, 120), k, shape, list(SEGMENT_NAMES) + ["head"])
+        sil = _raster((170, 120), k, shape, 1, list(SEGMENT_NAMES) + ["head"])
         rows = np.flatnonzero(sil.any(1))
         est = width_scale([sil], [float(rows[-1] - rows[0] + 1)])
         assert abs(est - w) < tol * w, (w, est)

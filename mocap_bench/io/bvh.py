@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..body import BodyShape
+from ..body import FOOT_REST_AXIS, BodyShape
 from ..pose import ANGLE_IDX
 from .atomic import write_text
 
@@ -78,7 +78,7 @@ def bvh_text(angles: np.ndarray, root: np.ndarray, fps: float, shape: BodyShape,
         open_joint("JOINT", name("upleg", s), (sx * hw, 0, 0), 1, f"{s}_hip")
         open_joint("JOINT", name("leg", s), (0, -shape.thigh, 0), 2, f"{s}_knee")
         open_joint("JOINT", name("foot", s), (0, -shape.shank, 0), 3, f"{s}_ankle")
-        open_joint("JOINT", name("toe", s), (0, 0, shape.foot), 4, None)
+        open_joint("JOINT", name("toe", s), tuple(shape.foot * np.array(FOOT_REST_AXIS)), 4, None)
         end_site((0, 0, 0.02 * shape.height), 5)
         for d in (4, 3, 2, 1):
             close(d)

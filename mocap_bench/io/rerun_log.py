@@ -27,7 +27,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ..body import forward_keypoints, project
+from ..body import SEGMENTS, foot_sole, forward_keypoints, project
+from ..draw import limb_confidence, segment_limb
+from .track_writer import limb_spread
 from ..pose import ANGLE_NAMES, KEYPOINT_NAMES, KP, SKELETON_EDGES
 
 STATUS_CODE = {"lost": 0.0, "init": 1.0, "tracking": 2.0}
@@ -164,6 +166,10 @@ class RerunSink:
         self.pef_maps = pef_maps
         self.q = jpeg_quality
         self.frames = 0
+        self._kps: dict[int, np.ndarray] = {}   # tracked keypoints, for the gait events
+        self._times: dict[int, float] = {}
+        self._heels: dict[int, dict] = {}
+        self._direction = 1
 
     @staticmethod
     def _load_gt(d) -> dict:
@@ -203,6 +209,12 @@ class RerunSink:
                         rec.log(f"angles/{n}/gt", rr.Scalars([float(v)]))
         if r.status == "lost" or not np.all(np.isfinite(r.posture)):
             return
+        self._direction = int(r.direction) or self._direction
+        self._kps[int(r.index)] = np.asarray(r.keypoints, float)
+        self._times[int(r.index)] = float(r.time_s)
+        if r.shape is not None:
+            self._heels[int(r.index)] = {
+                s_: foot_sole(r.keypoints[None], r.shape, r.direction, s_)[0][0] for s_ in "lr"}
         rec.log("video/model", rr.Points2D(r.keypoints, class_ids=0, keypoint_ids=np.arange(17),
                                            radii=2.0, show_labels=False))
         for n, v, pv in zip(ANGLE_NAMES, r.posture[2:], (r.predicted if r.predicted is not None
@@ -215,7 +227,11 @@ class RerunSink:
             strips = [np.vstack([q, q[:1]]) for q in pr.quads[0]]
             ang = np.linspace(0, 2 * np.pi, 24)
             strips.append(pr.head_center[0] + pr.head_radius * np.c_[np.cos(ang), np.sin(ang)])
-            rec.log("video/outline", rr.LineStrips2D(strips, colors=(255, 200, 0), radii=0.6))
+            # each limb's cones faded by its particle spread (posture_sd.csv's numbers)
+            conf = limb_confidence(limb_spread(r)[0])
+            alpha = [conf.get(segment_limb(name), 1.0) for name, *_ in SEGMENTS] + [1.0]
+            colors = [(255, 200, 0, int(round(255 * a))) for a in alpha]
+            rec.log("video/outline", rr.LineStrips2D(strips, colors=colors, radii=0.6))
             self._particles(r)
         if obs is not None and obs.feats is not None:
             f = obs.feats
@@ -260,10 +276,40 @@ class RerunSink:
             self.rec.log(f"pef/{limb}_hip_knee", rr.DepthImage(img, colormap="turbo",
                                                                magnification_filter="nearest"))
 
+    def _log_gait_events(self) -> None:
+        """Foot strikes and foot offs (the same detector as gait_events.csv) as events at
+        their frames, and each strike as a marker on the heel in the video view."""
+        from ..motion.gait import events_from_keypoints
+
+        f = np.array(sorted(self._times))
+        t = np.array([self._times[i] for i in f])
+        ok = np.diff(t) > 0
+        if len(f) < 3 or not ok.any():
+            return
+        fps = float(np.median(np.diff(f)[ok] / np.diff(t)[ok]))
+        rr = _rr()
+        lo, hi = min(self._kps), max(self._kps)
+        kps = np.full((hi - lo + 1, 17, 2), np.nan)
+        for i, k in self._kps.items():
+            kps[i - lo] = k
+        for e in events_from_keypoints(kps, self._direction, fps):
+            self.rec.set_time("frame", sequence=lo + e.frame)
+            self.rec.set_time("time", duration=self._times.get(lo + e.frame, (lo + e.frame) / fps))
+            side = "left" if e.side == "l" else "right"
+            self.rec.log("events", rr.TextLog(f"frame {lo + e.frame}: {side} "
+                                              f"{e.event.replace('_', ' ')}", level="INFO"))
+            heel = self._heels.get(lo + e.frame, {}).get(e.side)
+            if e.event == "foot_strike" and heel is not None:
+                self.rec.log("video/foot_strike", rr.Points2D(
+                    [heel], radii=4.0, colors=(40, 80, 255) if e.side == "r" else (255, 160, 40),
+                    labels=[f"{e.side} strike"]))
+
     def close(self) -> None:
-        """Flush; move the finished file into place (never a half-written .rrd)."""
+        """Log the gait events, flush, and move the finished file into place (never a
+        half-written .rrd)."""
         import os
 
+        self._log_gait_events()
         self.rec.flush()
         if self.path is not None:
             self.rec.disconnect()

@@ -124,14 +124,33 @@ def read_joints_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     return v[:, 0].astype(int), v[:, 1:].reshape(len(rows), len(KEYPOINT_NAMES), 2)
 
 
+def savgol_derivative(y: np.ndarray, window: int = 5) -> np.ndarray:
+    """First derivative per sample of a Savitzky-Golay quadratic fit (odd ``window``).
+
+    Inside, the least-squares slope over the window (a quadratic's slope at the centre
+    equals the line's: ``sum(k y_k) / sum(k^2)``); in the first and last half windows,
+    the slope of the quadratic fitted to the first or last ``window`` samples -- what
+    ``scipy.signal.savgol_filter(y, window, 2, deriv=1)`` gives, without importing
+    scipy.signal (0.4 s) at every track.
+    """
+    y = np.asarray(y, dtype=float)
+    n, h = len(y), window // 2
+    k = np.arange(-h, h + 1, dtype=float)
+    out = np.empty(n)
+    out[h:n - h] = np.convolve(y, k[::-1] / np.sum(k * k), mode="valid")
+    t = np.arange(window, dtype=float)
+    for seg, at, dst in ((y[:window], t[:h], slice(0, h)), (y[-window:], t[-h:], slice(n - h, n))):
+        c2, c1, _ = np.polyfit(t, seg, 2)
+        out[dst] = 2 * c2 * at + c1
+    return out
+
+
 def velocities(angles: np.ndarray, fps: float, window: int = 5) -> np.ndarray:
     """Angular velocity (deg/s) as a smoothed central derivative.
 
     A Savitzky-Golay first derivative (quadratic, ``window`` frames) over runs of known
     values; frames next to a gap fall back to shorter differences, unknown stays NaN.
     """
-    from scipy.signal import savgol_filter
-
     a = np.asarray(angles, dtype=float)
     out = np.full_like(a, np.nan)
     for j in range(a.shape[1]):
@@ -140,7 +159,7 @@ def velocities(angles: np.ndarray, fps: float, window: int = 5) -> np.ndarray:
             continue
         for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
             if len(r) >= window:
-                out[r, j] = savgol_filter(a[r, j], window, 2, deriv=1) * fps
+                out[r, j] = savgol_derivative(a[r, j], window) * fps
             elif len(r) >= 2:
                 out[r, j] = np.gradient(a[r, j]) * fps
     return out
@@ -188,3 +207,12 @@ def write_sd_csv(path: str | Path, frames: np.ndarray, sd: np.ndarray, ess: np.n
     for i in range(len(frames)):
         w.writerow([int(frames[i])] + [_fmt(v, 3) for v in sd[i]] + [_fmt(v, 1) for v in ess[i]])
     write_text(path, buf.getvalue())
+
+
+def read_sd_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Read a posture_sd.csv: frames (N,), angle spreads (N, 10), limb ESS (N, 4); NaN
+    where a frame was not tracked."""
+    path = Path(path)
+    rows = _read_rows(path, SD_HEADER)
+    v = _floats(rows, slice(0, None), path)
+    return v[:, 0].astype(int), v[:, 1:11], v[:, 11:15]

@@ -1,5 +1,5 @@
-"""Walking motion: one sequence type, importers, and the learned motion model (paper §2)."""
+"""Walking motion: one sequence type, importers, and the learned motion model (paper §2).
 
-from .sequence import MotionSequence
-
-__all__ = ["MotionSequence"]
+The package imports nothing at start-up (``motion.sequence`` pulls in scipy.interpolate,
+0.4 s, which tracking never needs); import the modules themselves.
+"""

@@ -15,7 +15,6 @@ Pure functions on arrays:
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from ..errors import MocapError
 
@@ -108,6 +107,8 @@ def resample_cycles(a: np.ndarray, fps: float, period_s: float, T: int = 100,
     Returns (n_samples, joints) covering every whole period of the input; a looping
     one-cycle clip gives exactly ``T`` samples (periodic spline).
     """
+    from scipy.interpolate import make_interp_spline  # lazily: 0.4 s to import
+
     a = np.asarray(a, dtype=float)
     n = len(a)
     t = np.arange(n) / fps

@@ -25,17 +25,55 @@ def ankle_forward(angles: np.ndarray, side: str) -> np.ndarray:
     return 0.245 * np.sin(hip) + 0.246 * np.sin(hip - knee)
 
 
+def find_peaks(f: np.ndarray, distance: int, prominence: float) -> np.ndarray:
+    """Indices of local maxima of ``f`` (a plateau counts once, at its middle), the
+    highest first kept when two are closer than ``distance``, then those at least
+    ``prominence`` above the higher of their two bases -- the rules (and the order) of
+    ``scipy.signal.find_peaks(f, distance=, prominence=)``, whose import costs 0.4 s.
+    """
+    f = np.asarray(f, dtype=float)
+    n = len(f)
+    peaks = []
+    i = 1
+    while i < n - 1:
+        if f[i - 1] < f[i]:
+            j = i
+            while j + 1 < n - 1 and f[j + 1] == f[i]:
+                j += 1
+            if f[j + 1] < f[i]:
+                peaks.append((i + j) // 2)
+                i = j
+        i += 1
+    p = np.array(peaks, dtype=int)
+    if len(p) > 1 and distance > 1:
+        keep = np.ones(len(p), bool)
+        for k in np.argsort(f[p])[::-1]:   # as scipy: ties go to the later peak
+            if keep[k]:
+                near = np.abs(p - p[k]) < distance
+                near[k] = False
+                keep &= ~near
+        p = p[keep]
+    out = []
+    for q in p:
+        left = f[:q][::-1]
+        hi = np.flatnonzero(left > f[q])
+        lmin = left[:hi[0]].min() if len(hi) else (left.min() if len(left) else f[q])
+        right = f[q + 1:]
+        hi = np.flatnonzero(right > f[q])
+        rmin = right[:hi[0]].min() if len(hi) else (right.min() if len(right) else f[q])
+        if f[q] - max(lmin, rmin) >= prominence:
+            out.append(q)
+    return np.array(out, dtype=int)
+
+
 def refined_peaks(f: np.ndarray, distance: int) -> np.ndarray:
     """Local maxima of ``f`` at least ``distance`` samples apart and prominent (30 % of
     its range), at sub-sample positions by a parabola through each peak and its two
-    neighbours.  Empty when ``f`` has a non-finite value.  (``scipy.signal`` is
-    imported here, not at start-up.)"""
-    from scipy.signal import find_peaks
-
+    neighbours.  Empty when ``f`` has a non-finite value."""
     if len(f) < 3 or not np.all(np.isfinite(f)):
         return np.array([])
-    p, _ = find_peaks(f, distance=max(1, distance), prominence=0.3 * (np.ptp(f) + 1e-12))
-    p = p[(p > 0) & (p < len(f) - 1)]  # find_peaks never returns the ends; kept explicit
+    p = find_peaks(f, max(1, distance), 0.3 * (np.ptp(f) + 1e-12))
+    p = p[(p > 0) & (p < len(f) - 1)]
     a, b, c = f[p - 1], f[p], f[p + 1]
     den = a - 2 * b + c
     ok = np.abs(den) > 1e-12

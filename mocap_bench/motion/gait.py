@@ -9,10 +9,17 @@ stride (measured on the shipped C3D against its own force-plate-free events).  P
 found per contiguous run of tracked frames and never at a run's ends.
 
 **Events from ground truth** -- the synthetic walker's feet touch a known ground line,
-so its contacts are exact: a foot is in contact while its lowest sole point is within
-``tol`` body heights of the ground (0.6 %: a toe skimming the floor in swing, 1-2 % of
-the height in real gait, is not contact); strike = the first frame of a contact run, off =
-the last.
+so its contacts are known: the walker is placed so that its lowest sole point lies on
+the ground in every frame, and a foot is in contact while a sole point (heel or toe) is
+within ``tol`` body heights of the ground (1 %) *and* has stopped sliding along it
+(slower than half the walking speed, :func:`sole_sliding`).  Height alone cannot tell:
+late in swing the heel skims the floor by ~1 cm while still moving forward fast (0.6 %
+alone called strikes 2-3 frames early), and during double support only one foot is
+exactly on the line, so a tight tolerance (0.15 % was tried) puts "contact" wherever the
+kinematics hand the lowest point over.  On tuning walks (seeds 221-223, every look) the
+true keypoints' Zeni strikes fell within +-2 frames of these contacts for all 192
+strikes (mean offset -0.1 frame).  Strike = the first frame of a contact run, off = the
+last.
 
 **Parameters** -- cadence (steps per minute) from the intervals between consecutive
 strikes of alternate feet; stride time from same-side strikes; step length at each
@@ -66,20 +73,24 @@ def events_from_keypoints(kps: np.ndarray, direction: int, fps: float,
 
 
 def events_from_contacts(sole_y: np.ndarray, ground_y: float, height: float,
-                         fps: float, tol: float = 0.006, min_s: float = 0.12) -> list[GaitEvent]:
+                         fps: float, tol: float = 0.01, min_s: float = 0.12,
+                         sliding: np.ndarray | None = None) -> list[GaitEvent]:
     """Exact events of a walker whose lowest sole point per side is ``sole_y`` (N, 2)
     (image y, down), on a ground line at ``ground_y``: contact within ``tol`` heights.
 
     A contact run touching the first or last frame has no strike / off there (its start
     or end is not seen).  Gaps and runs shorter than ``min_s`` seconds are flicker of a
     sole grazing the tolerance band (a toe rolling off, a heel landing over two frames):
-    gaps are closed, then short runs dropped.
+    gaps are closed, then short runs dropped.  ``sliding`` (N, 2) bool: frames where that
+    foot still moves along the ground too fast to bear weight (:func:`sole_sliding`).
     """
     out: list[GaitEvent] = []
     n = len(sole_y)
     k = max(1, int(round(min_s * fps)))
     for j, s in enumerate("lr"):
         contact = sole_y[:, j] >= ground_y - tol * height
+        if sliding is not None:
+            contact &= ~sliding[:, j]
         for a, b in _runs(~contact):
             if a > 0 and b < n and b - a <= k:
                 contact[a:b] = True
@@ -92,6 +103,16 @@ def events_from_contacts(sole_y: np.ndarray, ground_y: float, height: float,
             if b < n:
                 out.append(GaitEvent(int(b - 1), s, "foot_off"))
     return sorted(out, key=lambda e: (e.frame, e.side, e.event))
+
+
+def sole_sliding(points: np.ndarray, fps: float, speed: float, frac: float = 0.5
+                 ) -> np.ndarray:
+    """(N, 2) bool per side: the foot's sole points (N, 4, 2: heel and toe, l then r, image
+    pixels) all move along the ground faster than ``frac`` of the walking ``speed``
+    (px/s) -- a foot still swinging, not yet planted, even if it skims the floor."""
+    vx = np.abs(np.gradient(points[..., 0], axis=0)) * fps          # (N, 4)
+    slow = vx < frac * max(speed, 1e-9)
+    return ~np.stack([slow[:, 0] | slow[:, 1], slow[:, 2] | slow[:, 3]], 1)
 
 
 def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction: int, fps: float,

@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from ..errors import MocapError
 from ..pose import ANGLE_NAMES
@@ -87,6 +86,8 @@ class MotionSequence:
 
         A looping clip is resampled periodically so that its end joins its start.
         """
+        from scipy.interpolate import make_interp_spline  # lazily: 0.4 s to import
+
         t_new = np.arange(0.0, self.duration - 1e-9 if self.loop else
                           (self.n_frames - 1) / self.fps + 1e-9, 1.0 / fps)
         t = self.times()

@@ -5,7 +5,6 @@ and arms for sources that only cover the legs.
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from ..pose import ANGLE_IDX
 from .sequence import MotionSequence
@@ -21,6 +20,8 @@ def loop_cycles(seq: MotionSequence, cycles: int, rng: np.random.Generator,
     ``N(0, offset_jitter)`` degrees; the parameters are interpolated smoothly between
     cycle centres so that there is no jump at the joins.  Output at the clip's fps.
     """
+    from scipy.interpolate import make_interp_spline  # lazily: 0.4 s to import
+
     n = seq.n_frames
     a = seq.angles
     cov = seq.covered

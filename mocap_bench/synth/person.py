@@ -11,6 +11,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from ..body import sole_frame
 from ..pose import KP
 from .appearance import Appearance
 from .raster import Canvas
@@ -22,7 +23,25 @@ _R = {
     "pelvis": 0.085, "waist": 0.074, "chest": 0.088,
 }
 FOOT_RADIUS = _R["shoe"]
-"""Shoe radius / body height: the sole is this far below the foot axis."""
+"""Shoe radius / body height: the shoe's axis is this far above the sole."""
+SOLE_PER_FOOT = 0.152 / float(np.hypot(0.110, 0.039))
+"""Heel-to-toe sole length per ankle-to-toe distance (Winter 2009: 0.152 H, 0.110 H
+ahead of and 0.039 H above the sole)."""
+
+
+def shoe_sole(kps: np.ndarray, side: str, direction: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Heel and toe on the sole line and the sole's upward normal, (..., 2) each.
+
+    The sole is the ankle -> toe line turned up by the contract's foot tilt (DESIGN.md
+    §2: the toe keypoint is on the sole, the ankle above it), as long as the foot
+    drawn; the normal points from the sole toward the ankle.
+    """
+    k = np.asarray(kps, dtype=float)
+    ank, toe = k[..., KP[f"{side}_ankle"], :], k[..., KP[f"{side}_toe"], :]
+    u, up = sole_frame(ank, toe, direction)
+    heel = toe - SOLE_PER_FOOT * np.linalg.norm(toe - ank, axis=-1, keepdims=True) * u
+    return heel, toe, up
 
 
 def _shade(c, k: float) -> np.ndarray:
@@ -69,12 +88,13 @@ def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
             mid = k[f"{s}_hip"] + 0.8 * (k[f"{s}_knee"] - k[f"{s}_hip"])
             cv.capsule(k[f"{s}_hip"], mid, _R["thigh"][0] * H * rs * 1.05,
                        _R["thigh"][1] * H * rs * 1.15, trousers)
-        ankle, toe = k[f"{s}_ankle"], k[f"{s}_toe"]
-        heel = ankle - 0.3 * (toe - ankle)
+        heel, toe, up = shoe_sole(kps, s, direction)
+        r = FOOT_RADIUS * H
+        heel_c, toe_c = heel + up * r, toe + up * 0.7 * r   # the shoe's underside on the sole
         shoe = _shade(app.shoes, dark)
-        cv.capsule(heel, toe, FOOT_RADIUS * H, FOOT_RADIUS * H * 0.8, shoe, shade=0.3)
-        cv.capsule(ankle, ankle + 0.3 * (toe - ankle), FOOT_RADIUS * H * 1.05,
-                   FOOT_RADIUS * H * 0.9, shoe, shade=0.3)
+        cv.capsule(heel_c, toe_c, r, 0.7 * r, shoe, shade=0.3)
+        cv.capsule(k[f"{s}_ankle"], heel_c + 0.35 * (toe_c - heel_c), r * 1.05, r, shoe,
+                   shade=0.3)
 
     def arm(s: str, dark: float) -> None:
         shirt = _shade(app.shirt, dark)

@@ -21,7 +21,7 @@ from ..body import BodyShape, forward_keypoints
 from ..errors import MocapError
 from ..io.tables import (PostureTable, velocities, write_events_csv, write_joints_csv,
                          write_posture_csv)
-from ..motion.gait import events_from_contacts
+from ..motion.gait import events_from_contacts, sole_sliding
 from ..motion.cycles import estimate_period
 from ..motion.events import foot_strikes, phase_from_strikes
 from ..motion.io import load_motion
@@ -30,7 +30,7 @@ from ..motion.variation import add_arm_swing, loop_cycles
 from ..pose import KP
 from .appearance import random_appearance
 from .looks import LOOKS, arm_behaviour, cast_shadow, draw_look, dress, finish
-from .person import FOOT_RADIUS, draw_person
+from .person import draw_person
 from .scene import apply_shadow, camera, make_background, make_occluder, vignette_map
 from .trajectory import contact_points, walk_trajectory
 
@@ -54,8 +54,7 @@ class SynthSettings:
 
 def standing_height(shape: BodyShape) -> float:
     """Sole-to-crown height of the synthetic body (its shoes included)."""
-    return (shape.thigh + shape.shank + FOOT_RADIUS * shape.height + shape.trunk
-            + shape.neck + 2 * shape.head_radius)
+    return shape.hip_height + shape.trunk + shape.neck + 2 * shape.head_radius
 
 
 def _prepare_motion(seq: MotionSequence, st: SynthSettings, rng: np.random.Generator,
@@ -108,7 +107,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
         raise MocapError(f"--size {W}x{Himg}: the person does not fit across the frame")
     need_s = cross_px / (0.55 * body_h) + 1.0  # generous: at least ~0.55 heights per second
     seq = _prepare_motion(seq, st, rng, need_s)
-    travel, pel_h, speed = walk_trajectory(seq.angles, shape, st.fps, FOOT_RADIUS * shape.height)
+    travel, pel_h, speed = walk_trajectory(seq.angles, shape, st.fps)
     n_cross = int(cross_px / speed * st.fps)
     if st.max_frames:
         n_cross = min(n_cross, st.max_frames)
@@ -175,10 +174,11 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
                              velocities(angles, st.fps))
         write_posture_csv(tmp / "gt_posture.csv", table)
         write_joints_csv(tmp / "gt_joints2d.csv", frames, kps)
-        cp = contact_points(kps, FOOT_RADIUS * shape.height)[..., 1]  # heel, toe per side
-        sole = np.stack([cp[:, :2].max(1), cp[:, 2:].max(1)], 1)
+        cp = contact_points(kps, direction)   # heel, toe per side
+        sole = np.stack([cp[:, :2, 1].max(1), cp[:, 2:, 1].max(1)], 1)
         write_events_csv(tmp / "gt_gait_events.csv",
-                         events_from_contacts(sole, ground_y, body_h, st.fps), st.fps)
+                         events_from_contacts(sole, ground_y, body_h, st.fps,
+                                              sliding=sole_sliding(cp, st.fps, speed)), st.fps)
         meta = {
             "fps": st.fps, "size": [W, Himg], "direction": direction,
             "body_height_px": round(body_h, 2), "frames": n, "seed": st.seed,

@@ -11,20 +11,19 @@ from __future__ import annotations
 import numpy as np
 
 from ..body import BodyShape, forward_keypoints
-from ..pose import KP
+from .person import shoe_sole
 
 
-def contact_points(kps: np.ndarray, foot_radius: float) -> np.ndarray:
-    """Lowest shoe points (heel and toe undersides) of both feet: (N, 4, 2)."""
+def contact_points(kps: np.ndarray, direction: int) -> np.ndarray:
+    """The shoes' lowest points, heel and toe on the sole line, l then r: (N, 4, 2)."""
     pts = []
     for s in "lr":
-        ank, toe = kps[:, KP[f"{s}_ankle"]], kps[:, KP[f"{s}_toe"]]
-        heel = ank - 0.3 * (toe - ank)
-        pts += [heel + [0, foot_radius], toe + [0, 0.8 * foot_radius]]
+        heel, toe, _ = shoe_sole(kps, s, direction)
+        pts += [heel, toe]
     return np.stack(pts, 1)
 
 
-def walk_trajectory(angles: np.ndarray, shape: BodyShape, fps: float, foot_radius: float
+def walk_trajectory(angles: np.ndarray, shape: BodyShape, fps: float
                     ) -> tuple[np.ndarray, np.ndarray, float]:
     """Pelvis forward travel (N,) and height above ground (N,) in pixels, and speed px/s.
 
@@ -33,7 +32,7 @@ def walk_trajectory(angles: np.ndarray, shape: BodyShape, fps: float, foot_radiu
     n = len(angles)
     post = np.hstack([np.zeros((n, 2)), angles])
     kps = forward_keypoints(post, shape, +1)
-    cp = contact_points(kps, foot_radius)
+    cp = contact_points(kps, +1)
     low = np.argmax(cp[:, :, 1], axis=1)
     height = cp[np.arange(n), low, 1]  # pelvis is this far above the ground (y down)
     stance_x = cp[np.arange(n), low, 0]

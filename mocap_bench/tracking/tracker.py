@@ -46,7 +46,7 @@ from typing import Iterator
 
 import numpy as np
 
-from ..body import BodyShape, forward_keypoints
+from ..body import BodyShape, foot_sole, forward_keypoints, near_side
 from ..errors import MocapError
 from ..motion.events import ankle_forward
 from ..motion.model import MotionModel
@@ -75,9 +75,16 @@ class TrackerSettings:
     leg_particles: int = 100
     seed: int = 0
     init_frames: int = 5
-    decide_frames: int = 30    # frames (init included) both L/R hypotheses run at most
-    decide_early: int = 15     # ... and at least, when one of them is clearly better:
+    # frames (init included) both L/R hypotheses run at most, and at least when one of
+    # them is clearly better (on tuning walks, seeds 221-223 of every look, 60/30 instead
+    # of 30/15 cut the walks tracked mirrored from 7.6 % to 5.3 % of frames; each runs
+    # on half the particles, so the longer test costs no tracking time)
+    decide_frames: int = 60
+    decide_early: int = 30
     decide_margin: float = 0.85  # its mean occluding-contour cost below this fraction
+    # the model's near arm at each hypothesis's phase against the image, in the L/R
+    # decision (0 = occluding contours only; 1 took the same tuning walks 5.3 -> 4.7 %)
+    lr_arm_weight: float = 1.0
     # checks (every other frame) of the mirrored hypothesis while tracking; 0 = off (the
     # default): on the real clip it mirrored a correct track for 40 frames (frames 83-123,
     # legs 23 deg off), on 24 tuning walks it changed nothing; the step check
@@ -148,29 +155,36 @@ def _mirrored(posture: np.ndarray) -> np.ndarray:
     return m
 
 
-def _hypothesis_costs(hyps: list[list]) -> np.ndarray:
-    """Mean occluding-contour cost of each L/R hypothesis [state, results, evidence].
+def _hypothesis_costs(hyps: list[list], arm_weight: float = 1.0) -> np.ndarray:
+    """Cost of each L/R hypothesis [state, results, evidence]: its mean occluding-contour
+    cost plus ``arm_weight`` times its near arm's mean PEF error.
 
-    ``evidence`` sums (cost, points) of the hypothesis's own pose and of its mirror.  The
-    depth order of hypothesis A is judged on A's pose and on the mirror of B's (the same
-    silhouette with A's depth order), and the other way round, so that the comparison
-    does not rest on which of the two happened to fit its legs better.
+    ``evidence`` sums, over frames, (cost, points) of the hypothesis's own pose and of
+    its mirror on the occluding contours, then the near arm's error (eq. 8's
+    ``a E_b + (1 - a) E_r``) at its own pose and at its mirror, and the frames counted.
+    Hypothesis A is judged on A's pose and on the mirror of B's (the same silhouette
+    with A's depth order and A's near arm), and the other way round, so that the
+    comparison does not rest on which of the two happened to fit its legs better.
     """
     (a, b) = (h[2] for h in hyps)
     own = np.array([a[0] + b[2], b[0] + a[2]])
     n = np.array([a[1] + b[3], b[1] + a[3]])
-    return np.where(n > 0, own / np.maximum(n, 1e-9), 1.0)
+    cost = np.where(n > 0, own / np.maximum(n, 1e-9), 1.0)
+    if len(a) > 4 and arm_weight > 0:
+        k = a[6] + b[6]
+        if k > 0:
+            cost = cost + arm_weight * np.array([a[4] + b[5], b[4] + a[5]]) / k
+    return cost
 
 
-def _best(hyps: list[list]) -> list:
-    return hyps[int(np.argmin(_hypothesis_costs(hyps)))]
+def _best(hyps: list[list], arm_weight: float = 1.0) -> list:
+    return hyps[int(np.argmin(_hypothesis_costs(hyps, arm_weight)))]
 
 
 def _foot_drop(angles: np.ndarray, shape: BodyShape) -> float:
     """How far below the pelvis the lowest foot point is (video px) in a pose."""
-    k = forward_keypoints(np.r_[0.0, 0.0, angles][None], shape, 1)[0]
-    feet = k[[KP["l_ankle"], KP["r_ankle"], KP["l_toe"], KP["r_toe"]], 1]
-    return float(feet.max() + shape.radii["foot"][0])
+    k = forward_keypoints(np.r_[0.0, 0.0, angles][None], shape, 1)
+    return float(max(np.max([p[0, 1] for p in foot_sole(k, shape, 1, s)]) for s in "lr"))
 
 
 class Tracker:
@@ -232,7 +246,7 @@ class Tracker:
                     h[1].append(r)
                     h[2] += self._lr_score(obs, h[0])
                 if self._decided(hyps):
-                    state, results, _ = _best(hyps)
+                    state, results, _ = _best(hyps, self.st.lr_arm_weight)
                     self._full_counts(state)
                     hyps = None
                     yield from results
@@ -265,7 +279,7 @@ class Tracker:
                 follower.lose()  # re-find her from scratch, at her remembered pace
             yield r
         if hyps is not None:  # the video ended while deciding
-            yield from _best(hyps)[1]
+            yield from _best(hyps, self.st.lr_arm_weight)[1]
 
     # --- initialization ----------------------------------------------------------------------
     def _initialize(self, buffer: list[Observation], follower, fps: float) -> list[list]:
@@ -307,7 +321,7 @@ class Tracker:
             return True
         if n < self.st.decide_early:
             return False
-        a, b = sorted(_hypothesis_costs(hyps))
+        a, b = sorted(_hypothesis_costs(hyps, self.st.lr_arm_weight))
         return a < self.st.decide_margin * b
 
     def _lr_score(self, o: Observation, s: _State) -> np.ndarray:
@@ -319,8 +333,33 @@ class Tracker:
         half-cycle hypotheses differ in the image.
         """
         if o.feats is None or (self._follower is not None and self._follower.occluded):
-            return np.zeros(4)  # something in front of her: no evidence about her depth order
-        return self._depth_evidence(o, s)
+            return np.zeros(7)  # something in front of her: no evidence about her depth order
+        arm = self._arm_evidence(o, s) if self.st.lr_arm_weight > 0 else np.zeros(3)
+        return np.r_[self._depth_evidence(o, s), arm]
+
+    def _arm_evidence(self, o: Observation, s: _State) -> np.ndarray:
+        """How well the motion model's near arm at this hypothesis's phase explains the
+        image, against the model's far arm in its place; and 1 (a frame).
+
+        The near arm swings against the near leg (arm-leg counter-phase) and is the arm
+        the image shows, so the model's arm at the right phase fits it and at the wrong
+        phase (half a cycle off: the far arm's swing) does not.  The tracked arm cannot
+        serve: in either hypothesis its filter follows the image.  Errors are eq. 8's
+        ``a E_b + (1 - a) E_r`` of the near arm, the rest of the body at the estimate.
+        """
+        near = near_side(s.direction)
+        far = "l" if near == "r" else "r"
+        u, _ = self.model.at_phase(np.array(s.phase))
+        cols = [ANGLE_IDX[f"{near}_{j}"] for j in ("shoulder", "elbow")]
+        other = [ANGLE_IDX[f"{far}_{j}"] for j in ("shoulder", "elbow")]
+        P = np.stack([s.posture, s.posture])
+        P[0, 2 + np.array(cols)] = u[cols]
+        P[1, 2 + np.array(cols)] = u[other]
+        limb = f"{near}_arm"
+        ctx = frame_contexts(o.feats, s.posture, s.shape, s.direction, (limb,), self.st.pef)[limb]
+        e_b, e_r = limb_errors(o.feats, ctx, P, s.shape, s.direction, self.st.pef)
+        e = ctx.a * e_b + (1.0 - ctx.a) * e_r
+        return np.array([e[0], e[1], 1.0])
 
     def _depth_evidence(self, o: Observation, s: _State) -> np.ndarray:
         """(cost, points) on the occluding contours of the estimate, then of its mirror."""

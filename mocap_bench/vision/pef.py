@@ -34,13 +34,11 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..body import (SEGMENTS, SEGMENT_NAMES, BodyShape, depth_order, forward_keypoints,
-                    near_side, segment_angles)
+from ..body import (SEGMENTS, SEGMENT_NAMES, BodyShape, cone_ends, depth_order, foot_cone,
+                    forward_keypoints, near_side, segment_angles)
 from ..pose import ANGLE_IDX, KP, LIMBS
 from .features import FrameFeatures
 
-SEG_P0 = np.array([KP[a] for _, a, _, _ in SEGMENTS])
-SEG_P1 = np.array([KP[b] for _, _, b, _ in SEGMENTS])
 
 LIMB_SEGMENTS: dict[str, tuple[str, ...]] = {
     "l_arm": ("l_upper_arm", "l_forearm"), "r_arm": ("r_upper_arm", "r_forearm"),
@@ -171,7 +169,7 @@ def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray | N
     return im, om
 
 
-def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape,
+def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape, direction: int,
             segments: list[str] | tuple[str, ...], bits: bool = False) -> np.ndarray:
     """Fill the model's cones (with their distal joint discs) and the head of the named
     segments.
@@ -185,7 +183,7 @@ def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape,
     cones = [n for n in names if n != "head"]
     idx = np.array([SEGMENT_NAMES.index(n) for n in cones], int)
     if len(idx):
-        p0, p1 = kps[SEG_P0[idx]], kps[SEG_P1[idx]]
+        p0, p1 = cone_ends(kps, shape_w, direction, idx)
         r = np.array([shape_w.radii[SEGMENTS[i][3]] for i in idx])
         d = p1 - p0
         L = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-6)[:, None]
@@ -242,7 +240,7 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     shape_w = _scaled(shape, feats.scale)
     kps = forward_keypoints(to_working(base[None], feats), shape_w, direction)[0]
     order = depth_order(direction)
-    labels = _raster(feats.shape, kps, shape_w, order, bits=True)
+    labels = _raster(feats.shape, kps, shape_w, direction, order, bits=True)
     h, w = feats.shape
     out = {}
     for limb in limbs:
@@ -332,6 +330,14 @@ def _chain_axes(post_w: np.ndarray, shape_w: BodyShape, direction: int, limb: st
     for j in range(1, len(L)):
         x0[:, j] = x0[:, j - 1] + L[j - 1] * ex[:, j - 1]
         y0[:, j] = y0[:, j - 1] + L[j - 1] * ey[:, j - 1]
+    if kind == "leg":   # the foot's cone runs heel -> toe, not from the ankle (body.foot_cone)
+        ank = np.stack([x0[:, 2], y0[:, 2]], -1)
+        a, b = foot_cone(ank, ank + L[2] * np.stack([ex[:, 2], ey[:, 2]], -1), shape_w, direction)
+        d = (b - a).astype(np.float32)
+        L = L.copy()
+        L[2] = np.hypot(d[0, 0], d[0, 1]) if len(d) else L[2]
+        x0[:, 2], y0[:, 2] = a[:, 0], a[:, 1]
+        ex[:, 2], ey[:, 2] = d[:, 0] / L[2], d[:, 1] / L[2]
     return x0, y0, ex, ey, L
 
 
@@ -439,8 +445,8 @@ def _cones(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray, shape: 
     kps = None
     if ctx.head:
         kps = forward_keypoints(post, shape_w, direction).astype(np.float32)
-        p0 = kps[:, SEG_P0[t.seg]]                     # (N, S, 2)
-        axes = _unit_axes(p0, kps[:, SEG_P1[t.seg]] - p0)
+        p0, p1 = cone_ends(kps, shape_w, direction, t.seg)   # (N, S, 2)
+        axes = _unit_axes(p0, p1 - p0)
     else:
         axes = _chain_axes(post, shape_w, direction, ctx.limb)
     return shape_w, _seg_radii(t, shape_w), axes, kps
@@ -600,12 +606,12 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
             gpad[1:-1, 1:-1] = feats.grad
         feats._grad_pad = gpad
     for front, behind in pairs:
-        mask = _raster(feats.shape, kps[0], shape_w, list(behind)).astype(np.float32)
+        mask = _raster(feats.shape, kps[0], shape_w, direction, list(behind)).astype(np.float32)
         if not mask.any():
             continue
         t = _template(front, p, dense=True)
-        p0 = kps[:, SEG_P0[t.seg]].astype(np.float32)
-        d = kps[:, SEG_P1[t.seg]].astype(np.float32) - p0
+        p0, p1 = cone_ends(kps.astype(np.float32), shape_w, direction, t.seg)
+        d = p1 - p0
         x, y, nx, ny = _contour_points(p0, d, t, _seg_radii(t, shape_w))
         pad = np.zeros((h + 2, w + 2, 1), np.float32)
         pad[1:-1, 1:-1, 0] = mask * feats.sil

@@ -134,8 +134,20 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             chroma = np.abs(f / fs[:, None] - b / bs[:, None]).sum(axis=1)
             cand &= chroma < p.shadow_chroma
         if cand.any():
-            ncc, bstd = texture_correlation(frame, bg, p.ncc_win)
-            ncc, bstd = ncc.ravel()[idx], bstd.ravel()[idx]
+            # the texture test only where shadow candidates are: their bounding box,
+            # padded by the window (a shadow is a small part of the frame)
+            W = frame.shape[1]
+            cy, cx = np.divmod(idx[cand], W)
+            r = p.ncc_win // 2 + 1
+            y0, y1 = max(int(cy.min()) - r, 0), min(int(cy.max()) + r + 1, frame.shape[0])
+            x0, x1 = max(int(cx.min()) - r, 0), min(int(cx.max()) + r + 1, W)
+            nc, bs_ = texture_correlation(frame[y0:y1, x0:x1], bg[y0:y1, x0:x1], p.ncc_win)
+            iy, ix = np.divmod(idx, W)
+            inside = (iy >= y0) & (iy < y1) & (ix >= x0) & (ix < x1)
+            ncc = np.zeros(idx.size, np.float32)
+            bstd = np.zeros(idx.size, np.float32)
+            ncc[inside] = nc[iy[inside] - y0, ix[inside] - x0]
+            bstd[inside] = bs_[iy[inside] - y0, ix[inside] - x0]
             sat = np.abs(b / bs[:, None] - 1.0 / 3.0).sum(axis=1)
             floor = p.flat_std if noise is None else np.maximum(p.flat_std,
                                                                 p.k_flat * noise.ravel()[idx])
@@ -158,7 +170,7 @@ def _hysteresis(strong: np.ndarray, weak: np.ndarray) -> np.ndarray:
     if n <= 1:
         return strong
     keep = np.zeros(n, bool)
-    keep[np.unique(lab[strong])] = True
+    keep[lab[strong]] = True   # fancy assignment: duplicates are fine, no sort needed
     keep[0] = False
     return keep[lab]
 
