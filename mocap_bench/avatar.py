@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .body import FOOT_REST_AXIS, BodyShape
+from .body import BodyShape, foot_sole, forward_keypoints, sole_length
 from .errors import MocapError
 from .io.tables import PostureTable, read_posture_csv
 from .pose import ANGLE_IDX
@@ -38,6 +38,7 @@ class AvatarSegment:
     angle: str | None        # the contract angle driving its joint, or None (fixed)
     axis: tuple[float, float, float] = (0.0, -1.0, 0.0)  # rest direction of the cone
     side: str = "c"
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the cone's base, from the joint
 
 
 def avatar_segments(shape: BodyShape) -> list[AvatarSegment]:
@@ -46,6 +47,14 @@ def avatar_segments(shape: BodyShape) -> list[AvatarSegment]:
     H = shape.height
     hw, sw = 0.095 * H, 0.13 * H
     r = shape.radii
+    # the foot is a shoe from the heel to the toe tip, its underside the sole (as the
+    # tracker's model, body.foot_cone): at ankle 0 the sole is level, ankle_height below
+    r0, r1 = r["foot"]
+    heel_c = np.array([0.0, -shape.ankle_height + r0, -shape.heel])
+    toe_c = np.array([0.0, -shape.ankle_height + r1, sole_length(shape) - shape.heel])
+    foot_len = float(np.linalg.norm(toe_c - heel_c))
+    foot_axis = tuple(float(v) for v in (toe_c - heel_c) / foot_len)
+    foot_start = tuple(float(v) for v in heel_c)
     segs = [AvatarSegment("pelvis", None, (0, 0, 0), 0.0, 0, 0, None),
             AvatarSegment("trunk", "pelvis", (0, 0, 0), shape.trunk, *r["trunk"], None, (0, 1, 0)),
             AvatarSegment("head", "trunk", (0, shape.trunk + shape.neck + shape.head_radius, 0),
@@ -54,8 +63,8 @@ def avatar_segments(shape: BodyShape) -> list[AvatarSegment]:
         segs += [
             AvatarSegment(f"{s}_thigh", "pelvis", (x * hw, 0, 0), shape.thigh, *r["thigh"], f"{s}_hip", side=s),
             AvatarSegment(f"{s}_shank", f"{s}_thigh", (0, -shape.thigh, 0), shape.shank, *r["shank"], f"{s}_knee", side=s),
-            AvatarSegment(f"{s}_foot", f"{s}_shank", (0, -shape.shank, 0), shape.foot, *r["foot"], f"{s}_ankle",
-                          FOOT_REST_AXIS, side=s),
+            AvatarSegment(f"{s}_foot", f"{s}_shank", (0, -shape.shank, 0), foot_len, *r["foot"],
+                          f"{s}_ankle", foot_axis, side=s, start=foot_start),
             AvatarSegment(f"{s}_upper_arm", "trunk", (x * sw, shape.trunk - shape.shoulder_drop, 0),
                           shape.upper_arm, *r["upper_arm"], f"{s}_shoulder", side=s),
             AvatarSegment(f"{s}_forearm", f"{s}_upper_arm", (0, -shape.upper_arm, 0), shape.forearm,
@@ -122,11 +131,26 @@ def motion_from_posture(path: str | Path, summary: str | Path | None = None) -> 
     k = AVATAR_HEIGHT / height_px
     ang = _fill(np.where(known[:, None], t.angles, np.nan))
     p = _fill(np.where(known[:, None], t.xy, np.nan))
-    x0, ymed = p[0, 0], float(np.median(p[:, 1]))
-    root = np.c_[np.zeros(len(p)), shape.hip_height + (ymed - p[:, 1]) * k, direction * (p[:, 0] - x0) * k]
+    x0 = p[0, 0]
+    root = np.c_[np.zeros(len(p)), grounded_pelvis_height(ang, shape), direction * (p[:, 0] - x0) * k]
     fps = t.fps if np.isfinite(t.fps) else 25.0
     times = np.arange(len(t.frame)) / fps
     return AvatarMotion(times, ang, root, shape, fps, known, direction)
+
+
+def grounded_pelvis_height(angles: np.ndarray, shape: BodyShape) -> np.ndarray:
+    """(N,) height of the pelvis above the ground that puts the lowest sole point (heel
+    or toe of either foot) on it, from the angles alone.
+
+    The tracked pelvis height in pixels wanders by a few centimetres (the global search's
+    grid, the silhouette's bottom row); in walking the pelvis rises and falls exactly as
+    the legs below it and a foot on the floor dictate, so the avatar's stance foot stands
+    on the ground instead of sinking into it or floating above it.
+    """
+    post = np.c_[np.zeros((len(angles), 2)), angles]
+    k = forward_keypoints(post, shape, 1)                      # image axes, y down, metres
+    low = np.max([foot_sole(k, shape, 1, s)[j][:, 1] for s in "lr" for j in (0, 1)], axis=0)
+    return low
 
 
 def joint_rotation_deg(m: AvatarMotion, seg: AvatarSegment) -> np.ndarray:

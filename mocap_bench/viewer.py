@@ -83,6 +83,7 @@ class AvatarScene:
             if s.length <= 0 and s.name != "head":
                 continue
             v, f = cone_mesh(s.length, s.r0, s.r1, s.axis)
+            v = v + np.asarray(s.start, v.dtype)
             mesh = trimesh.Trimesh(v, f.reshape(-1, 3), process=False)
             col = (np.array(COLOURS[s.side][:3]) * 255).astype(np.uint8)
             mesh.visual.face_colors = np.r_[col, 255]

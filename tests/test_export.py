@@ -77,3 +77,20 @@ def test_export_bad_input(tmp_path):
                         "--glb", str(tmp_path / "x.glb")], capture_output=True, text=True)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x.glb").exists()
+
+
+def test_exported_feet_stand_on_the_ground(exported):
+    """Read back from the .glb alone, the avatar's lowest point is on the ground (y = 0)
+    in every frame: the stance foot neither sinks into the floor nor floats above it
+    (the pelvis height comes from the legs, the foot is a heel-to-toe shoe), and the
+    lowest point is a foot."""
+    from mocap_bench.io.gltf_read import world_triangles
+
+    g = pygltflib.GLTF2().load_binary(str(exported / "walk.glb"))
+    blob = g.binary_blob()
+    n = len(read_posture_csv(exported / "track" / "posture.csv").frame)
+    for frame in range(0, n, 3):
+        tris = world_triangles(g, blob, frame)
+        low = [float(t[0][:, 1].min()) for t in tris]
+        assert abs(min(low)) < 0.002, (frame, min(low))
+        assert tris[int(np.argmin(low))][3].endswith("_foot")

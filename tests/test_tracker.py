@@ -144,7 +144,8 @@ def test_track_folder_has_events_confidence_and_gait(held_out):
     """gait_events.csv, posture_sd.csv and summary.json ``gait`` follow DESIGN.md §3, and
     the detected foot strikes sit on the synthetic walker's own foot contacts."""
     from mocap_bench.io.tables import EVENTS_HEADER, SD_HEADER, read_events_csv
-    from mocap_bench.motion.gait import match_events
+    from mocap_bench.io.tables import read_joints_csv
+    from mocap_bench.motion.gait import gait_parameters, match_events
 
     seq, out, summary = held_out
     assert (out / "gait_events.csv").read_text().splitlines()[0] == ",".join(EVENTS_HEADER)
@@ -163,13 +164,18 @@ def test_track_folder_has_events_confidence_and_gait(held_out):
     assert {"cadence_spm", "stride_time_s", "step_length_h", "speed_h_per_s"} <= set(g)
     gt = read_events_csv(seq / "gt_gait_events.csv")
     est = read_events_csv(out / "gait_events.csv")
+    # issue 13's targets: strikes within +-2 frames of the walker's own contacts for
+    # >= 95 % of strikes (report seeds 331-333: 21 of 21), cadence within 2 % -- not yet:
+    # these walks have 4-5 strikes on whole frames, one frame over their ~45-frame span
+    # is 2.2 %, and on seeds 331-333 the cadence came within -3.9..+2.4 %; 5 % asserted
     m = match_events(gt, est, tol=2)
-    assert m["foot_strike"]["n"] >= 2 and m["foot_strike"]["recall"] >= 0.6, m
-    # cadence against the ground truth's own strikes
-    fs = sorted(e.frame for e in gt if e.event == "foot_strike")
+    assert m["foot_strike"]["n"] >= 3 and m["foot_strike"]["recall"] >= 0.95, m
     meta = json.loads((seq / "meta.json").read_text())
-    cad_gt = 60.0 / (np.median(np.diff(fs)) / meta["fps"])
-    assert abs(g["cadence_spm"] / cad_gt - 1) < 0.1, (g["cadence_spm"], cad_gt)
+    lo, hi = min(e.frame for e in est) - 2, max(e.frame for e in est) + 2   # the same span
+    cad_gt = gait_parameters([e for e in gt if lo <= e.frame <= hi],
+                             read_joints_csv(seq / "gt_joints2d.csv")[1],
+                             meta["direction"], meta["fps"], meta["body_height_px"])["cadence_spm"]
+    assert abs(g["cadence_spm"] / cad_gt - 1) < 0.05, (g["cadence_spm"], cad_gt)
 
 
 def test_step_check_finds_a_slip_within_the_step():

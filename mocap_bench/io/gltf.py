@@ -68,6 +68,7 @@ def write_glb(path: str | Path, m: AvatarMotion) -> None:
         node = g.Node(name=s.name, translation=list(map(float, s.offset)))
         if s.length > 0 or s.name == "head":
             v, f = cone_mesh(s.length, s.r0, s.r1, s.axis)  # the head: a sphere on its node
+            v = v + np.asarray(s.start, v.dtype)
             pa = add(v, g.VEC3, g.FLOAT, g.ARRAY_BUFFER)
             ia = add(f[:, None], g.SCALAR, g.UNSIGNED_INT, g.ELEMENT_ARRAY_BUFFER)
             meshes.append(g.Mesh(name=s.name, primitives=[g.Primitive(

@@ -110,7 +110,11 @@ def sole_sliding(points: np.ndarray, fps: float, speed: float, frac: float = 0.5
     """(N, 2) bool per side: the foot's sole points (N, 4, 2: heel and toe, l then r, image
     pixels) all move along the ground faster than ``frac`` of the walking ``speed``
     (px/s) -- a foot still swinging, not yet planted, even if it skims the floor."""
-    vx = np.abs(np.gradient(points[..., 0], axis=0)) * fps          # (N, 4)
+    x = points[..., 0]
+    vx = np.zeros_like(x)
+    if len(x) > 2:   # central differences only: a one-sided one at the ends is no speed
+        vx[1:-1] = np.abs(x[2:] - x[:-2]) * 0.5 * fps
+        vx[0], vx[-1] = vx[1], vx[-2]
     slow = vx < frac * max(speed, 1e-9)
     return ~np.stack([slow[:, 0] | slow[:, 1], slow[:, 2] | slow[:, 3]], 1)
 
@@ -131,7 +135,10 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction: int, fp
         [e.frame for e in strikes if e.side == s]))]
     out: dict = {}
     if alt:
-        step_s = float(np.median(alt)) / fps
+        # steps over the time they took (not the median step: strikes fall on whole
+        # frames, so one step is quantized to 1/15 of itself at 25 fps; a span of them
+        # only at its two ends)
+        step_s = float(np.sum(alt)) / len(alt) / fps
         out["cadence_spm"] = 60.0 / step_s
     if stride:
         st = np.array(stride, float) / fps

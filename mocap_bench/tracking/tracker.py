@@ -85,6 +85,7 @@ class TrackerSettings:
     # the model's near arm at each hypothesis's phase against the image, in the L/R
     # decision (0 = occluding contours only; 1 took the same tuning walks 5.3 -> 4.7 %)
     lr_arm_weight: float = 1.0
+    lr_every: int = 2          # the L/R evidence on every n-th frame of the decision
     # checks (every other frame) of the mirrored hypothesis while tracking; 0 = off (the
     # default): on the real clip it mirrored a correct track for 40 frames (frames 83-123,
     # legs 23 deg off), on 24 tuning walks it changed nothing; the step check
@@ -244,7 +245,8 @@ class Tracker:
                 for h in hyps:
                     r = self._step(obs, h[0], fps, "tracking", deciding=True)
                     h[1].append(r)
-                    h[2] += self._lr_score(obs, h[0])
+                    if len(h[1]) % self.st.lr_every == 0:  # neighbouring frames agree
+                        h[2] += self._lr_score(obs, h[0])
                 if self._decided(hyps):
                     state, results, _ = _best(hyps, self.st.lr_arm_weight)
                     self._full_counts(state)
