@@ -18,6 +18,10 @@ from ..pose import ANGLE_IDX
 from .atomic import write_text
 
 STYLES = {
+    "snake": dict(hips="pelvis", upleg="{side}_thigh", leg="{side}_shin", foot="{side}_foot",
+                  toe="{side}_toe", spine="torso", neck="neck", head="head",
+                  arm="{side}_upper_arm", forearm="{side}_lower_arm", hand="{side}_hand",
+                  prefix=""),   # IsaacGym / MuJoCo humanoids
     "cmu": dict(hips="Hips", upleg="{S}UpLeg", leg="{S}Leg", foot="{S}Foot", toe="{S}ToeBase",
                 spine="Spine", neck="Neck", head="Head", arm="{S}Arm", forearm="{S}ForeArm",
                 hand="{S}Hand", prefix=""),
@@ -52,7 +56,8 @@ def bvh_text(angles: np.ndarray, root: np.ndarray, fps: float, shape: BodyShape,
 
     def name(key: str, side: str = "") -> str:
         return pre + st[key].format(S="Left" if side == "l" else "Right",
-                                    s=side if side else "")
+                                    s=side if side else "",
+                                    side="left" if side == "l" else "right")
 
     def open_joint(kind: str, nm: str, off, depth: int, angle: str | None, root_=False):
         ind = "  " * depth

@@ -53,6 +53,10 @@ def _canonical(name: str) -> str:
     return name.split(":")[-1].split("|")[-1].strip().lower()
 
 
+def _squash(name: str) -> str:
+    return name.replace("_", "").replace("-", "").replace(" ", "").replace(".", "")
+
+
 def _parse(text: str, path: Path) -> tuple[list[_Joint], np.ndarray, float]:
     tok = text.split()
     if not tok or tok[0].upper() != "HIERARCHY":
@@ -146,12 +150,14 @@ def read_bvh(path: str | Path) -> MotionSequence:
         raise MocapError(f"{path}: frame time must be positive")
     if not np.all(np.isfinite(motion)):
         raise MocapError(f"{path}: motion contains NaN or infinite values")
-    names = [_canonical(j.name) for j in joints]
+    # matched without separators, so snake_case (IsaacGym/MuJoCo humanoids: left_thigh,
+    # right_shin, left_upper_arm) and CamelCase (CMU: LeftUpLeg) names both resolve
+    names = [_squash(_canonical(j.name)) for j in joints]
     found: dict[str, int] = {}
     for key, aliases in ALIASES.items():
         for a in aliases:
-            if a in names:
-                found[key] = names.index(a)
+            if _squash(a) in names:
+                found[key] = names.index(_squash(a))
                 break
     legs = [f"{s}_{k}" for s in "lr" for k in ("hip", "knee", "ankle")]
     missing = [k for k in legs if k not in found]
