@@ -85,7 +85,9 @@ class TrackerSettings:
     # the model's near arm at each hypothesis's phase against the image, in the L/R
     # decision (0 = occluding contours only; 1 took the same tuning walks 5.3 -> 4.7 %)
     lr_arm_weight: float = 1.0
-    lr_every: int = 2          # the L/R evidence on every n-th frame of the decision
+    # the L/R evidence on every n-th frame of the decision: 2 is ~7 % faster on the
+    # re-initializing bench, but took the tuning walks' mirrored frames 4.7 -> 5.3 %
+    lr_every: int = 1
     # checks (every other frame) of the mirrored hypothesis while tracking; 0 = off (the
     # default): on the real clip it mirrored a correct track for 40 frames (frames 83-123,
     # legs 23 deg off), on 24 tuning walks it changed nothing; the step check
