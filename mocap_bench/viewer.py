@@ -18,6 +18,7 @@ import numpy as np
 
 from .avatar import AvatarMotion, avatar_segments, joint_rotation_deg, motion_from_posture
 from .body import FOOT_REST_AXIS
+from .draw import segment_limb
 from .errors import MocapError
 from .io.gltf import COLOURS, cone_mesh
 
@@ -34,6 +35,28 @@ def _qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     p = np.r_[0.0, v]
     qc = q * np.array([1, -1, -1, -1])
     return _qmul(_qmul(q, p), qc)[1:]
+
+
+def _confidence(folder: Path, n: int) -> dict[str, np.ndarray]:
+    """Per limb, (n,) opacity per frame from the folder's posture_sd.csv (1 where unknown)."""
+    from .draw import limb_confidence
+    from .io.tables import read_sd_csv
+
+    path = folder / "posture_sd.csv"
+    out: dict[str, np.ndarray] = {}
+    if not path.is_file():
+        return out
+    try:
+        frames, sd, _ = read_sd_csv(path)
+    except MocapError:
+        return out
+    for limb in ("l_arm", "r_arm", "l_leg", "r_leg"):
+        out[limb] = np.ones(n)
+    for f, row in zip(frames, sd):
+        if 0 <= f < n and np.isfinite(row).any():
+            for limb, a in limb_confidence(row).items():
+                out[limb][f] = a
+    return out
 
 
 def _strike_marks(folder: Path, m: AvatarMotion, segs) -> tuple[np.ndarray, np.ndarray]:
@@ -72,22 +95,24 @@ class AvatarScene:
     """One avatar's meshes in a viser scene, moved frame by frame."""
 
     def __init__(self, server, m: AvatarMotion, prefix: str, offset=(0.0, 0.0, 0.0),
-                 opacity: float = 1.0):
-        import trimesh
-
+                 confidence: dict[str, np.ndarray] | None = None):
         self.m = m
         self.segs = avatar_segments(m.shape)
         self.offset = np.asarray(offset, float)
         self.handles = {}
+        # per limb, (N,) opacity from posture_sd.csv (draw.limb_confidence): a limb the
+        # particles disagree on is drawn faded
+        self.confidence = confidence or {}
+        self._alpha: dict[str, float] = {}
         for s in self.segs:
             if s.length <= 0 and s.name != "head":
                 continue
             v, f = cone_mesh(s.length, s.r0, s.r1, s.axis)
             v = v + np.asarray(s.start, v.dtype)
-            mesh = trimesh.Trimesh(v, f.reshape(-1, 3), process=False)
-            col = (np.array(COLOURS[s.side][:3]) * 255).astype(np.uint8)
-            mesh.visual.face_colors = np.r_[col, 255]
-            self.handles[s.name] = server.scene.add_mesh_trimesh(f"{prefix}/{s.name}", mesh)
+            col = tuple(int(c) for c in (np.array(COLOURS[s.side][:3]) * 255).astype(np.uint8))
+            self.handles[s.name] = server.scene.add_mesh_simple(
+                f"{prefix}/{s.name}", v.astype(np.float32), f.reshape(-1, 3).astype(np.uint32),
+                color=col, opacity=1.0)
 
     def show(self, i: int) -> None:
         pose = avatar_pose(self.m, i, self.segs)
@@ -95,6 +120,12 @@ class AvatarScene:
             p, q = pose[name]
             h.position = tuple(p + self.offset)
             h.wxyz = tuple(q)
+            a = self.confidence.get(segment_limb(name))
+            if a is not None and i < len(a):
+                v = float(a[i])
+                if abs(self._alpha.get(name, 1.0) - v) > 0.02:   # send only real changes
+                    h.opacity = v
+                    self._alpha[name] = v
 
     def set_visible(self, v: bool) -> None:
         for h in self.handles.values():
@@ -148,7 +179,7 @@ def serve(src: str | Path, host: str = "127.0.0.1", port: int = 8080, gt: str | 
     server.scene.set_up_direction("+y")
     server.scene.add_grid("/ground", width=30.0, height=30.0, plane="xz", cell_size=0.5,
                           position=(0.0, 0.0, float(m.root[:, 2].mean())))
-    avatar = AvatarScene(server, m, "/avatar")
+    avatar = AvatarScene(server, m, "/avatar", confidence=_confidence(folder, len(m.times)))
     server.scene.add_label("/avatar/label", "estimate", position=(0.0, 2.0, float(m.root[0, 2])))
     gt_path = _find_gt(folder, gt)
     gt_av = None
