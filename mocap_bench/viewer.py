@@ -122,8 +122,8 @@ class AvatarScene:
             h.wxyz = tuple(q)
             a = self.confidence.get(segment_limb(name))
             if a is not None and i < len(a):
-                v = float(a[i])
-                if abs(self._alpha.get(name, 1.0) - v) > 0.02:   # send only real changes
+                v = round(float(a[i]) * 5) / 5   # five levels: few messages while playing
+                if self._alpha.get(name, 1.0) != v:
                     h.opacity = v
                     self._alpha[name] = v
 
