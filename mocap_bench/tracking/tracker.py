@@ -173,10 +173,9 @@ def _hypothesis_costs(hyps: list[list], arm_weight: float = 1.0) -> np.ndarray:
     own = np.array([a[0] + b[2], b[0] + a[2]])
     n = np.array([a[1] + b[3], b[1] + a[3]])
     cost = np.where(n > 0, own / np.maximum(n, 1e-9), 1.0)
-    if len(a) > 4 and arm_weight > 0:
-        k = a[6] + b[6]
-        if k > 0:
-            cost = cost + arm_weight * np.array([a[4] + b[5], b[4] + a[5]]) / k
+    k = a[6] + b[6]
+    if arm_weight > 0 and k > 0:
+        cost = cost + arm_weight * np.array([a[4] + b[5], b[4] + a[5]]) / k
     return cost
 
 
@@ -187,7 +186,7 @@ def _best(hyps: list[list], arm_weight: float = 1.0) -> list:
 def _foot_drop(angles: np.ndarray, shape: BodyShape) -> float:
     """How far below the pelvis the lowest foot point is (video px) in a pose."""
     k = forward_keypoints(np.r_[0.0, 0.0, angles][None], shape, 1)
-    return float(max(np.max([p[0, 1] for p in foot_sole(k, shape, 1, s)]) for s in "lr"))
+    return float(max(p[0, 1] for s in "lr" for p in foot_sole(k, shape, 1, s)))
 
 
 class Tracker:
