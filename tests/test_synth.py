@@ -145,3 +145,31 @@ def test_looks_change_what_they_say(tmp_path, assets):
     a = synthesize(m, tmp_path / "c1", SynthSettings(seed=5, max_frames=12))
     assert a["look"] == "colour"
     assert (tmp_path / "c1" / "gt_gait_events.csv").read_text().startswith("frame,time_s,side,event")
+
+
+def test_gait_events_per_pass_in_its_own_direction(synth_right):
+    """A walk right, a gap, then the same walk mirrored (walking left): the per-frame
+    direction reads each pass its own way, so the second pass has the first one's events
+    (shifted), the passes list both, and the speed does not cancel out."""
+    from mocap_bench.io.tables import read_joints_csv
+    from mocap_bench.motion.gait import events_from_keypoints, gait_parameters, passes
+
+    meta = json.loads((synth_right / "meta.json").read_text())
+    fps, H = meta["fps"], meta["body_height_px"]
+    _, k = read_joints_csv(synth_right / "gt_joints2d.csv")
+    n, gap = len(k), 10
+    back = k.copy()
+    back[..., 0] = 1000.0 - back[..., 0]          # the same steps, walking the other way
+    both = np.concatenate([k, np.full((gap, 17, 2), np.nan), back])
+    d = np.r_[np.ones(n, int), np.zeros(gap, int), -np.ones(n, int)]
+    assert passes(d) == [{"first": 0, "last": n - 1, "direction": 1},
+                         {"first": n + gap, "last": 2 * n + gap - 1, "direction": -1}]
+    one = events_from_keypoints(k, 1, fps)
+    ev = events_from_keypoints(both, d, fps)
+    assert len(one) >= 4
+    assert sorted((e.frame, e.side, e.event) for e in ev) == sorted(
+        [(e.frame, e.side, e.event) for e in one]
+        + [(e.frame + n + gap, e.side, e.event) for e in one])
+    g1, g2 = gait_parameters(one, k, 1, fps, H), gait_parameters(ev, both, d, fps, H)
+    assert np.isclose(g2["speed_h_per_s"], g1["speed_h_per_s"])
+    assert np.isclose(g2["cadence_spm"], g1["cadence_spm"])   # no "step" across the gap

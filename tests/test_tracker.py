@@ -35,6 +35,9 @@ def test_track_folder_follows_the_contract(held_out):
         assert k in s
     meta = json.loads((seq / "meta.json").read_text())
     assert s["direction"] == meta["direction"]                     # estimated, not read
+    # DESIGN.md §3 passes: one walk across the frame, one pass, in its direction
+    assert [p["direction"] for p in s["passes"]] == [meta["direction"]]
+    assert s["passes"][0]["first"] <= s["passes"][0]["last"] < meta["frames"]
     assert abs(s["body_height_px"] - meta["body_height_px"]) < 0.12 * meta["body_height_px"]
     t = read_posture_csv(out / "posture.csv")
     assert len(t.frame) == meta["frames"] and set(t.status) <= {"init", "tracking", "lost"}

@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from ..body import SEGMENTS, foot_sole, forward_keypoints, project
-from ..draw import limb_confidence, segment_limb
+from ..draw import SIDE_COLOURS, limb_confidence, segment_limb
 from .track_writer import limb_spread
 from ..pose import ANGLE_NAMES, KEYPOINT_NAMES, KP, SKELETON_EDGES
 
@@ -168,8 +168,8 @@ class RerunSink:
         self.frames = 0
         self._kps: dict[int, np.ndarray] = {}   # tracked keypoints, for the gait events
         self._times: dict[int, float] = {}
-        self._heels: dict[int, dict] = {}
-        self._direction = 1
+        self._shapes: dict[int, object] = {}   # each frame's tracked body (for the heels)
+        self._directions: dict[int, int] = {}
 
     @staticmethod
     def _load_gt(d) -> dict:
@@ -209,12 +209,11 @@ class RerunSink:
                         rec.log(f"angles/{n}/gt", rr.Scalars([float(v)]))
         if r.status == "lost" or not np.all(np.isfinite(r.posture)):
             return
-        self._direction = int(r.direction) or self._direction
+        self._directions[int(r.index)] = int(r.direction) or 1
         self._kps[int(r.index)] = np.asarray(r.keypoints, float)
         self._times[int(r.index)] = float(r.time_s)
         if r.shape is not None:
-            self._heels[int(r.index)] = {
-                s_: foot_sole(r.keypoints[None], r.shape, r.direction, s_)[0][0] for s_ in "lr"}
+            self._shapes[int(r.index)] = r.shape
         rec.log("video/model", rr.Points2D(r.keypoints, class_ids=0, keypoint_ids=np.arange(17),
                                            radii=2.0, show_labels=False))
         for n, v, pv in zip(ANGLE_NAMES, r.posture[2:], (r.predicted if r.predicted is not None
@@ -290,19 +289,22 @@ class RerunSink:
         rr = _rr()
         lo, hi = min(self._kps), max(self._kps)
         kps = np.full((hi - lo + 1, 17, 2), np.nan)
+        direction = np.ones(hi - lo + 1, int)
         for i, k in self._kps.items():
             kps[i - lo] = k
-        for e in events_from_keypoints(kps, self._direction, fps):
+            direction[i - lo] = self._directions[i]
+        for e in events_from_keypoints(kps, direction, fps):
             self.rec.set_time("frame", sequence=lo + e.frame)
             self.rec.set_time("time", duration=self._times.get(lo + e.frame, (lo + e.frame) / fps))
             side = "left" if e.side == "l" else "right"
             self.rec.log("events", rr.TextLog(f"frame {lo + e.frame}: {side} "
                                               f"{e.event.replace('_', ' ')}", level="INFO"))
-            heel = self._heels.get(lo + e.frame, {}).get(e.side)
-            if e.event == "foot_strike" and heel is not None:
+            shape = self._shapes.get(lo + e.frame)
+            if e.event == "foot_strike" and shape is not None:
+                heel = foot_sole(kps[e.frame][None], shape, int(direction[e.frame]), e.side)[0][0]
+                bgr = SIDE_COLOURS[e.side]   # the sheets' side colours, as RGB
                 self.rec.log("video/foot_strike", rr.Points2D(
-                    [heel], radii=4.0, colors=(40, 80, 255) if e.side == "r" else (255, 160, 40),
-                    labels=[f"{e.side} strike"]))
+                    [heel], radii=4.0, colors=bgr[::-1], labels=[f"{e.side} strike"]))
 
     def close(self) -> None:
         """Log the gait events, flush, and move the finished file into place (never a

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..motion.gait import events_from_keypoints, gait_parameters
+from ..motion.gait import events_from_keypoints, gait_parameters, passes
 from ..pose import ANGLE_IDX
 from ..tracking.condensation import normalize, weighted_mean
 from ..tracking.results import FrameResult
@@ -60,7 +60,8 @@ class TrackWriter:
     def add(self, r: FrameResult) -> None:
         kp = r.keypoints if r.keypoints is not None and r.status != "lost" else np.full((17, 2), np.nan)
         post = r.posture if r.status != "lost" else np.full(12, np.nan)
-        self.rows.append((r.index, r.time_s, r.status, post, r.phase if r.status != "lost" else np.nan, kp))
+        self.rows.append((r.index, r.time_s, r.status, post, r.phase if r.status != "lost" else np.nan, kp,
+                          int(r.direction) if r.status != "lost" else 0))
         self.spread.append(limb_spread(r))
 
     def close(self, summary: dict) -> dict:
@@ -73,10 +74,17 @@ class TrackWriter:
                              post[:, :2], np.array([r[4] for r in self.rows]), post[:, 2:],
                              velocities(post[:, 2:], self.fps))
         kps = np.stack([r[5] for r in self.rows])
-        direction = int(summary.get("direction", 1) or 1)
+        summary = dict(summary)
+        # each pass in its own walking direction (DESIGN.md §3 passes); frames of a pass
+        # whose direction is unknown (0) take the summary's
+        direction = np.array([r[6] for r in self.rows])
+        summary["passes"] = [{"first": int(frames[p["first"]]), "last": int(frames[p["last"]]),
+                              "direction": p["direction"]} for p in passes(direction)]
+        if summary["passes"]:
+            summary["direction"] = summary["passes"][0]["direction"]
+        direction = np.where(direction != 0, direction, int(summary.get("direction", 1) or 1))
         events = events_from_keypoints(kps, direction, self.fps)
         H = float(summary.get("body_height_px", float("nan")))
-        summary = dict(summary)
         summary["gait"] = (gait_parameters(events, kps, direction, self.fps, H, self.height_m)
                            if np.isfinite(H) else {})
         events = [type(e)(int(frames[e.frame]), e.side, e.event) for e in events]

@@ -52,13 +52,35 @@ def _runs(ok: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
 
 
-def events_from_keypoints(kps: np.ndarray, direction: int, fps: float,
+def _directed_runs(ok: np.ndarray, direction) -> list[tuple[int, int, int]]:
+    """[start, stop) and walking direction of the runs of True, split where the per-frame
+    ``direction`` ((N,) array, or one int for all) changes: a walker who turns back is two
+    passes (DESIGN.md §3 ``passes``), each read in its own direction."""
+    d = np.broadcast_to(np.asarray(direction, int), ok.shape)
+    out = []
+    for a, b in _runs(ok):
+        cuts = [a] + [int(i) for i in np.flatnonzero(np.diff(d[a:b]) != 0) + a + 1] + [b]
+        out += [(x, y, int(d[x]) or 1) for x, y in zip(cuts[:-1], cuts[1:])]
+    return out
+
+
+def passes(directions: np.ndarray) -> list[dict]:
+    """summary.json ``passes`` (DESIGN.md §3): ``{first, last, direction}`` (row indices) of
+    each run of tracked frames (``directions`` (N,): +1/-1, 0 where not tracked) with one
+    walking direction."""
+    d = np.asarray(directions, int)
+    return [{"first": a, "last": b - 1, "direction": di}
+            for a, b, di in _directed_runs(d != 0, d)]
+
+
+def events_from_keypoints(kps: np.ndarray, direction, fps: float,
                           min_stride_s: float = 0.6) -> list[GaitEvent]:
-    """Foot strikes and foot offs of a track's (N, 17, 2) keypoints (NaN = untracked)."""
+    """Foot strikes and foot offs of a track's (N, 17, 2) keypoints (NaN = untracked);
+    ``direction`` one int, or (N,) per frame (a track with passes both ways)."""
     ok = np.all(np.isfinite(kps.reshape(len(kps), -1)), axis=1)
     dist = int(min_stride_s * fps)
     out: list[GaitEvent] = []
-    for a, b in _runs(ok):
+    for a, b, direction in _directed_runs(ok, direction):
         k = kps[a:b]
         pel = k[:, KP["pelvis"], 0]
         for s in "lr":
@@ -119,7 +141,7 @@ def sole_sliding(points: np.ndarray, fps: float, speed: float, frac: float = 0.5
     return ~np.stack([slow[:, 0] | slow[:, 1], slow[:, 2] | slow[:, 3]], 1)
 
 
-def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction: int, fps: float,
+def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: float,
                     body_height_px: float, height_m: float | None = None) -> dict:
     """Cadence, stride time, step length, stance % and speed (DESIGN.md §3 ``gait``).
 
@@ -128,11 +150,19 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction: int, fp
     strikes = [e for e in events if e.event == "foot_strike"]
     if len(strikes) < 2:
         return {}
-    t = np.array([e.frame for e in strikes], float)
+    # intervals only between strikes of one pass: across a gap (she left, turned, came
+    # back) the time between two strikes is no step
+    run = np.full(len(kps), -1)
+    ok = np.all(np.isfinite(kps[:, KP["pelvis"]]), axis=1)
+    for j, (a, b, _) in enumerate(_directed_runs(ok, direction)):
+        run[a:b] = j
+    same = lambda a, b: run[a] >= 0 and run[a] == run[b]  # noqa: E731
+    t = [e.frame for e in strikes]
     sides = [e.side for e in strikes]
-    alt = [t[i + 1] - t[i] for i in range(len(t) - 1) if sides[i + 1] != sides[i]]
+    alt = [t[i + 1] - t[i] for i in range(len(t) - 1)
+           if sides[i + 1] != sides[i] and same(t[i], t[i + 1])]
     stride = [b - a for s in "lr" for a, b in zip(*(lambda x: (x[:-1], x[1:]))(
-        [e.frame for e in strikes if e.side == s]))]
+        [e.frame for e in strikes if e.side == s])) if same(a, b)]
     out: dict = {}
     if alt:
         # steps over the time they took (not the median step: strikes fall on whole
@@ -158,6 +188,8 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction: int, fp
         fs = [f for f, k in ev if k == "foot_strike"]
         pct = []
         for a, b in zip(fs[:-1], fs[1:]):
+            if not same(a, b):
+                continue
             offs = [f for f, k in ev if k == "foot_off" and a < f < b]
             if offs:
                 pct.append(100.0 * (offs[0] - a) / (b - a))
@@ -165,9 +197,8 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction: int, fp
             stance[s] = float(np.mean(pct))
     if stance:
         out["stance_pct"] = stance
-    ok = np.all(np.isfinite(kps[:, KP["pelvis"]]), axis=1)
     speeds = []
-    for a, b in _runs(ok):
+    for a, b, direction in _directed_runs(ok, direction):   # direction: int or (N,)
         if b - a >= max(3, int(0.5 * fps)):
             x = kps[a:b, KP["pelvis"], 0]
             speeds.append((direction * (x[-1] - x[0]), (b - a - 1)))
