@@ -50,16 +50,20 @@ def _track_model(track: Path):
     from mocap_bench.body import BodyShape
     from mocap_bench.io.tables import read_posture_csv, read_sd_csv
 
-    summ = json.loads((track / "summary.json").read_text())
-    shape = BodyShape.from_height(float(summ["body_height_px"]),
-                                  width=float(summ.get("body_width_scale", 1.0)))
+    try:
+        summ = json.loads((track / "summary.json").read_text())
+        shape = BodyShape.from_height(float(summ["body_height_px"]),
+                                      width=float(summ.get("body_width_scale", 1.0)))
+        direction = int(summ["direction"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise MocapError(f"{track / 'summary.json'}: unreadable track summary ({e})") from None
     t = read_posture_csv(track / "posture.csv")
     post = {int(f): p for f, p in zip(t.frame, t.posture)}
     sd = {}
     if (track / "posture_sd.csv").is_file():
         f, s, _ = read_sd_csv(track / "posture_sd.csv")
         sd = {int(a): b for a, b in zip(f, s)}
-    return shape, int(summ["direction"]), post, sd
+    return shape, direction, post, sd
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -33,8 +33,19 @@ def main() -> int:
     except ImportError:
         print("error: needs pygltflib", file=sys.stderr)
         return 2
-    gl = pygltflib.GLTF2().load_binary(a.glb)
-    blob = gl.binary_blob()
+    try:
+        gl = pygltflib.GLTF2().load_binary(a.glb)
+        blob = gl.binary_blob()
+        if blob is None or not gl.animations or gl.scene is None:
+            raise ValueError("no binary buffer, animation or scene")
+    except (OSError, ValueError, KeyError, IndexError, __import__("struct").error) as e:
+        print(f"error: {a.glb}: not a walk exported by mocap-bench ({e})", file=sys.stderr)
+        return 2
+    n = gl.accessors[gl.animations[0].samplers[0].input].count
+    bad = [f for f in a.frames if not 0 <= f < n]
+    if bad:
+        print(f"error: {a.glb}: frames {bad} outside the walk's 0..{n - 1}", file=sys.stderr)
+        return 2
     colours = {0: (230, 110, 40), 1: (50, 60, 220), 2: (190, 190, 190)}   # l, r, c (BGR)
     tiles = []
     for fr in a.frames:
