@@ -18,7 +18,8 @@ alone called strikes 2-3 frames early), and during double support only one foot 
 exactly on the line, so a tight tolerance (0.15 % was tried) puts "contact" wherever the
 kinematics hand the lowest point over.  On tuning walks (seeds 221-223, every look) the
 true keypoints' Zeni strikes fell within +-2 frames of these contacts for all 192
-strikes (mean offset -0.1 frame).  Strike = the first frame of a contact run, off = the
+strikes (mean offset -0.1 frame; ``python scripts/check_contacts.py --seeds 221 222 223
+--looks all``).  Strike = the first frame of a contact run, off = the
 last.
 
 **Parameters** -- cadence (steps per minute) from the intervals between consecutive
