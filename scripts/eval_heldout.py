@@ -28,8 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.errors import MocapError  # noqa: E402
 from mocap_bench.evaluate import evaluate_files  # noqa: E402
-from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
-from mocap_bench.motion.gait import match_events  # noqa: E402
+from mocap_bench.io.tables import read_events_csv, read_joints_csv, read_posture_csv  # noqa: E402
+from mocap_bench.motion.gait import gait_parameters, match_events  # noqa: E402
 from mocap_bench.synth.looks import LOOKS  # noqa: E402
 from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
 from mocap_bench.tracking.run import track_video  # noqa: E402
@@ -61,6 +61,19 @@ def recovery_frames(seq: Path, est: Path) -> float:
     while k < len(lost) and lost[k]:
         k += 1
     return float(k - occ[-1] - 1)
+
+
+def cadence_error(gt_ev: list, est_ev: list, seq: Path, meta: dict, summ: dict) -> float:
+    """% error of the track's cadence against the truth's, its strikes within the span
+    the track's events cover (NaN when either has no cadence)."""
+    est_c = summ.get("gait", {}).get("cadence_spm")
+    if not est_ev or est_c is None:
+        return float("nan")
+    lo, hi = min(e.frame for e in est_ev) - 2, max(e.frame for e in est_ev) + 2
+    gt_c = gait_parameters([e for e in gt_ev if lo <= e.frame <= hi],
+                           read_joints_csv(seq / "gt_joints2d.csv")[1], meta["direction"],
+                           meta["fps"], meta["body_height_px"]).get("cadence_spm")
+    return 100.0 * (est_c / gt_c - 1.0) if gt_c else float("nan")
 
 
 def main() -> int:
@@ -98,6 +111,7 @@ def main() -> int:
           f"{'fps':>5s} {'recov':>5s}")
     per_look: dict[str, list] = {}
     strikes = [0, 0]   # foot strikes within +-2 frames of the ground truth, and all
+    cadences: list[float] = []   # per walk, % error of the tracked cadence
     for look in looks:
         for motion, seed, size, direction, occ in cases(a.quick, a.seeds):
             name = (f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_"
@@ -124,8 +138,12 @@ def main() -> int:
             near = "r" if meta["direction"] > 0 else "l"
             near_arm = np.mean([r.per_joint[f"{near}_shoulder"], r.per_joint[f"{near}_elbow"]])
             h_err = 100 * (summ["body_height_px"] / meta["body_height_px"] - 1)
-            ev = match_events(read_events_csv(seq / "gt_gait_events.csv"),
-                              read_events_csv(est / "gait_events.csv"), tol=2).get("foot_strike")
+            gt_ev = read_events_csv(seq / "gt_gait_events.csv")
+            est_ev = read_events_csv(est / "gait_events.csv")
+            ev = match_events(gt_ev, est_ev, tol=2).get("foot_strike")
+            cad = cadence_error(gt_ev, est_ev, seq, meta, summ)
+            if np.isfinite(cad):
+                cadences.append(cad)
             if ev:  # strikes within +-2 frames of the walker's own contacts, over all walks
                 strikes[0] += int(round(ev["recall"] * ev["n"]))
                 strikes[1] += ev["n"]
@@ -136,7 +154,8 @@ def main() -> int:
             per_look.setdefault(look, []).append(row)
             print(f"{name:44s} {r.legs:5.2f} {r.arms:5.2f} {100 * r.coverage:5.1f} "
                   f"{100 * r.swap_rate:5.1f} {r.kp_error_pct:5.2f} {summ['fps']:5.0f} {rec:5.0f}"
-                  f"  near-arm {near_arm:5.2f} height {h_err:+5.1f}%  strikes {strike_txt}",
+                  f"  near-arm {near_arm:5.2f} height {h_err:+5.1f}%  strikes {strike_txt}"
+                  f"  cadence {cad:+5.1f}%",
                   flush=True)
     with np.errstate(all="ignore"):
         m = np.nanmean(np.array(rows, float), axis=0)
@@ -158,6 +177,10 @@ def main() -> int:
     if strikes[1]:
         print(f"foot strikes within +-2 frames of the walker's own contacts: {strikes[0]} of "
               f"{strikes[1]} ({100 * strikes[0] / strikes[1]:.0f} %)")
+    if cadences:
+        c = np.array(cadences)
+        print(f"cadence error against the walker's own strikes over the tracked span: "
+              f"{c.min():+.1f} .. {c.max():+.1f} %, within 2 % in {np.sum(np.abs(c) <= 2)} of {len(c)}")
     print(f"sequences and tracks in {td}")
     return 0
 
