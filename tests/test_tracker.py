@@ -170,7 +170,8 @@ def test_track_folder_has_events_confidence_and_gait(held_out):
     # issue 13's targets: strikes within +-2 frames of the walker's own contacts for
     # >= 95 % of strikes (report seeds 331-333: 21 of 21), cadence within 2 % -- not yet:
     # these walks have 4-5 strikes on whole frames, one frame over their ~45-frame span
-    # is 2.2 %, and on seeds 331-333 the cadence came within -2.9..+3.6 % (eval_heldout.py prints it); 5 % asserted
+    # is 2.2 %; on seeds 331-333 the cadence came within -2.9..+3.6 % (eval_heldout.py
+    # prints it); 5 % asserted
     m = match_events(gt, est, tol=2)
     assert m["foot_strike"]["n"] >= 3 and m["foot_strike"]["recall"] >= 0.95, m
     meta = json.loads((seq / "meta.json").read_text())
