@@ -63,6 +63,12 @@ def cmd_track(a: argparse.Namespace) -> int:
 
     if a.height_m is not None and not (0.5 <= a.height_m <= 2.5):
         raise MocapError(f"--height-m {a.height_m} out of range (0.5 to 2.5 m)")
+    if a.threads < 1:
+        raise MocapError(f"--threads {a.threads}: at least 1")
+    if a.threads == 1:
+        import cv2
+
+        cv2.setNumThreads(1)
     sinks = []
     if a.rrd or a.live:
         from .io.rerun_log import RerunSink
@@ -76,7 +82,7 @@ def cmd_track(a: argparse.Namespace) -> int:
         sinks.append(LiveViewer())
     summary = track_video(a.video, a.out, model=a.model, background=a.background,
                           arm_particles=a.arm_particles, leg_particles=a.leg_particles,
-                          seed=a.seed, sinks=sinks, height_m=a.height_m)
+                          seed=a.seed, sinks=sinks, height_m=a.height_m, threads=a.threads)
     if a.rrd:
         print(f"wrote {a.rrd}")
     if a.live:
@@ -182,6 +188,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stream to rerun's web viewer and show the avatar in the viser page")
     p.add_argument("--height-m", type=float, default=None,
                    help="the walker's height in metres: gait parameters in metres too")
+    p.add_argument("--threads", type=int, default=2,
+                   help="2: decode the video on a second thread while tracking; 1: one "
+                        "thread (and OpenCV on one core)")
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("record", help="rerun recording of an existing track folder (no re-tracking)")

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import queue
+import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from typing import Callable, Iterator
 
 import cv2
 import numpy as np
@@ -68,3 +70,119 @@ def read_frame(path: str | Path, index: int) -> np.ndarray:
     for _, f in iter_frames(path, index, index + 1):
         return f
     raise MocapError(f"{path}: no frame {index}")
+
+
+class _Decoder:
+    """Frames of an open capture in order, optionally decoded ahead on a second thread.
+
+    OpenCV releases the GIL while it decodes, so a reader thread overlaps decoding with
+    the tracking of the previous frames; a small queue bounds the memory it uses.
+    """
+
+    def __init__(self, cap: cv2.VideoCapture, ahead: int = 0):
+        self.cap = cap
+        self._eof = False
+        self._q: queue.Queue | None = None
+        if ahead > 0:
+            self._stop = threading.Event()
+            self._q = queue.Queue(maxsize=ahead)
+            self._t = threading.Thread(target=self._run, daemon=True)
+            self._t.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            ok, f = self.cap.read()
+            while not self._stop.is_set():
+                try:
+                    self._q.put(f if ok else None, timeout=0.1)
+                    break
+                except queue.Full:
+                    continue
+            if not ok:
+                return
+
+    def read(self) -> np.ndarray | None:
+        """The next frame, or None at the end (and at every call after it)."""
+        if self._eof:
+            return None
+        if self._q is None:
+            ok, f = self.cap.read()
+            f = f if ok else None
+        else:
+            f = self._q.get()
+        self._eof = f is None
+        return f
+
+    def close(self) -> None:
+        if self._q is not None:
+            self._stop.set()
+            self._t.join()
+            self._q = None
+        self.cap.release()
+
+
+class FrameSource:
+    """One decoding pass over a video, its first frames held back for the set-up.
+
+    The set-up (background median, the walker's size) needs frames before tracking can
+    start; decoding the video twice for it cost as much as the tracking on HD video.
+    :meth:`read_head` decodes the first ``n`` frames and keeps a reduced copy of each
+    (``reduce``, e.g. to the analysis scale); :meth:`frames` then yields those copies
+    first (``frame_scale`` < 1: video pixels -> these pixels), each released as it is
+    yielded, and goes on decoding from where the head stopped (``frame_scale`` 1).
+    Peak memory is the head, whatever the video's length.
+    """
+
+    def __init__(self, path: str | Path, threads: int = 1):
+        self.path = Path(path)
+        self.threads = threads
+        cap, self.info = open_video(self.path)
+        self._dec = _Decoder(cap, 8 if threads > 1 else 0)
+        self.head: list[np.ndarray | None] = []
+        self.head_scale = 1.0
+        self._decoded = 0      # frames decoded so far
+
+    def read_head(self, n: int, reduce: Callable[[np.ndarray], np.ndarray],
+                  scale: float) -> list[np.ndarray]:
+        """Decode up to ``n`` frames from the start; keep and return ``reduce(frame)``."""
+        if self._decoded:
+            raise RuntimeError("read_head must come before frames()")
+        self.head_scale = scale
+        while len(self.head) < n:
+            f = self._dec.read()
+            if f is None:
+                break
+            self.head.append(reduce(f))
+        self._decoded = len(self.head)
+        return list(self.head)
+
+    def restart(self) -> None:
+        """Forget the head and decode again from the first frame (a second pass)."""
+        self._dec.close()
+        cap, self.info = open_video(self.path)
+        self._dec = _Decoder(cap, 8 if self.threads > 1 else 0)
+        self.head, self.head_scale, self._decoded = [], 1.0, 0
+
+    def frames(self) -> Iterator[tuple[int, np.ndarray, float]]:
+        """Yield ``(index, BGR frame, frame_scale)`` for every frame, in order, once."""
+        got_any = False
+        try:
+            for i in range(len(self.head)):
+                f, self.head[i] = self.head[i], None  # release as we go
+                got_any = True
+                yield i, f, self.head_scale
+            i = len(self.head)
+            while True:
+                f = self._dec.read()
+                if f is None:
+                    break
+                got_any = True
+                yield i, f, 1.0
+                i += 1
+            if not got_any:
+                raise MocapError(f"{self.path}: video has no decodable frames")
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        self._dec.close()

@@ -11,6 +11,13 @@ pipeline in a fresh process (background estimation, initialization, tracking, wr
 and prints frames, wall time, frames per second and peak resident memory, the median of
 ``--repeats`` runs (a shared virtual machine's timing wanders by ~5 %).  Last line:
 ``fps=<N> peak_rss_mb=<M> frames=<F>`` for the longest video.
+
+    python scripts/bench_track.py --video FILE [--threads 1]
+
+On a user's video instead: decoding alone (OpenCV, every frame, one core) and the whole
+``track`` pipeline (``--threads`` cores: 2 decodes on a second thread), each in a fresh
+process on the same file, the median of ``--repeats`` runs, process start-up excluded.
+Last line: ``fps=<N> decode_fps=<D> ratio=<N/D> peak_rss_mb=<M> frames=<F>``.
 """
 
 from __future__ import annotations
@@ -28,15 +35,17 @@ import cv2
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
+from mocap_bench.errors import MocapError  # noqa: E402
 from mocap_bench.video import iter_frames  # noqa: E402
 
 CHILD = """
 import json, resource, sys, time
 import cv2
-cv2.setNumThreads(1)  # one core: no thread pool to wake
+threads = int(sys.argv[3]) if len(sys.argv) > 3 else 1
+cv2.setNumThreads(threads)  # one core: no thread pool to wake
 from mocap_bench.tracking.run import track_video
 t = time.perf_counter()
-s = track_video(sys.argv[1], sys.argv[2], progress=False)
+s = track_video(sys.argv[1], sys.argv[2], progress=False, threads=threads)
 dt = time.perf_counter() - t
 from mocap_bench.io.tables import read_posture_csv
 st = read_posture_csv(sys.argv[2] + "/posture.csv").status
@@ -46,13 +55,78 @@ print(json.dumps({"frames": s["frames"], "seconds": dt, "fps": s["frames"] / dt,
 """
 
 
+DECODE = """
+import json, sys, time
+import cv2
+cv2.setNumThreads(1)
+cap = cv2.VideoCapture(sys.argv[1])
+t = time.perf_counter()
+n = 0
+while cap.read()[0]:
+    n += 1
+dt = time.perf_counter() - t
+print(json.dumps({"frames": n, "fps": n / dt}))
+"""
+
+
+def _median_run(cmd: list[str], env: dict, repeats: int) -> dict | None:
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        if out.returncode != 0:
+            print(out.stderr, file=sys.stderr)
+            return None
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    r = sorted(runs, key=lambda x: x["fps"])[len(runs) // 2]
+    r["all_fps"] = [round(x["fps"], 1) for x in runs]
+    return r
+
+
+def bench_video(video: Path, threads: int, repeats: int, env: dict) -> int:
+    """Decode-only and the tracker on one file; the last line compares them."""
+    from mocap_bench.video import open_video
+
+    _, info = open_video(video)  # a clear line for a missing or unreadable file
+    cores = ",".join(str(c) for c in range(threads))
+    dec = _median_run(["taskset", "-c", "0", sys.executable, "-c", DECODE, str(video)],
+                      env, repeats)
+    if dec is None:
+        return 1
+    print(f"decode only ({info.width}x{info.height}, one core): {dec['frames']} frames at "
+          f"{dec['fps']:.1f} frames/s (median of {dec['all_fps']})")
+    with tempfile.TemporaryDirectory() as td:
+        r = _median_run(["taskset", "-c", cores, sys.executable, "-c", CHILD, str(video),
+                         str(Path(td) / "track"), str(threads)], env, repeats)
+    if r is None:
+        return 1
+    print(f"track ({threads} thread(s) on core(s) {cores}): {r['frames']} frames "
+          f"({r['tracked']} tracked, {r['reinit']} re-initializations) at {r['fps']:.1f} "
+          f"frames/s (median of {r['all_fps']}), peak RSS {r['peak_rss_mb']:.0f} MB")
+    print(f"fps={r['fps']:.1f} decode_fps={dec['fps']:.1f} ratio={r['fps'] / dec['fps']:.2f} "
+          f"peak_rss_mb={r['peak_rss_mb']:.0f} frames={r['frames']}")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--crossings", type=int, nargs="+", default=[2, 8])
     ap.add_argument("--repeats", type=int, default=3, help="runs per length; the median is kept")
+    ap.add_argument("--video", type=Path, default=None,
+                    help="benchmark this video instead: decode-only against the tracker")
+    ap.add_argument("--threads", type=int, default=1, help="tracker threads (with --video)")
     a = ap.parse_args()
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
                OPENCV_FOR_THREADS_NUM="1", PYTHONPATH=str(ROOT))
+    if a.video is not None:
+        if a.threads < 1 or a.threads > (os.cpu_count() or 1):
+            print(f"--threads {a.threads}: this machine has {os.cpu_count()} core(s)",
+                  file=sys.stderr)
+            return 2
+        try:
+            return bench_video(a.video, a.threads, a.repeats, env)
+        except MocapError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
     with tempfile.TemporaryDirectory() as td:
         td = Path(td)
         clips = []

@@ -193,7 +193,13 @@ class RerunSink:
         self.frames += 1
         obs = r.obs
         if obs is not None:
-            rec.log("video/frame", rr.Image(cv2.cvtColor(obs.frame, cv2.COLOR_BGR2RGB))
+            img = obs.frame
+            fs = getattr(obs, "frame_scale", 1.0)
+            if fs != 1.0:  # a set-up copy at the analysis scale: back to video pixels
+                img = cv2.resize(img, (int(round(img.shape[1] / fs)),
+                                       int(round(img.shape[0] / fs))),
+                                 interpolation=cv2.INTER_LINEAR)
+            rec.log("video/frame", rr.Image(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
                     .compress(jpeg_quality=self.q))
         rec.log("status", rr.Scalars([STATUS_CODE.get(r.status, 0.0)]))
         if r.event:

@@ -16,14 +16,22 @@ from .tracker import Tracker, TrackerSettings
 DEFAULT_MODEL = "model_default.npz"
 
 
+def _clock(seconds: float) -> str:
+    """``m:ss`` (or ``h:mm:ss``) for a progress line."""
+    s = int(round(seconds))
+    h, m = divmod(s // 60, 60)
+    return f"{h}:{m:02d}:{s % 60:02d}" if h else f"{m}:{s % 60:02d}"
+
+
 def track_video(video, out, model=None, background=None, arm_particles: int = 300,
                 leg_particles: int = 100, seed: int = 0, settings: TrackerSettings | None = None,
                 sinks: list | None = None, progress: bool = True,
-                height_m: float | None = None) -> dict:
+                height_m: float | None = None, threads: int = 1) -> dict:
     """Track ``video`` into the folder ``out``; returns the summary dictionary.
 
     ``sinks`` are extra consumers of the FrameResult stream (objects with ``add(result)``
-    and ``close()``), e.g. a rerun recording.
+    and ``close()``), e.g. a rerun recording.  ``threads`` > 1 decodes the video on a
+    second thread, overlapped with the tracking.
     """
     if arm_particles < 1 or leg_particles < 1:
         raise MocapError("particle counts must be positive")
@@ -35,7 +43,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
     writer = None
     n = 0
     last_print = t0
-    for r in tracker.run(video, background):
+    for r in tracker.run(video, background, threads=threads):
         if writer is None:
             writer = TrackWriter(out, tracker.pipeline.info.fps, height_m)
         writer.add(r)
@@ -45,11 +53,13 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
         now = time.perf_counter()
         if progress and now - last_print > 1.0:
             total = tracker.pipeline.info.frames
-            print(f"\rtracking frame {n}/{total} ({n / (now - t0):.0f} frames/s)",
+            rate = n / (now - t0)
+            left = f", {_clock(max(total - n, 0) / rate)} left" if total > n else ""
+            print(f"\rtracking frame {n}/{total} ({rate:.0f} frames/s{left})   ",
                   end="", file=sys.stderr, flush=True)
             last_print = now
     if progress and n:
-        print("\r" + " " * 60 + "\r", end="", file=sys.stderr)
+        print("\r" + " " * 72 + "\r", end="", file=sys.stderr)
     if writer is None:
         raise MocapError(f"{video}: no frames")
     dt = time.perf_counter() - t0

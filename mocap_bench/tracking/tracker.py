@@ -56,7 +56,6 @@ from ..vision.features import working_to_video
 from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,
                           occluding_contour_cost)
 from ..vision.pipeline import FramePipeline, Observation
-from ..video import iter_frames
 from .condensation import ess, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate
 from .refcycle import locate_phase, normalized_silhouette
@@ -224,9 +223,9 @@ class Tracker:
         return iv
 
     # --- public --------------------------------------------------------------------------
-    def run(self, video: str | Path, background: str | Path | None = None
-            ) -> Iterator[FrameResult]:
-        pipe = FramePipeline(video, background)
+    def run(self, video: str | Path, background: str | Path | None = None,
+            threads: int = 1) -> Iterator[FrameResult]:
+        pipe = FramePipeline(video, background, threads=threads)
         self.pipeline = pipe
         fps = pipe.info.fps
         follower = pipe.new_follower()
@@ -236,8 +235,8 @@ class Tracker:
         buffer: list[Observation] = []
         stopped = 0
         initialized_once = False
-        for i, frame in iter_frames(video):
-            obs = pipe.observe(i, frame, follower)
+        for i, frame, frame_scale in pipe.source.frames():
+            obs = pipe.observe(i, frame, follower, frame_scale=frame_scale)
             if stopped:
                 stopped -= 1
                 yield _lost(obs, fps)

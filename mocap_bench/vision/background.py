@@ -16,18 +16,7 @@ import numpy as np
 
 from ..errors import MocapError
 from ..video import open_video
-
-
-def scale_frame(frame: np.ndarray, scale: float) -> np.ndarray:
-    """Resize a frame by ``scale``.
-
-    Bilinear down to half size (cheap, and the camera's own blur limits aliasing);
-    area averaging for stronger reductions, where bilinear would alias.
-    """
-    if abs(scale - 1.0) < 1e-6:
-        return frame
-    interp = cv2.INTER_AREA if scale < 0.5 else cv2.INTER_LINEAR
-    return cv2.resize(frame, None, fx=scale, fy=scale, interpolation=interp)
+from .resample import scale_frame
 
 
 def sample_frames(video: str | Path, scale: float = 1.0, samples: int = 40,

@@ -18,9 +18,9 @@ import cv2
 import numpy as np
 
 from ..errors import MocapError
-from ..video import iter_frames, open_video
-from .background import (load_background, median_background, sample_frames, scale_frame,
-                         temporal_median, temporal_spread)
+from ..video import FrameSource
+from .background import load_background, median_background, temporal_median, temporal_spread
+from .resample import halvings, scale_frame, scale_region
 from .blobs import Blob, BlobFollower, find_blobs, person_fill
 from .features import FrameFeatures, crop_box, extract_features, working_scale
 from .silhouette import SilhouetteParams, foreground_mask
@@ -36,6 +36,7 @@ class Observation:
     blob: Blob | None                 # in working-scale pixels
     scale: float                      # video -> working
     mask: np.ndarray | None = None    # full working-scale foreground (all blobs)
+    frame_scale: float = 1.0          # video -> ``frame`` pixels (< 1: a set-up copy)
 
     def blob_video(self) -> tuple[float, float, float, float] | None:
         """The walker's bbox (x0, y0, x1, y1) in video pixels."""
@@ -60,6 +61,10 @@ def estimate_walker_height(frames: list[np.ndarray], bg: np.ndarray,
     return float(np.median(hs)) if len(hs) >= 2 else None
 
 
+HEAD_MB = 240.0
+"""Memory for the first frames held at the analysis scale (~280 frames of 1080p video)."""
+
+
 class FramePipeline:
     """Stream a video as Observations of one walker.
 
@@ -68,21 +73,39 @@ class FramePipeline:
     video : path of the input video.
     background : optional background image path (otherwise estimated from the video).
     keep_mask : also return each frame's full foreground mask (for logging and overlays).
+    samples : frames of the head sampled for the background median and the noise.
+    head_mb : memory for the first frames, held at the analysis scale for the set-up.
+    threads : > 1 decodes on a second thread (:class:`~mocap_bench.video.FrameSource`).
     """
 
     def __init__(self, video: str | Path, background: str | Path | None = None,
                  sil_params: SilhouetteParams = SilhouetteParams(), keep_mask: bool = False,
-                 samples: int = 40):
+                 samples: int = 40, head_mb: float = HEAD_MB, threads: int = 1):
         self.video = Path(video)
-        _, self.info = open_video(self.video)
+        self.source = FrameSource(self.video, threads)
+        try:
+            self._set_up(background, sil_params, keep_mask, samples, head_mb)
+        except BaseException:
+            self.source.close()
+            raise
+
+    def _set_up(self, background, sil_params, keep_mask, samples, head_mb) -> None:
+        self.info = self.source.info
         self.sil_params = sil_params
         self.keep_mask = keep_mask
         W, H = self.info.width, self.info.height
         s0 = min(1.0, 400.0 / H)
         bg_full = load_background(background, (W, H)) if background else None
-        sampled = sample_frames(self.video, s0, samples)  # one pass serves both uses
-        if len(sampled) < 3:
-            raise MocapError(f"{self.video}: too few frames ({len(sampled)}) to track")
+        # one decoding pass: the first frames, at the analysis scale, serve the set-up
+        # (background, noise, the walker's height) and are then tracked from memory
+        per_frame = 3.0 * round(W * s0) * round(H * s0)
+        n_head = max(samples, int(head_mb * 2**20 / per_frame))
+        head = self.source.read_head(n_head, lambda f: scale_frame(f, s0), s0)
+        if len(head) < 3:
+            raise MocapError(f"{self.video}: too few frames ({len(head)}) to track")
+        pick = np.linspace(0, len(head) - 1, samples).round().astype(int)
+        sampled = [head[i] for i in sorted(set(pick.tolist()))]
+        del head
         bg0 = scale_frame(bg_full, s0) if bg_full is not None else temporal_median(sampled)
         noise0 = temporal_spread(sampled, bg0)
         h0 = estimate_walker_height(sampled, bg0, sil_params, noise0)
@@ -93,10 +116,12 @@ class FramePipeline:
         self.scale = working_scale(self.body_height_guess)
         if bg_full is not None:
             self.bg = scale_frame(bg_full, self.scale)
-        elif self.scale > 1.05 * s0:
+        elif self.scale > 1.05 * s0:  # a small walker: the head is too coarse to track
             self.bg = median_background(self.video, self.scale, samples)
         else:
             self.bg = scale_frame(bg0, self.scale / s0)
+        if self.scale > 1.05 * s0:
+            self.source.restart()  # decode again at full resolution (a second pass)
         self.size_w = (self.bg.shape[1], self.bg.shape[0])
         self.noise = cv2.resize(noise0, self.size_w, interpolation=cv2.INTER_LINEAR)
         self.min_area = int(0.0015 * self.size_w[0] * self.size_w[1])
@@ -106,16 +131,14 @@ class FramePipeline:
                             memory_frames=int(round(self.info.fps)))
 
     def observe(self, index: int, frame: np.ndarray, follower: BlobFollower,
-                margin: float = 0.15) -> Observation:
-        """Evidence of one frame.
+                margin: float = 0.15, frame_scale: float = 1.0) -> Observation:
+        """Evidence of one frame (``frame_scale``: video -> ``frame`` pixels).
 
         While the walker is followed, the silhouette and blobs are computed only in a
         window around its predicted position (DESIGN.md §6: work on a crop around the
-        person); otherwise on the whole frame.
+        person); otherwise on the whole frame.  A frame more than twice the working
+        size is resampled only in that window (:func:`~.resample.scale_region`).
         """
-        fw = scale_frame(frame, self.scale)
-        if fw.shape[:2] != self.bg.shape[:2]:
-            fw = cv2.resize(fw, self.size_w, interpolation=cv2.INTER_LINEAR)
         W, H = self.size_w
         if follower.walker is not None:
             px, py = follower.predicted()
@@ -126,6 +149,14 @@ class FramePipeline:
             rx0, ry0, rx1, ry1 = 0, 0, W, H
         if rx1 - rx0 < 8 or ry1 - ry0 < 8:
             rx0, ry0, rx1, ry1 = 0, 0, W, H
+        crop = halvings(frame.shape, self.size_w) > 0 and (rx1 - rx0) * (ry1 - ry0) < W * H
+        if crop:  # resample only the window (and, below, the feature box)
+            fw = np.empty((H, W, 3), np.uint8)
+            fw[ry0:ry1, rx0:rx1] = scale_region(frame, self.size_w, (rx0, ry0, rx1, ry1))
+        else:
+            fw = scale_frame(frame, self.scale / frame_scale)
+            if fw.shape[:2] != self.bg.shape[:2]:
+                fw = cv2.resize(fw, self.size_w, interpolation=cv2.INTER_LINEAR)
         mask = foreground_mask(fw[ry0:ry1, rx0:rx1], self.bg[ry0:ry1, rx0:rx1], self.sil_params,
                                self.noise[ry0:ry1, rx0:rx1])
         blobs, lab = find_blobs(mask, self.min_area, offset=(rx0, ry0))
@@ -133,17 +164,23 @@ class FramePipeline:
         feats = None
         if blob is not None:
             box = crop_box((blob.x0, blob.y0, blob.x1, blob.y1), self.size_w, margin)
+            if crop and not (box[0] >= rx0 and box[1] >= ry0 and box[2] <= rx1
+                             and box[3] <= ry1):
+                fw[box[1]:box[3], box[0]:box[2]] = scale_region(frame, self.size_w, box)
             feats = extract_features(fw, lab.mask_of(blob, mask, box), box, self.scale)
         full = None
         if self.keep_mask:
             full = np.zeros((H, W), np.uint8)
             full[ry0:ry1, rx0:rx1] = mask
-        return Observation(index, frame, feats, blob, self.scale, full)
+        return Observation(index, frame, feats, blob, self.scale, full, frame_scale)
 
     def frames(self, start: int = 0, stop: int | None = None, margin: float = 0.15
                ) -> Iterator[Observation]:
-        """Yield one Observation per frame (streamed from the video)."""
+        """Yield one Observation per frame from ``start`` (one decoding pass)."""
         follower = self.new_follower()
-        for i, frame in iter_frames(self.video, start, stop):
-            yield self.observe(i, frame, follower, margin)
         self.follower = follower
+        for i, frame, fs in self.source.frames():
+            if stop is not None and i >= stop:
+                break
+            if i >= start:
+                yield self.observe(i, frame, follower, margin, fs)

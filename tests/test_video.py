@@ -1,0 +1,79 @@
+"""Frame sources and resampling: one decoding pass, and a crop that equals the whole."""
+
+import cv2
+import numpy as np
+import pytest
+
+from mocap_bench.errors import MocapError
+from mocap_bench.video import FrameSource, iter_frames
+from mocap_bench.vision.resample import halvings, scale_frame, scale_region
+
+
+def _textured(h: int, w: int) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    img = cv2.GaussianBlur(rng.integers(0, 256, (h, w, 3), dtype=np.uint8), (0, 0), 1.0)
+    cv2.rectangle(img, (w // 3, h // 4), (w // 2, 3 * h // 4), (250, 20, 20), -1)
+    return img
+
+
+@pytest.mark.parametrize("shape,scale", [((994, 1768), 128 / 411), ((993, 1765), 0.45),
+                                         ((1080, 1920), 0.2), ((288, 384), 0.8)])
+def test_a_region_equals_the_same_window_of_the_whole_frame(shape, scale):
+    f = _textured(*shape)
+    whole = scale_frame(f, scale)
+    size = (whole.shape[1], whole.shape[0])
+    W, H = size
+    for box in [(7, 11, W // 2, H // 2), (0, 0, W, H), (W - 33, H - 21, W, H)]:
+        r = scale_region(f, size, box)
+        ref = scale_frame(f, scale, size)[box[1]:box[3], box[0]:box[2]]
+        assert r.shape == ref.shape
+        assert np.abs(r.astype(int) - ref).max() <= 1  # sub-pixel table rounding only
+
+
+def test_halving_averages_like_area_and_small_factors_stay_bilinear(assets):
+    from mocap_bench.video import read_frame
+
+    f = read_frame(assets / "sports2d_demo.mp4", 100)  # a real HD frame
+    s = 0.3
+    ours = scale_frame(f, s).astype(float)
+    area = cv2.resize(f, None, fx=s, fy=s, interpolation=cv2.INTER_AREA).astype(float)
+    assert halvings(f.shape, (ours.shape[1], ours.shape[0])) == 1
+    # the same image, aligned: differences are in the finest texture only (a 2x2 box and
+    # a bilinear step keep a little more of it than a 3.3x3.3 box)
+    blur = lambda x: cv2.GaussianBlur(x.astype(np.float32), (0, 0), 1.0)  # noqa: E731
+    d = [np.abs(blur(ours)[5:-5, 5 + dx:ours.shape[1] - 5 + dx] - blur(area)[5:-5, 5:-5]).mean()
+         for dx in (-1, 0, 1)]
+    assert d[1] < 2.0 and d[1] < min(d[0], d[2]) / 2
+    g = f[:288, :384]
+    assert np.array_equal(scale_frame(g, 0.8),
+                          cv2.resize(g, None, fx=0.8, fy=0.8, interpolation=cv2.INTER_LINEAR))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_frame_source_decodes_once_head_first(synth_right, threads):
+    video = synth_right / "video.mp4"
+    ref = [f for _, f in iter_frames(video)]
+    src = FrameSource(video, threads)
+    head = src.read_head(10, lambda f: f[::2, ::2].copy(), 0.5)
+    assert len(head) == 10
+    got = list(src.frames())
+    assert [i for i, _, _ in got] == list(range(len(ref)))
+    for i, f, fs in got:
+        if i < 10:
+            assert fs == 0.5 and np.array_equal(f, ref[i][::2, ::2])
+            assert src.head[i] is None  # released once yielded
+        else:
+            assert fs == 1.0 and np.array_equal(f, ref[i])
+
+
+def test_frame_source_head_longer_than_the_video(synth_right):
+    src = FrameSource(synth_right / "video.mp4", threads=2)
+    n = len(src.read_head(10_000, lambda f: f, 1.0))
+    assert len(list(src.frames())) == n  # ends, no wait on a finished reader
+
+
+def test_frame_source_bad_file(tmp_path):
+    bad = tmp_path / "x.mp4"
+    bad.write_bytes(b"not a video")
+    with pytest.raises(MocapError):
+        FrameSource(bad)
