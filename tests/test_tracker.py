@@ -113,6 +113,13 @@ def test_cli_track_bad_inputs(tmp_path, assets):
     r = run_cli("track", str(tmp_path / "empty.mp4"), "--out", str(tmp_path / "o3"))
     assert r.returncode == 2 and "nobody" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o3" / "posture.csv").exists()
+    # ... with the decoding thread too (it must not keep the process alive)
+    r = run_cli("track", str(tmp_path / "empty.mp4"), "--out", str(tmp_path / "o4"),
+                "--threads", "2")
+    assert r.returncode == 2 and "nobody" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    r = run_cli("track", str(tmp_path / "empty.mp4"), "--out", str(tmp_path / "o5"),
+                "--threads", "0")
+    assert r.returncode == 2 and "--threads" in r.stderr and "Traceback" not in r.stderr
     r = run_cli("eval", "--gt", str(tmp_path / "x.csv"), "--est", str(tmp_path / "y.csv"))
     assert r.returncode == 2
 

@@ -77,3 +77,12 @@ def test_frame_source_bad_file(tmp_path):
     bad.write_bytes(b"not a video")
     with pytest.raises(MocapError):
         FrameSource(bad)
+
+
+def test_tracking_is_the_same_with_the_decoding_thread(synth_right, tmp_path):
+    from mocap_bench.tracking.run import track_video
+
+    for t in (1, 2):
+        track_video(synth_right / "video.mp4", tmp_path / f"t{t}", progress=False, threads=t)
+    assert ((tmp_path / "t1/posture.csv").read_bytes()
+            == (tmp_path / "t2/posture.csv").read_bytes())

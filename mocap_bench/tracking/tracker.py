@@ -114,6 +114,7 @@ class TrackerSettings:
     # the real clip it raised it 8.9 -> 14.8 deg against MediaPipe, and the legs' 9.5 -> 10.9)
     arm_explore: float = 0.0
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
+    explore_far: bool = True     # explore the far arm too (its PEF is flat behind the trunk)
     estimate_width: bool = True  # scale the model's radii to the silhouette's trunk width
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     pef: PefParams = field(default_factory=PefParams)
@@ -560,7 +561,8 @@ class Tracker:
 
         ll = weigh(parts)
         logw = logw + ll
-        if arm and not first and st.arm_explore > 0:
+        if (arm and not first and st.arm_explore > 0
+                and (st.explore_far or limb[0] == near_side(s.direction))):
             parts, logw = self._explore(parts, logw, ll, cols, weigh)
         for layer in range(1, st.arm_layers if limb.endswith("arm") else st.layers):
             idx = systematic_resample(normalize(logw), self.rng)

@@ -1,11 +1,14 @@
 """From a video to per-frame evidence: background, working scale, the walker's blob, features.
 
-Set-up (once per video): the background (given, or the temporal median of sampled
-frames) at an analysis scale; the walker's height from the person-like blobs of those
-same sampled frames, which fixes the working scale (features.WORK_HEIGHT pixels per body
-height); the background at the working scale.  Then :meth:`FramePipeline.frames`
-streams the video one frame at a time (never the whole video in memory) and yields an
-:class:`Observation` per frame.
+Set-up (once per video, in the same decoding pass as the tracking): the first frames
+(up to ``HEAD_MB`` of them at the analysis scale, ~280 of 1080p video, the whole of a
+short clip) are decoded once and held (:class:`~mocap_bench.video.FrameSource`); the
+background (given, or the temporal median of frames sampled from them), the per-pixel
+noise and the walker's height from their person-like blobs, which fixes the working
+scale (features.WORK_HEIGHT pixels per body height).  Then :meth:`FramePipeline.frames`
+yields an :class:`Observation` per frame: the held frames first, then the rest of the
+video as it is decoded (never the whole video in memory).  A walker so small that the
+analysis scale is too coarse for her costs a second pass at full resolution.
 """
 
 from __future__ import annotations
