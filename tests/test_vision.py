@@ -115,6 +115,47 @@ def test_fragments_join_and_follower_prefers_the_walker():
     assert chosen is not None and chosen.cx < 200 and follower.direction == 1
 
 
+def test_a_panel_carried_past_is_not_the_walker():
+    """A tall striped panel moving steadily (the renderer's occluder in grey) passes
+    every other test of a walker; its top is as wide as the rest of it."""
+    H, W = 200, 400
+    follower = BlobFollower((W, H))
+    chosen = []
+    for t in range(25):
+        m = np.zeros((H, W), np.uint8)
+        p = 20 + 5 * t                                     # panel: faster, striped
+        m[30:170, p:p + 36] = 1
+        for yy in range(36, 160, 12):                      # texture of the background's
+            m[yy:yy + 8, p + 4:p + 16] = 0                 # grey: it fills ~70 % of its
+            m[yy:yy + 8, p + 20:p + 32] = 0                # box, as a person does
+        x = 360 - 3 * t                                    # walker, the other way
+        m[40:58, x:x + 12] = 1                             # head
+        m[60:118, x - 6:x + 18] = 1                        # trunk
+        m[118:170, x - 10 - t % 7:x] = 1                   # legs apart
+        m[118:170, x + 12:x + 22 + t % 7] = 1
+        blobs, _ = find_blobs(m, 50)
+        b = follower.update(blobs)
+        if b is not None:
+            chosen.append(b)
+    # (the panel is faster and taller: without the head test it would be chosen)
+    assert chosen and all(b.cx > 200 for b in chosen) and follower.direction == -1
+
+
+def test_head_fraction_person_against_panel():
+    from mocap_bench.vision.blobs import head_fraction
+
+    person = np.zeros((100, 60), bool)
+    person[0:13, 25:37] = True       # head
+    person[13:55, 20:42] = True      # trunk
+    person[55:100, 8:20] = True      # legs in stride
+    person[55:100, 40:55] = True
+    panel = np.zeros((100, 30), bool)
+    panel[:, :] = True
+    panel[::9] = False               # stripes of the background's grey
+    assert head_fraction(person) < 0.5
+    assert head_fraction(panel) > 0.95
+
+
 @pytest.mark.parametrize("size", [(384, 288), (768, 576)])
 def test_working_scale_makes_features_size_independent(tmp_path, assets, size):
     d = tmp_path / "seq"

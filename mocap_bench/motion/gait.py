@@ -160,8 +160,9 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
     same = lambda a, b: run[a] >= 0 and run[a] == run[b]  # noqa: E731
     t = [e.frame for e in strikes]
     sides = [e.side for e in strikes]
+    # (both feet "striking" in one frame is no step either)
     alt = [t[i + 1] - t[i] for i in range(len(t) - 1)
-           if sides[i + 1] != sides[i] and same(t[i], t[i + 1])]
+           if sides[i + 1] != sides[i] and same(t[i], t[i + 1]) and t[i + 1] > t[i]]
     stride = [b - a for s in "lr" for a, b in zip(*(lambda x: (x[:-1], x[1:]))(
         [e.frame for e in strikes if e.side == s])) if same(a, b)]
     out: dict = {}

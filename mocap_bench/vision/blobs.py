@@ -3,7 +3,8 @@
 Fragments of one person (a head split from the body by a dark collar, a hand) are
 grouped by labelling a vertically dilated copy of the mask.  During start-up every blob
 is followed as a candidate; the walker is the candidate that, over ``confirm`` frames,
-is person-shaped (taller than wide), fully inside the frame and moving steadily
+is person-shaped (taller than wide, a head narrower than what is below it), fully
+inside the frame and moving steadily
 sideways -- a person jumping on the spot or a tree swaying is not.  Once chosen, the
 walker is followed by a constant-velocity prediction with a size gate, so that another
 person passing by (the real video's second man at frame ~190) does not hijack it.
@@ -29,6 +30,7 @@ class Blob:
     cx: float
     cy: float
     label: int | tuple[int, ...]
+    head_frac: float = float("nan")  # see :func:`head_fraction`
 
     @property
     def w(self) -> int:
@@ -76,10 +78,32 @@ def find_blobs(mask: np.ndarray, min_area: int, join_px: int = 4,
         x1 = x + w - kx if x + w < w2 else x + w
         y1 = y + h - ky if y + h < h2 else y + h
         c = area[L] / 4
+        hf = head_fraction((lab[y0:y1, x0:x1] == L) & (small[y0:y1, x0:x1] > 0))
         blobs.append(Blob(int(2 * x0) + ox, int(2 * y0) + oy, int(min(W, 2 * max(x1, x0 + 1))) + ox,
                           int(min(H, 2 * max(y1, y0 + 1))) + oy, int(area[L]),
-                          float(2 * sx[L] / c + 0.5) + ox, float(2 * sy[L] / c + 0.5) + oy, int(L)))
+                          float(2 * sx[L] / c + 0.5) + ox, float(2 * sy[L] / c + 0.5) + oy, int(L),
+                          hf))
     return blobs, labels
+
+
+def head_fraction(m: np.ndarray, top: float = 0.1) -> float:
+    """The widest extent of a blob's top ``top`` of rows over its widest extent overall.
+
+    A person's top is her head, 0.13 of her height across in side view, under the
+    torso and arms (0.2-0.3) and the legs in stride (up to 0.45): below 0.8, and well
+    below within a step.  A panel, a door or a pole carried past is as wide at the top
+    as anywhere: about 1.  ``m``: the blob's boolean mask in its box.
+    """
+    rows = np.flatnonzero(m.any(axis=1))
+    if rows.size < 5:
+        return float("nan")
+    m = m[rows[0]:rows[-1] + 1]
+    any_ = m.any(axis=1)
+    first = np.argmax(m, axis=1)
+    last = m.shape[1] - 1 - np.argmax(m[:, ::-1], axis=1)
+    ext = np.where(any_, last - first + 1, 0)
+    k = max(1, int(round(top * len(ext))))
+    return float(ext[:k].max() / max(ext.max(), 1))
 
 
 @dataclass
@@ -149,6 +173,9 @@ class BlobFollower:
     max_misses : frames the walker may vanish (occlusion) before it is declared lost.
     expected_height : the walker's height estimated at set-up; smaller candidates (people
         farther away) are not chosen.
+    max_head_frac : a candidate whose top is this wide (relative to its widest row, see
+        :func:`head_fraction`) in most of its last ``5 confirm`` frames is not a person
+        (nor is a walker who has been that shape for ``2 confirm`` frames).
     memory_frames : for this many frames after losing the walker, only a candidate with
         her direction, pace and size can replace her (an occluder moving the other way
         cannot); after that, whoever walks is the walker -- but once she has walked out
@@ -158,8 +185,10 @@ class BlobFollower:
 
     def __init__(self, frame_size: tuple[int, int], confirm: int = 6, max_misses: int = 8,
                  min_height_frac: float = 0.12, expected_height: float | None = None,
-                 memory_frames: int = 25):
+                 memory_frames: int = 25, max_head_frac: float = 0.8):
         self.W, self.H = frame_size
+        self.max_head_frac = max_head_frac
+        self.panel = 0  # consecutive followed frames shaped like a panel
         self.confirm = confirm
         self.max_misses = max_misses
         self.min_h = min_height_frac * self.H
@@ -197,6 +226,9 @@ class BlobFollower:
             return 0.0
         if not all(self._person_like(b) and self._inside(b) for b in bs):
             return 0.0
+        hf = np.array([b.head_frac for b in t.blobs[-5 * self.confirm:]])
+        if np.isfinite(hf).any() and np.nanmedian(hf) >= self.max_head_frac:
+            return 0.0  # as wide at the top as below most of the time: a panel, not a person
         dx = np.diff([b.cx for b in bs])
         hs = np.array([b.h for b in bs])
         if np.any(np.sign(dx) != np.sign(dx.sum())) or abs(dx.mean()) < 0.012 * hs.mean():
@@ -243,6 +275,7 @@ class BlobFollower:
             self.anchor, self.anchor_frame = best.blobs[-1], self.frame
             self.last_seen = (best.blobs[-1].cx, self.frame)
             self.exited = False
+            self.panel = 0
             self.clean_widths = [b.w for b in bs]
             return best.blobs[-1]
         return None
@@ -294,6 +327,14 @@ class BlobFollower:
             if self.walker.misses > self.max_misses:
                 self.lose()
             return None
+        if np.isfinite(best.head_frac):  # a lone group: is it still shaped like a person?
+            self.panel = self.panel + 1 if best.head_frac >= self.max_head_frac else 0
+            if self.panel >= 2 * self.confirm:
+                # as wide at the top as below for this long: the walker was confused with
+                # a panel carried past (or merged with it when chosen); forget both
+                self.lose()
+                self.memory, self.exited = None, False
+                return None
         widths = self.clean_widths[-10:] or [best.w]
         # something merged with the walker (a passer-by, an occluder): keep her pace and
         # predict from the last blob that was hers alone
