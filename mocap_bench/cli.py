@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import MocapError
+from .errors import Interrupted, MocapError
 
 
 def _size(s: str) -> tuple[int, int]:
@@ -254,6 +254,9 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     try:
         return int(a.func(a) or 0)
+    except Interrupted as e:
+        print(f"mocap-bench {a.command}: {e}", file=sys.stderr)
+        return 130
     except MocapError as e:
         print(f"mocap-bench {a.command}: error: {e}", file=sys.stderr)
         return 2

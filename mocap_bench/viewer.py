@@ -11,6 +11,7 @@ slider, play, speed, loop) and camera presets (side, front, top, orbit); a frame
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -164,6 +165,18 @@ def _video_frames(src: Path, video: str | None, n: int, width: int = 320) -> lis
     return out
 
 
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` is reachable from this machine only."""
+    import ipaddress
+
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
 def serve(src: str | Path, host: str = "127.0.0.1", port: int = 8080, gt: str | None = None,
           video: str | None = None, run_seconds: float | None = None):
     """Start the viewer; blocks (until ``run_seconds`` when given), printing its URL."""
@@ -175,6 +188,9 @@ def serve(src: str | Path, host: str = "127.0.0.1", port: int = 8080, gt: str | 
     folder = src if src.is_dir() else src.parent
     m = motion_from_posture(src)
     n = len(m.times)
+    if not is_loopback(host):
+        print(f"viewer: warning: serving on {host}: anyone who can reach this machine can "
+              "open the page (it has no authentication)", file=sys.stderr)
     server = viser.ViserServer(host=host, port=port, verbose=False)
     server.scene.set_up_direction("+y")
     server.scene.add_grid("/ground", width=30.0, height=30.0, plane="xz", cell_size=0.5,

@@ -124,6 +124,52 @@ def test_cli_track_bad_inputs(tmp_path, assets):
     assert r.returncode == 2
 
 
+def test_unwritable_output_fails_before_any_work(tmp_path, synth_right):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    r = run_cli("track", str(synth_right / "video.mp4"), "--out", str(blocker / "track"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "cannot write the track folder" in r.stderr and "Traceback" not in r.stderr
+    assert "tracking frame" not in r.stderr  # it did not track first
+
+
+def test_an_interrupted_track_keeps_the_frames_done(tmp_path, synth_right):
+    """Ctrl-C after part of a long video: a valid folder of the frames so far."""
+    from mocap_bench.errors import Interrupted
+    from mocap_bench.io.tables import read_posture_csv
+    from mocap_bench.tracking.run import track_video
+
+    class CtrlC:  # a sink that is "interrupted" at its 60th frame
+        n = 0
+
+        def add(self, r):
+            self.n += 1
+            if self.n == 60:
+                raise KeyboardInterrupt
+
+        def close(self):
+            pass
+
+    out = tmp_path / "t"
+    with pytest.raises(Interrupted):
+        track_video(synth_right / "video.mp4", out, sinks=[CtrlC()], progress=False)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["interrupted"] is True and s["frames"] == 60
+    t = read_posture_csv(out / "posture.csv")
+    assert len(t.frame) == 60 and any(x != "lost" for x in t.status)
+    for f in ("joints2d.csv", "posture_sd.csv", "gait_events.csv"):
+        assert (out / f).is_file()
+    # interrupted before anyone was tracked: nothing is kept, the made folder is removed
+
+    class Early(CtrlC):
+        def add(self, r):
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        track_video(synth_right / "video.mp4", tmp_path / "u", sinks=[Early()], progress=False)
+    assert not (tmp_path / "u").exists()
+
+
 def test_demo_runs_and_prints_the_table(tmp_path):
     r = run_cli("demo", "--out", str(tmp_path / "demo"))
     assert r.returncode == 0, r.stderr

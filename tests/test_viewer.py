@@ -102,3 +102,11 @@ def test_viewer_in_headless_chromium(track, tmp_path):
     finally:
         p.terminate()
         p.wait(timeout=20)
+
+
+def test_only_loopback_hosts_are_quiet():
+    from mocap_bench.viewer import is_loopback
+
+    assert is_loopback("127.0.0.1") and is_loopback("localhost") and is_loopback("::1")
+    assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.5")
+    assert not is_loopback("my-laptop.example")  # a name: treated as reachable from outside

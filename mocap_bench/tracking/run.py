@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import os
 import resource
 import sys
+import tempfile
 import time
 from dataclasses import replace
+from pathlib import Path
 
 from ..assets import asset
-from ..errors import MocapError
+from ..errors import Interrupted, MocapError
 from ..io.track_writer import TrackWriter
 from ..motion.model import MotionModel
 from .tracker import Tracker, TrackerSettings
@@ -39,32 +42,47 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
     st = settings or TrackerSettings()
     st = replace(st, arm_particles=arm_particles, leg_particles=leg_particles, seed=seed)
     tracker = Tracker(m, st)
+    created = _prepare_out(Path(out))
     t0 = time.perf_counter()
     writer = None
     n = 0
     last_print = t0
-    for r in tracker.run(video, background, threads=threads):
-        if writer is None:
-            writer = TrackWriter(out, tracker.pipeline.info.fps, height_m)
-        writer.add(r)
-        for s in sinks or []:
-            s.add(r)
-        n += 1
-        now = time.perf_counter()
-        if progress and now - last_print > 1.0:
-            total = tracker.pipeline.info.frames
-            rate = n / (now - t0)
-            left = f", {_clock(max(total - n, 0) / rate)} left" if total > n else ""
-            print(f"\rtracking frame {n}/{total} ({rate:.0f} frames/s{left})   ",
-                  end="", file=sys.stderr, flush=True)
-            last_print = now
+    interrupted = False
+    try:
+        for r in tracker.run(video, background, threads=threads):
+            if writer is None:
+                writer = TrackWriter(out, tracker.pipeline.info.fps, height_m)
+            writer.add(r)
+            n += 1
+            for s in sinks or []:
+                s.add(r)
+            now = time.perf_counter()
+            if progress and now - last_print > 1.0:
+                total = tracker.pipeline.info.frames
+                rate = n / (now - t0)
+                left = f", {_clock(max(total - n, 0) / rate)} left" if total > n else ""
+                print(f"\rtracking frame {n}/{total} ({rate:.0f} frames/s{left})   ",
+                      end="", file=sys.stderr, flush=True)
+                last_print = now
+    except KeyboardInterrupt:
+        # minutes of work on a long video are worth keeping: the frames done so far
+        # become a valid track folder, marked as interrupted
+        if writer is None or all(row[2] == "lost" for row in writer.rows):
+            _discard(Path(out), created)
+            raise
+        interrupted = True
+    except BaseException:
+        _discard(Path(out), created)
+        raise
     if progress and n:
         print("\r" + " " * 72 + "\r", end="", file=sys.stderr)
     if writer is None:
+        _discard(Path(out), created)
         raise MocapError(f"{video}: no frames")
     dt = time.perf_counter() - t0
     rows = writer.rows
     if all(r[2] == "lost" for r in rows):
+        _discard(Path(out), created)
         raise MocapError(f"{video}: nobody was tracked in the video")
     summary = {
         "frames": n, "fps": n / dt, "direction": tracker.direction,
@@ -77,7 +95,35 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
     }
     if height_m:
         summary["height_m"] = height_m
+    if interrupted:
+        summary["interrupted"] = True
     summary = writer.close(summary)
     for s in sinks or []:
         s.close()
+    if interrupted:
+        raise Interrupted(f"interrupted after {n} frames; those are kept in {out} "
+                          "(summary.json \"interrupted\": true)")
     return summary
+
+
+def _prepare_out(out: Path) -> bool:
+    """Make sure the track folder can be written before any work; True if made here."""
+    created = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".probe.", dir=out)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise MocapError(f"{out}: cannot write the track folder there "
+                         f"({e.strerror or e})") from None
+    return created
+
+
+def _discard(out: Path, created: bool) -> None:
+    """Remove the track folder made by :func:`_prepare_out` if nothing was written."""
+    if created:
+        try:
+            out.rmdir()  # only if still empty
+        except OSError:
+            pass
