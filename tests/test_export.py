@@ -94,3 +94,42 @@ def test_exported_feet_stand_on_the_ground(exported):
         low = [float(t[0][:, 1].min()) for t in tris]
         assert abs(min(low)) < 0.002, (frame, min(low))
         assert tris[int(np.argmin(low))][3].endswith("_foot")
+
+
+def _axis_angle(v: np.ndarray) -> float:
+    """A leg cone's sagittal angle from the vertical (deg, forward +), from its own
+    vertices: the principal axis in the y-z plane, pointing down (as thighs and shanks
+    do in walking)."""
+    yz = v[:, 1:] - v[:, 1:].mean(0)
+    d = np.linalg.svd(yz, full_matrices=False)[2][0]
+    if d[0] > 0:
+        d = -d
+    return float(np.degrees(np.arctan2(d[1], -d[0])))  # z forward, y up
+
+
+def test_glb_forward_kinematics_give_the_angles_back(exported):
+    """The .glb's own node hierarchy, posed per keyframe, against posture.csv: each
+    thigh's angle from the vertical is that side's hip, thigh minus shank its knee, and
+    the left limbs are on the walker's left (+x: she faces +z, y up)."""
+    from mocap_bench.io.gltf_read import world_triangles
+
+    g = pygltflib.GLTF2().load_binary(str(exported / "walk.glb"))
+    blob = g.binary_blob()
+    t = read_posture_csv(exported / "track" / "posture.csv")
+    from mocap_bench.pose import ANGLE_IDX
+
+    checked = 0
+    for k in range(0, len(t.frame), 4):
+        if not np.isfinite(t.angles[k]).all():
+            continue
+        mesh = {name: v for v, _, _, name in world_triangles(g, blob, k)}
+        for s in "lr":
+            x_mean = np.mean([mesh[f"{s}_{p}"][:, 0].mean() for p in ("thigh", "shank", "foot",
+                                                                     "upper_arm", "forearm")])
+            assert (x_mean > 0) == (s == "l")
+            thigh = _axis_angle(mesh[f"{s}_thigh"])
+            shank = _axis_angle(mesh[f"{s}_shank"])
+            assert abs(thigh - t.angles[k, ANGLE_IDX[f"{s}_hip"]]) < 2.0, (k, s, thigh)
+            assert abs((thigh - shank) - t.angles[k, ANGLE_IDX[f"{s}_knee"]]) < 2.0, (k, s)
+        checked += 1
+    assert checked >= 5

@@ -70,6 +70,81 @@ def test_evaluate_swap_and_coverage():
     assert r.swap_rate == pytest.approx(5 / 35)
 
 
+def test_evaluate_against_a_second_computation():
+    """The eval figures recomputed independently: legs are hips, knees and ankles, arms
+    are shoulders and elbows, and the keypoint error is the Euclidean distance."""
+    from mocap_bench.pose import ANGLE_NAMES
+
+    rng = np.random.default_rng(5)
+    gt = rng.normal(0, 20, (40, 10))
+    off = np.zeros(10)
+    for i, n in enumerate(ANGLE_NAMES):  # 2 deg on every leg joint, 7 on every arm joint
+        off[i] = 2.0 if n.endswith(("hip", "knee", "ankle")) else 7.0
+    r = evaluate_arrays(gt, gt + off)
+    assert r.legs == pytest.approx(2.0) and r.arms == pytest.approx(7.0)
+    assert r.overall == pytest.approx((6 * 2.0 + 4 * 7.0) / 10)
+    assert r.per_joint["l_knee"] == pytest.approx(2.0)
+    assert r.per_joint["r_elbow"] == pytest.approx(7.0)
+    table = r.table().splitlines()
+    assert [ln.split() for ln in table if ln.startswith(("legs", "arms"))] == [
+        ["legs", "2.00"], ["arms", "7.00"]]
+    # keypoints: every estimate 3 px right and 4 px down is 5 px off (not 3, not 4)
+    kp = rng.uniform(0, 100, (40, 17, 2))
+    kp[:, :, 1] = np.linspace(0, 180, 17)[None]  # the body 180 px from top to bottom
+    r = evaluate_arrays(gt, gt, kp, kp + np.array([3.0, 4.0]))
+    assert r.kp_error_pct == pytest.approx(100 * 5.0 / (180.0 / 0.9))
+    r = evaluate_arrays(gt, gt, kp, kp + np.array([0.0, 4.0]))  # in y only: still counted
+    assert r.kp_error_pct == pytest.approx(100 * 4.0 / (180.0 / 0.9))
+
+
+def test_written_velocities_are_degrees_per_second(held_out):
+    """posture.csv ``_vel`` against finite differences of its own angles over time_s."""
+    _, out, _ = held_out
+    t = read_posture_csv(out / "posture.csv")
+    dt = np.diff(t.time_s)
+    fd = np.diff(t.angles, axis=0) / dt[:, None]          # deg/s between frames
+    mid = 0.5 * (t.velocities[1:] + t.velocities[:-1])    # the written ones, between frames
+    ok = np.isfinite(fd) & np.isfinite(mid)
+    ok[:3] = ok[-3:] = False
+    a, b = fd[ok], mid[ok]
+    assert ok.sum() > 200
+    # a smoothed derivative: close to the finite difference, and at its scale (deg/frame
+    # would be 25x smaller, deg/min 60x larger)
+    assert 0.7 < np.median(np.abs(b)) / np.median(np.abs(a)) < 1.3
+    assert np.corrcoef(a, b)[0, 1] > 0.8
+
+
+def test_a_forced_failure_is_recovered(tmp_path, assets):
+    """The walker hidden for a second (her frames replaced by the empty scene): the
+    tracker must give up while she is gone and re-initialize when she is back."""
+    from mocap_bench.video import iter_frames
+
+    seq = tmp_path / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq,
+               SynthSettings(seed=41, direction="right", size=(768, 288)))
+    meta = json.loads((seq / "meta.json").read_text())
+    bg = cv2.imread(str(seq / "background.png"))
+    n = meta["frames"]
+    a, b = n // 2 - 12, n // 2 + 13                        # 25 frames = 1 s at 25 fps
+    video = tmp_path / "hidden.mp4"
+    vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), meta["fps"],
+                         (bg.shape[1], bg.shape[0]))
+    for i, f in iter_frames(seq / "video.mp4"):
+        vw.write(bg if a <= i < b else f)
+    vw.release()
+    s = track_video(video, tmp_path / "track", progress=False)
+    assert s["reinitializations"] == 1
+    t = read_posture_csv(tmp_path / "track/posture.csv")
+    st = np.array(t.status)
+    assert (st[a:b] == "lost").sum() >= 12                 # it did not invent her
+    back = np.flatnonzero((st == "init") & (t.frame >= b))
+    assert back.size and t.frame[back[0]] <= b + 10        # found again within 10 frames
+    after = t.frame >= t.frame[back[0]] + 5
+    gt = read_posture_csv(seq / "gt_posture.csv")
+    r = evaluate_arrays(gt.angles[after], t.angles[after])
+    assert r.legs < 4.0 and r.swap_rate == 0.0             # and tracked well after it
+
+
 def test_condensation_pieces():
     rng = np.random.default_rng(1)
     logw = np.log(np.array([0.7, 0.1, 0.1, 0.1]))
