@@ -126,6 +126,22 @@ def cmd_export(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_batch(a: argparse.Namespace) -> int:
+    from .batch import TrackOptions, run_batch
+
+    if a.workers is not None and a.workers < 1:
+        raise MocapError(f"--workers {a.workers}: at least 1")
+    if a.height_m is not None and not (0.5 <= a.height_m <= 2.5):
+        raise MocapError(f"--height-m {a.height_m} out of range (0.5 to 2.5 m)")
+    opts = TrackOptions(model=a.model, background=a.background, arm_particles=a.arm_particles,
+                        leg_particles=a.leg_particles, seed=a.seed, height_m=a.height_m)
+    rows = run_batch(a.inputs, a.out, opts, workers=a.workers, ray_address=a.ray)
+    n = {k: sum(r.status == k for r in rows) for k in ("ok", "skipped", "failed")}
+    print(f"wrote {Path(a.out) / 'batch.csv'}: {n['ok']} tracked, {n['skipped']} skipped, "
+          f"{n['failed']} failed")
+    return 0
+
+
 def cmd_view(a: argparse.Namespace) -> int:
     from .viewer import serve
 
@@ -205,6 +221,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--glb", default=None)
     p.add_argument("--bvh", default=None)
     p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("batch", help="track every video of a list or folders (a gait database)")
+    p.add_argument("inputs", nargs="+", metavar="VIDEO_OR_DIR")
+    p.add_argument("--out", required=True, help="batch folder: one track folder per video")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: all cores)")
+    p.add_argument("--ray", default=None, metavar="ADDRESS",
+                   help="run on Ray instead: auto, HOST:PORT of a running head, or local")
+    p.add_argument("--model", default=None, help="motion model .npz (default: shipped)")
+    p.add_argument("--background", default=None, help="background image of the scene")
+    p.add_argument("--arm-particles", type=int, default=300)
+    p.add_argument("--leg-particles", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--height-m", type=float, default=None)
+    p.set_defaults(func=cmd_batch)
 
     p = sub.add_parser("view", help="viser 3D playback of a walk (127.0.0.1 by default)")
     p.add_argument("src", help="track folder or posture.csv")
