@@ -99,8 +99,8 @@ def read_posture_csv(path: str | Path) -> PostureTable:
     unknown = sorted(set(status) - set(STATUSES))
     if unknown:
         raise MocapError(f"{path}: unknown status '{unknown[0]}'")
-    if np.isnan(num[:, 0]).any():
-        raise MocapError(f"{path}: frame numbers must be present")
+    if not np.all(np.isfinite(num[:, 0])) or np.any(num[:, 0] != np.round(num[:, 0])):
+        raise MocapError(f"{path}: frame numbers must be present and whole")
     return PostureTable(num[:, 0].astype(int), num[:, 1], status, vals[:, 0:2], vals[:, 2],
                         vals[:, 3:13], vals[:, 13:23])
 
@@ -121,6 +121,8 @@ def read_joints_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     path = Path(path)
     rows = _read_rows(path, JOINTS_HEADER)
     v = _floats(rows, slice(0, None), path)
+    if not np.all(np.isfinite(v[:, 0])) or np.any(v[:, 0] != np.round(v[:, 0])):
+        raise MocapError(f"{path}: frame numbers must be present and whole")
     return v[:, 0].astype(int), v[:, 1:].reshape(len(rows), len(KEYPOINT_NAMES), 2)
 
 

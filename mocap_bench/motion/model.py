@@ -30,7 +30,6 @@ the hard anatomical limits of :mod:`mocap_bench.pose`.
 
 from __future__ import annotations
 
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -156,7 +155,7 @@ class MotionModel:
         try:
             with np.load(p, allow_pickle=False) as z:
                 d = {k: z[k] for k in z.files}
-        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as e:
+        except Exception as e:  # noqa: BLE001 - zip, zlib, npy header (ast/tokenize) errors
             raise MocapError(f"{p}: not a readable .npz motion model ({type(e).__name__})") from None
         if "kind" not in d or str(d["kind"]) != "mocap-bench motion model":
             raise MocapError(f"{p}: not a mocap-bench motion model")
@@ -183,6 +182,8 @@ class MotionModel:
                     extras={k[6:]: v for k, v in d.items() if k.startswith("extra_")})
         except KeyError as e:
             raise MocapError(f"{p}: model is missing the field {e}") from None
+        except (ValueError, TypeError, IndexError) as e:
+            raise MocapError(f"{p}: model fields are malformed ({type(e).__name__})") from None
         if m.mean.shape != (T, 10) or m.std.shape != (T, 10) or m.intervals.shape != (10, 2):
             raise MocapError(f"{p}: model arrays have the wrong shapes")
         if not (np.all(np.isfinite(m.mean)) and np.all(np.isfinite(m.std))):
