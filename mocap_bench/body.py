@@ -302,6 +302,7 @@ def foot_cone(ankle: np.ndarray, toe: np.ndarray, shape: BodyShape, direction: i
 
 
 _FOOT_SEGS = [i for i, s in enumerate(SEGMENTS) if s[3] == "foot"]
+_IS_FOOT = np.isin(np.arange(len(SEGMENTS)), _FOOT_SEGS)
 _SEG_P0 = np.array([KP[a] for _, a, _, _ in SEGMENTS])
 _SEG_P1 = np.array([KP[b] for _, _, b, _ in SEGMENTS])
 
@@ -313,7 +314,7 @@ def cone_ends(kps: np.ndarray, shape: BodyShape, direction: int,
     idx = np.arange(len(SEGMENTS)) if segments is None else np.asarray(segments, int)
     p0 = kps[..., _SEG_P0[idx], :].copy()
     p1 = kps[..., _SEG_P1[idx], :].copy()
-    for j in np.flatnonzero(np.isin(idx, _FOOT_SEGS)):
+    for j in np.flatnonzero(_IS_FOOT[idx]):
         a, b = foot_cone(p0[..., j, :], p1[..., j, :], shape, direction)
         p0[..., j, :], p1[..., j, :] = a, b
     return p0, p1
