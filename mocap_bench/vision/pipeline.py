@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import MocapError
 from ..video import FrameSource
 from .background import load_background, median_background, temporal_median, temporal_spread
-from .resample import halvings, scale_frame, scale_region
+from .resample import halvings, scale_frame, scale_region, target_size
 from .blobs import Blob, BlobFollower, find_blobs, person_fill
 from .features import FrameFeatures, crop_box, extract_features, working_scale
 from .silhouette import SilhouetteParams, foreground_mask
@@ -103,7 +103,15 @@ class FramePipeline:
         # (background, noise, the walker's height) and are then tracked from memory
         per_frame = 3.0 * round(W * s0) * round(H * s0)
         n_head = max(samples, int(head_mb * 2**20 / per_frame))
-        head = self.source.read_head(n_head, lambda f: scale_frame(f, s0), s0)
+        # a frame under ~800 lines is reduced by area averaging, here and again to the
+        # working scale (one bilinear step of 0.7, then another of 0.6, would alias where
+        # the old single INTER_AREA step did not); larger ones by exact halvings first,
+        # which prefilter, and a bilinear remainder (fast: HD video is where time goes)
+        self.area_head = 0.5 < s0 < 1.0
+        size0 = target_size((H, W), s0)
+        reduce = ((lambda f: cv2.resize(f, size0, interpolation=cv2.INTER_AREA))
+                  if self.area_head else (lambda f: scale_frame(f, s0)))
+        head = self.source.read_head(n_head, reduce, s0)
         if len(head) < 3:
             raise MocapError(f"{self.video}: too few frames ({len(head)}) to track")
         pick = np.linspace(0, len(head) - 1, samples).round().astype(int)
@@ -122,7 +130,9 @@ class FramePipeline:
         elif self.scale > 1.05 * s0:  # a small walker: the head is too coarse to track
             self.bg = median_background(self.video, self.scale, samples)
         else:
-            self.bg = scale_frame(bg0, self.scale / s0)
+            self.bg = (cv2.resize(bg0, target_size(bg0.shape, self.scale / s0),
+                                  interpolation=cv2.INTER_AREA) if self.area_head
+                       else scale_frame(bg0, self.scale / s0))  # as its frames
         if self.scale > 1.05 * s0:
             self.source.restart()  # decode again at full resolution (a second pass)
         self.size_w = (self.bg.shape[1], self.bg.shape[0])
@@ -156,6 +166,8 @@ class FramePipeline:
         if crop:  # resample only the window (and, below, the feature box)
             fw = np.empty((H, W, 3), np.uint8)
             fw[ry0:ry1, rx0:rx1] = scale_region(frame, self.size_w, (rx0, ry0, rx1, ry1))
+        elif frame_scale != 1.0 and self.area_head:
+            fw = cv2.resize(frame, self.size_w, interpolation=cv2.INTER_AREA)
         else:
             fw = scale_frame(frame, self.scale / frame_scale)
             if fw.shape[:2] != self.bg.shape[:2]:
