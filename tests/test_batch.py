@@ -121,10 +121,13 @@ def test_batch_on_a_ray_head(videos, tmp_path):
                 if s.connect_ex(("127.0.0.1", port)) == 0:
                     break
             time.sleep(0.5)
-        time.sleep(2.0)
         out = tmp_path / "out"
-        r = run_cli("batch", str(videos), "--out", str(out), "--ray", f"127.0.0.1:{port}",
-                    env=env)
+        for attempt in range(4):  # the GCS port answers a little before the head is ready
+            time.sleep(2.0 + 3.0 * attempt)
+            r = run_cli("batch", str(videos), "--out", str(out), "--ray", f"127.0.0.1:{port}",
+                        env=env)
+            if r.returncode == 0 or "cannot connect" not in r.stderr:
+                break
         assert r.returncode == 0, r.stderr
         check_batch(videos, out, tmp_path)
     finally:
