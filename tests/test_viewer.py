@@ -76,11 +76,23 @@ def test_viewer_in_headless_chromium(track, tmp_path):
             frame = pg.get_by_label("frame")
             assert frame.input_value() == "0"
             pg.get_by_label("play").click()
-            pg.wait_for_timeout(2500)
-            v1 = int(float(frame.input_value()))
-            pg.wait_for_timeout(1500)
-            v2 = int(float(frame.input_value()))
-            assert 0 < v1 and (v2 > v1 or v2 < v1 / 2)       # advancing (or looped)
+
+            def value() -> int:
+                return int(float(frame.input_value()))
+
+            def until(pred, seconds: float) -> bool:  # software WebGL under load is slow:
+                t = time.time()                      # poll instead of fixed waits
+                while time.time() - t < seconds:
+                    if pred():
+                        return True
+                    pg.wait_for_timeout(200)
+                return pred()
+
+            assert until(lambda: value() > 0, 20), "playback did not start"
+            v1 = value()
+            assert until(lambda: value() != v1, 20), "playback did not advance"
+            v2 = value()
+            assert v2 > v1 or v2 < v1 / 2                    # advancing (or looped)
             play = pg.get_by_label("play")
             play.click()                                     # pause
             pg.wait_for_timeout(500)
