@@ -1,5 +1,7 @@
 """Frame sources and resampling: one decoding pass, and a crop that equals the whole."""
 
+import json
+
 import cv2
 import numpy as np
 import pytest
@@ -86,3 +88,33 @@ def test_tracking_is_the_same_with_the_decoding_thread(synth_right, tmp_path):
         track_video(synth_right / "video.mp4", tmp_path / f"t{t}", progress=False, threads=t)
     assert ((tmp_path / "t1/posture.csv").read_bytes()
             == (tmp_path / "t2/posture.csv").read_bytes())
+
+
+def test_tiny_and_large_videos_track_alike(tmp_path, assets):
+    """Issue 15's sizes: a 160x120 walk, and one walk at 384x288 and upscaled to
+    1536x1152 (two exact halvings to the working scale): the same angles either way."""
+    from mocap_bench.evaluate import evaluate_files
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+
+    synthesize(assets / "deepmimic/0walk_forward.txt", tmp_path / "tiny",
+               SynthSettings(seed=44, size=(160, 120)))
+    track_video(tmp_path / "tiny/video.mp4", tmp_path / "tiny_t", progress=False)
+    r = evaluate_files(tmp_path / "tiny/gt_posture.csv", tmp_path / "tiny_t/posture.csv")
+    assert r.legs < 4.0 and r.coverage > 0.95 and r.swap_rate == 0.0   # measured 2.70
+
+    synthesize(assets / "deepmimic/0walk_forward.txt", tmp_path / "base",
+               SynthSettings(seed=45, size=(384, 288)))
+    big = tmp_path / "big.mp4"
+    vw = cv2.VideoWriter(str(big), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (1536, 1152))
+    for _, f in iter_frames(tmp_path / "base/video.mp4"):
+        vw.write(cv2.resize(f, (1536, 1152), interpolation=cv2.INTER_CUBIC))
+    vw.release()
+    s = track_video(big, tmp_path / "big_t", progress=False, threads=2)
+    track_video(tmp_path / "base/video.mp4", tmp_path / "base_t", progress=False)
+    rb = evaluate_files(tmp_path / "base/gt_posture.csv", tmp_path / "big_t/posture.csv")
+    r0 = evaluate_files(tmp_path / "base/gt_posture.csv", tmp_path / "base_t/posture.csv")
+    assert rb.coverage > 0.95 and rb.swap_rate == 0.0
+    assert rb.legs < r0.legs + 1.0 and rb.legs < 4.0
+    assert abs(s["body_height_px"] / 4.0 - json.loads(
+        (tmp_path / "base_t/summary.json").read_text())["body_height_px"]) < 8.0
