@@ -118,3 +118,19 @@ def test_tiny_and_large_videos_track_alike(tmp_path, assets):
     assert rb.legs < r0.legs + 1.0 and rb.legs < 4.0
     assert abs(s["body_height_px"] / 4.0 - json.loads(
         (tmp_path / "base_t/summary.json").read_text())["body_height_px"]) < 8.0
+
+
+def test_a_120_fps_walk_tracks(tmp_path, assets):
+    """Phone slow-motion: at 120 fps a walker moves a fraction of a pixel per frame. The
+    walker search judges her on 1/25 s steps and the tracker's frame counts (init, the
+    L/R decision, failure) are scaled to the same time; before, nobody was found, and with
+    only the search fixed the L/R decision (0.5 s instead of 2.4) chose the mirror."""
+    from mocap_bench.evaluate import evaluate_files
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+
+    synthesize(assets / "deepmimic/0walk_forward.txt", tmp_path / "seq",
+               SynthSettings(seed=46, fps=120.0))
+    track_video(tmp_path / "seq/video.mp4", tmp_path / "t", progress=False, threads=2)
+    r = evaluate_files(tmp_path / "seq/gt_posture.csv", tmp_path / "t/posture.csv")
+    assert r.coverage > 0.95 and r.swap_rate == 0.0 and r.legs < 4.0  # measured 2.17

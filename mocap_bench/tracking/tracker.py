@@ -207,6 +207,7 @@ class Tracker:
         self.direction = 0
         self.pipeline: FramePipeline | None = None
         self._follower = None
+        self._k = 1  # frames per 1/25 s (run() sets it from the video)
 
     @staticmethod
     def _intervals(model: MotionModel, st: "TrackerSettings") -> np.ndarray:
@@ -229,6 +230,10 @@ class Tracker:
         pipe = FramePipeline(video, background, threads=threads)
         self.pipeline = pipe
         fps = pipe.info.fps
+        # the settings' frame counts are for ~25 fps video: at 60 or 120 fps they mean
+        # 2 or 5 times as many frames (the same time; the L/R decision at 120 fps had
+        # 0.5 s instead of 2.4 s and chose the mirror)
+        self._k = max(1, int(round(fps / 25.0)))
         follower = pipe.new_follower()
         self._follower = follower
         state: _State | None = None
@@ -262,7 +267,7 @@ class Tracker:
                     yield _lost(obs, fps)
                     continue
                 buffer.append(obs)
-                if len(buffer) < self.st.init_frames:
+                if len(buffer) < self.st.init_frames * self._k:
                     continue
                 hyps = self._initialize(buffer, follower, fps)
                 if initialized_once:
@@ -273,12 +278,13 @@ class Tracker:
                 buffer = []
                 continue
             r = self._step(obs, state, fps, "tracking")
-            failed = (state.bad >= self.st.fail_frames or state.misses > self.st.coast_frames
+            failed = (state.bad >= self.st.fail_frames * self._k
+                      or state.misses > self.st.coast_frames * self._k
                       or (state.misses > 0 and follower.out_of_frame))  # she walked out
             if failed and not self.st.no_recovery:
                 r = _lost(obs, fps, f"failure ({'error' if state.bad else 'lost blob'})")
                 state = None
-                stopped = self.st.stop_frames
+                stopped = self.st.stop_frames * self._k
                 follower.lose()  # re-find her from scratch, at her remembered pace
             yield r
         if hyps is not None:  # the video ended while deciding
@@ -320,9 +326,9 @@ class Tracker:
         of the decisions were clear by then, which halves the time spent running both.
         """
         n = len(hyps[0][1])
-        if n >= self.st.decide_frames:
+        if n >= self.st.decide_frames * self._k:
             return True
-        if n < self.st.decide_early:
+        if n < self.st.decide_early * self._k:
             return False
         a, b = sorted(_hypothesis_costs(hyps, self.st.lr_arm_weight))
         return a < self.st.decide_margin * b

@@ -173,6 +173,7 @@ class BlobFollower:
     max_misses : frames the walker may vanish (occlusion) before it is declared lost.
     expected_height : the walker's height estimated at set-up; smaller candidates (people
         farther away) are not chosen.
+    fps : the video's frame rate (the walking tests are per 1/25 s).
     max_head_frac : a candidate whose top is this wide (relative to its widest row, see
         :func:`head_fraction`) in most of its last ``5 confirm`` frames is not a person
         (nor is a walker who has been that shape for ``2 confirm`` frames).
@@ -185,8 +186,12 @@ class BlobFollower:
 
     def __init__(self, frame_size: tuple[int, int], confirm: int = 6, max_misses: int = 8,
                  min_height_frac: float = 0.12, expected_height: float | None = None,
-                 memory_frames: int = 25, max_head_frac: float = 0.8):
+                 memory_frames: int = 25, max_head_frac: float = 0.8, fps: float = 25.0):
         self.W, self.H = frame_size
+        # the walking tests below are per 25-fps step: at 60 or 120 fps a walker moves a
+        # fraction of a pixel per frame and the centroid's jitter swamps it, so a
+        # candidate is judged on every ``step``-th frame (1/25 s apart)
+        self.step = max(1, int(round(fps / 25.0)))
         self.max_head_frac = max_head_frac
         self.panel = 0  # consecutive followed frames shaped like a panel
         self.confirm = confirm
@@ -221,12 +226,13 @@ class BlobFollower:
 
     def _score(self, t: _Track) -> float:
         """Steady sideways motion of a confirmed person-like candidate (0 = not eligible)."""
-        bs = t.blobs[-self.confirm:]
-        if len(bs) < self.confirm or t.misses:
+        n = (self.confirm - 1) * self.step + 1
+        bs = t.blobs[-n:][::self.step]
+        if len(t.blobs) < n or t.misses:
             return 0.0
         if not all(self._person_like(b) and self._inside(b) for b in bs):
             return 0.0
-        hf = np.array([b.head_frac for b in t.blobs[-5 * self.confirm:]])
+        hf = np.array([b.head_frac for b in t.blobs[-5 * self.confirm * self.step:]])
         if np.isfinite(hf).any() and np.nanmedian(hf) >= self.max_head_frac:
             return 0.0  # as wide at the top as below most of the time: a panel, not a person
         dx = np.diff([b.cx for b in bs])
@@ -329,7 +335,7 @@ class BlobFollower:
             return None
         if np.isfinite(best.head_frac):  # a lone group: is it still shaped like a person?
             self.panel = self.panel + 1 if best.head_frac >= self.max_head_frac else 0
-            if self.panel >= 2 * self.confirm:
+            if self.panel >= 2 * self.confirm * self.step:
                 # as wide at the top as below for this long: the walker was confused with
                 # a panel carried past (or merged with it when chosen); forget both
                 self.lose()

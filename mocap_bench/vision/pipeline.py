@@ -141,7 +141,7 @@ class FramePipeline:
 
     def new_follower(self) -> BlobFollower:
         return BlobFollower(self.size_w, expected_height=self.body_height_guess * self.scale,
-                            memory_frames=int(round(self.info.fps)))
+                            memory_frames=int(round(self.info.fps)), fps=self.info.fps)
 
     def observe(self, index: int, frame: np.ndarray, follower: BlobFollower,
                 margin: float = 0.15, frame_scale: float = 1.0) -> Observation:
