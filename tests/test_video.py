@@ -134,3 +134,26 @@ def test_a_120_fps_walk_tracks(tmp_path, assets):
     track_video(tmp_path / "seq/video.mp4", tmp_path / "t", progress=False, threads=2)
     r = evaluate_files(tmp_path / "seq/gt_posture.csv", tmp_path / "t/posture.csv")
     assert r.coverage > 0.95 and r.swap_rate == 0.0 and r.legs < 4.0  # measured 2.17
+
+
+@pytest.mark.parametrize("gain", [0.7, 1.3])
+def test_light_that_changes_during_the_walk(tmp_path, assets, gain):
+    """A cloud or auto-exposure: the whole scene 30 % darker (or brighter) within 1 s in
+    mid-walk. Before, the darker walk was not tracked at all and the brighter one lost
+    (coverage 41 %); each frame is now brought back to the background's exposure."""
+    from mocap_bench.evaluate import evaluate_files
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+
+    synthesize(assets / "deepmimic/0walk_forward.txt", tmp_path / "seq",
+               SynthSettings(seed=48, size=(768, 288)))
+    n = json.loads((tmp_path / "seq/meta.json").read_text())["frames"]
+    video = tmp_path / "light.mp4"
+    vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (768, 288))
+    for i, f in iter_frames(tmp_path / "seq/video.mp4"):
+        g = 1.0 + (gain - 1.0) * np.clip((i - 0.4 * n) / 25.0, 0.0, 1.0)
+        vw.write(np.clip(f.astype(np.float32) * g, 0, 255).astype(np.uint8))
+    vw.release()
+    track_video(video, tmp_path / "t", progress=False)
+    r = evaluate_files(tmp_path / "seq/gt_posture.csv", tmp_path / "t/posture.csv")
+    assert r.coverage > 0.95 and r.swap_rate == 0.0 and r.legs < 3.5  # measured 1.88, 1.99

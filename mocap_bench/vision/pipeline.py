@@ -26,7 +26,7 @@ from .background import load_background, median_background, temporal_median, tem
 from .resample import halvings, scale_frame, scale_region, target_size
 from .blobs import Blob, BlobFollower, find_blobs, person_fill
 from .features import FrameFeatures, crop_box, extract_features, working_scale
-from .silhouette import SilhouetteParams, foreground_mask
+from .silhouette import SilhouetteParams, compensate_exposure, foreground_mask
 
 
 @dataclass
@@ -118,6 +118,13 @@ class FramePipeline:
         sampled = [head[i] for i in sorted(set(pick.tolist()))]
         del head
         bg0 = scale_frame(bg_full, s0) if bg_full is not None else temporal_median(sampled)
+        # frames of another exposure (a cloud, auto-exposure) brought back to the
+        # median's, and the median taken again from them
+        comp = [compensate_exposure(f, bg0) for f in sampled]
+        if any(c is not f for c, f in zip(comp, sampled)):
+            sampled = comp
+            if bg_full is None:
+                bg0 = temporal_median(sampled)
         noise0 = temporal_spread(sampled, bg0)
         h0 = estimate_walker_height(sampled, bg0, sil_params, noise0)
         if h0 is None:
@@ -172,7 +179,9 @@ class FramePipeline:
             fw = scale_frame(frame, self.scale / frame_scale)
             if fw.shape[:2] != self.bg.shape[:2]:
                 fw = cv2.resize(fw, self.size_w, interpolation=cv2.INTER_LINEAR)
-        mask = foreground_mask(fw[ry0:ry1, rx0:rx1], self.bg[ry0:ry1, rx0:rx1], self.sil_params,
+        # a cloud or auto-exposure: the window back to the background's brightness
+        region = compensate_exposure(fw[ry0:ry1, rx0:rx1], self.bg[ry0:ry1, rx0:rx1])
+        mask = foreground_mask(region, self.bg[ry0:ry1, rx0:rx1], self.sil_params,
                                self.noise[ry0:ry1, rx0:rx1])
         blobs, lab = find_blobs(mask, self.min_area, offset=(rx0, ry0))
         blob = follower.update(blobs)

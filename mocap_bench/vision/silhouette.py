@@ -72,6 +72,30 @@ def difference(frame: np.ndarray, bg: np.ndarray) -> np.ndarray:
     return cv2.max(cv2.max(b_, g_), r_)
 
 
+def exposure_gain(frame: np.ndarray, bg: np.ndarray, step: int = 4) -> float:
+    """The frame's brightness over the background's: the median ratio of their grey
+    levels over a grid of pixels (every ``step``-th row and column).
+
+    A cloud or the camera's auto-exposure scales the whole scene; the walker covers well
+    under half of the pixels, so the median ratio is the scene's gain.  Dark pixels (< 16
+    in the background) say little and are left out.
+    """
+    f = frame[::step, ::step].astype(np.float32).reshape(-1, frame.shape[-1] if frame.ndim == 3 else 1).sum(1)
+    b = bg[::step, ::step].astype(np.float32).reshape(-1, bg.shape[-1] if bg.ndim == 3 else 1).sum(1)
+    ok = b > 16.0 * (bg.shape[-1] if bg.ndim == 3 else 1)
+    if ok.sum() < 50:
+        return 1.0
+    return float(np.median(f[ok] / b[ok]))
+
+
+def compensate_exposure(frame: np.ndarray, bg: np.ndarray, tol: float = 0.03) -> np.ndarray:
+    """``frame`` scaled back to the background's exposure when they differ by > ``tol``."""
+    g = exposure_gain(frame, bg)
+    if abs(g - 1.0) <= tol or g <= 0.05:
+        return frame
+    return cv2.convertScaleAbs(frame, alpha=1.0 / g)
+
+
 def _robust_sigma(d: np.ndarray) -> float:
     hist = cv2.calcHist([d], [0], None, [256], [0, 256]).ravel()
     med = float(np.searchsorted(np.cumsum(hist), 0.5 * hist.sum()))
