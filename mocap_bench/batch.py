@@ -28,6 +28,7 @@ from typing import Callable, Iterable, Iterator
 
 from .errors import MocapError
 from .io.atomic import write_text
+from .tracking.run import clock
 
 VIDEO_EXT = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg")
 BATCH_HEADER = ["video", "status", "frames", "tracked_frames", "fps", "cadence_spm",
@@ -125,30 +126,27 @@ def track_one(video: str, opts: dict) -> BatchRow:
         except Exception as e:  # noqa: BLE001 - one video must not stop the batch
             return BatchRow(video, "failed", error=f"internal error: {type(e).__name__}: {e}")
         files = {n: (out / n).read_bytes() for n in TRACK_FILES if (out / n).is_file()}
-    return _row_from(video, s, files)
+        return _row_from(video, s, out, files)
 
 
-def _row_from(video: str, s: dict, files: dict, status: str = "ok") -> BatchRow:
-    tracked = None
-    if "posture.csv" in files:
-        rows = files["posture.csv"].decode().splitlines()[1:]
-        tracked = sum(1 for r in rows if r.split(",")[2] != "lost")
+def _row_from(video: str, s: dict, folder: Path, files: dict | None = None,
+              status: str = "ok") -> BatchRow:
+    """The batch.csv row of a track folder (its summary and posture.csv)."""
+    from .io.tables import read_posture_csv
+
+    tracked = sum(x != "lost" for x in read_posture_csv(folder / "posture.csv").status)
     g = s.get("gait") or {}
     return BatchRow(video, status, int(s["frames"]), tracked, float(s["fps"]),
-                    g.get("cadence_spm"), g.get("speed_h_per_s"), "", files)
+                    g.get("cadence_spm"), g.get("speed_h_per_s"), "", files or {})
 
 
 def _settings_key(opts: TrackOptions) -> dict:
     """What a finished folder must have been made with to be skipped."""
-    from dataclasses import replace
+    from .tracking.run import DEFAULT_MODEL, tracker_settings
 
-    from .tracking.run import DEFAULT_MODEL
-    from .tracking.tracker import TrackerSettings
-
-    st = replace(TrackerSettings(), arm_particles=opts.arm_particles,
-                 leg_particles=opts.leg_particles, seed=opts.seed)
-    return {"settings": st.to_dict(), "seed": opts.seed, "model": str(opts.model or DEFAULT_MODEL),
-            "height_m": opts.height_m}
+    st = tracker_settings(None, opts.arm_particles, opts.leg_particles, opts.seed)
+    return {"settings": json.loads(json.dumps(st.to_dict())), "seed": opts.seed,
+            "model": str(opts.model or DEFAULT_MODEL), "height_m": opts.height_m}
 
 
 def already_done(folder: Path, video: Path, opts: TrackOptions) -> dict | None:
@@ -162,8 +160,7 @@ def already_done(folder: Path, video: Path, opts: TrackOptions) -> dict | None:
     key = _settings_key(opts)
     if s.get("interrupted") or Path(s.get("video", "")).resolve() != video.resolve():
         return None
-    if (json.loads(json.dumps(s.get("settings"))) != json.loads(json.dumps(key["settings"]))
-            or s.get("seed") != key["seed"] or s.get("model") != key["model"]
+    if (s.get("settings") != key["settings"] or s.get("seed") != key["seed"] or s.get("model") != key["model"]
             or s.get("height_m") != key["height_m"]):
         return None
     return s
@@ -257,9 +254,14 @@ def run_batch(inputs: list[str], out: str | Path, opts: TrackOptions = TrackOpti
     tasks = []
     for v, n in zip(videos, names):
         s = already_done(out / n, v, opts)
+        row = None
         if s is not None:
-            files = {"posture.csv": (out / n / "posture.csv").read_bytes()}
-            rows[str(v)] = _row_from(str(v), s, files, "skipped")
+            try:
+                row = _row_from(str(v), s, out / n, status="skipped")
+            except MocapError:  # a damaged posture.csv: not done after all
+                row = None
+        if row is not None:
+            rows[str(v)] = row
         else:
             tasks.append((str(v), asdict(opts)))
     dest = {str(v): out / n for v, n in zip(videos, names)}
@@ -278,12 +280,12 @@ def run_batch(inputs: list[str], out: str | Path, opts: TrackOptions = TrackOpti
                 frames += r.frames or 0
             rows[r.video] = r
             el = time.perf_counter() - t0
-            left = el / k * (len(tasks) - k)
+            left = clock(el / k * (len(tasks) - k))
             line = (f"{r.status:6s} {r.video}" + (f": {r.error}" if r.error else
                                                   f" ({r.tracked_frames}/{r.frames} frames tracked)"))
             if progress:
                 line += (f"   [{k}/{len(tasks)} videos, {frames / max(el, 1e-9):.0f} frames/s, "
-                         f"{int(left) // 60}:{int(left) % 60:02d} left]")
+                         f"{left} left]")
             say(line)
     except KeyboardInterrupt:
         interrupted = True

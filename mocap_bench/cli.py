@@ -58,11 +58,15 @@ def cmd_learn(a: argparse.Namespace) -> int:
     return 0
 
 
+def _check_height_m(h: float | None) -> None:
+    if h is not None and not (0.5 <= h <= 2.5):
+        raise MocapError(f"--height-m {h} out of range (0.5 to 2.5 m)")
+
+
 def cmd_track(a: argparse.Namespace) -> int:
     from .tracking.run import track_video
 
-    if a.height_m is not None and not (0.5 <= a.height_m <= 2.5):
-        raise MocapError(f"--height-m {a.height_m} out of range (0.5 to 2.5 m)")
+    _check_height_m(a.height_m)
     if a.threads < 1:
         raise MocapError(f"--threads {a.threads}: at least 1")
     if a.threads == 1:
@@ -131,8 +135,7 @@ def cmd_batch(a: argparse.Namespace) -> int:
 
     if a.workers is not None and a.workers < 1:
         raise MocapError(f"--workers {a.workers}: at least 1")
-    if a.height_m is not None and not (0.5 <= a.height_m <= 2.5):
-        raise MocapError(f"--height-m {a.height_m} out of range (0.5 to 2.5 m)")
+    _check_height_m(a.height_m)
     opts = TrackOptions(model=a.model, background=a.background, arm_particles=a.arm_particles,
                         leg_particles=a.leg_particles, seed=a.seed, height_m=a.height_m)
     rows = run_batch(a.inputs, a.out, opts, workers=a.workers, ray_address=a.ray)

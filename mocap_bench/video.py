@@ -140,20 +140,18 @@ class FrameSource:
         self._dec = _Decoder(cap, 8 if threads > 1 else 0)
         self.head: list[np.ndarray | None] = []
         self.head_scale = 1.0
-        self._decoded = 0      # frames decoded so far
 
     def read_head(self, n: int, reduce: Callable[[np.ndarray], np.ndarray],
                   scale: float) -> list[np.ndarray]:
         """Decode up to ``n`` frames from the start; keep and return ``reduce(frame)``."""
-        if self._decoded:
-            raise RuntimeError("read_head must come before frames()")
+        if self.head:
+            raise RuntimeError("read_head is called once, before frames()")
         self.head_scale = scale
         while len(self.head) < n:
             f = self._dec.read()
             if f is None:
                 break
             self.head.append(reduce(f))
-        self._decoded = len(self.head)
         return list(self.head)
 
     def restart(self) -> None:
@@ -161,7 +159,7 @@ class FrameSource:
         self._dec.close()
         cap, self.info = open_video(self.path)
         self._dec = _Decoder(cap, 8 if self.threads > 1 else 0)
-        self.head, self.head_scale, self._decoded = [], 1.0, 0
+        self.head, self.head_scale = [], 1.0
 
     def frames(self) -> Iterator[tuple[int, np.ndarray, float]]:
         """Yield ``(index, BGR frame, frame_scale)`` for every frame, in order, once."""

@@ -19,11 +19,18 @@ from .tracker import Tracker, TrackerSettings
 DEFAULT_MODEL = "model_default.npz"
 
 
-def _clock(seconds: float) -> str:
+def clock(seconds: float) -> str:
     """``m:ss`` (or ``h:mm:ss``) for a progress line."""
     s = int(round(seconds))
     h, m = divmod(s // 60, 60)
     return f"{h}:{m:02d}:{s % 60:02d}" if h else f"{m}:{s % 60:02d}"
+
+
+def tracker_settings(settings: TrackerSettings | None, arm_particles: int,
+                     leg_particles: int, seed: int) -> TrackerSettings:
+    """The settings a track runs with, as summary.json ``settings`` records them."""
+    return replace(settings or TrackerSettings(), arm_particles=arm_particles,
+                   leg_particles=leg_particles, seed=seed)
 
 
 def track_video(video, out, model=None, background=None, arm_particles: int = 300,
@@ -39,8 +46,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
     if arm_particles < 1 or leg_particles < 1:
         raise MocapError("particle counts must be positive")
     m = MotionModel.load(model or asset(DEFAULT_MODEL))
-    st = settings or TrackerSettings()
-    st = replace(st, arm_particles=arm_particles, leg_particles=leg_particles, seed=seed)
+    st = tracker_settings(settings, arm_particles, leg_particles, seed)
     tracker = Tracker(m, st)
     created = _prepare_out(Path(out))
     t0 = time.perf_counter()
@@ -60,7 +66,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
             if progress and now - last_print > 1.0:
                 total = tracker.pipeline.info.frames
                 rate = n / (now - t0)
-                left = f", {_clock(max(total - n, 0) / rate)} left" if total > n else ""
+                left = f", {clock(max(total - n, 0) / rate)} left" if total > n else ""
                 print(f"\rtracking frame {n}/{total} ({rate:.0f} frames/s{left})   ",
                       end="", file=sys.stderr, flush=True)
                 last_print = now

@@ -108,10 +108,7 @@ class FramePipeline:
         # the old single INTER_AREA step did not); larger ones by exact halvings first,
         # which prefilter, and a bilinear remainder (fast: HD video is where time goes)
         self.area_head = 0.5 < s0 < 1.0
-        size0 = target_size((H, W), s0)
-        reduce = ((lambda f: cv2.resize(f, size0, interpolation=cv2.INTER_AREA))
-                  if self.area_head else (lambda f: scale_frame(f, s0)))
-        head = self.source.read_head(n_head, reduce, s0)
+        head = self.source.read_head(n_head, lambda f: self._reduce(f, s0), s0)
         if len(head) < 3:
             raise MocapError(f"{self.video}: too few frames ({len(head)}) to track")
         pick = np.linspace(0, len(head) - 1, samples).round().astype(int)
@@ -132,19 +129,27 @@ class FramePipeline:
                              "(no person-sized moving blob)")
         self.body_height_guess = h0 / s0
         self.scale = working_scale(self.body_height_guess)
+        small = self.scale > 1.05 * s0  # a small walker: the head is too coarse to track
         if bg_full is not None:
             self.bg = scale_frame(bg_full, self.scale)
-        elif self.scale > 1.05 * s0:  # a small walker: the head is too coarse to track
+        elif small:
             self.bg = median_background(self.video, self.scale, samples)
         else:
-            self.bg = (cv2.resize(bg0, target_size(bg0.shape, self.scale / s0),
-                                  interpolation=cv2.INTER_AREA) if self.area_head
-                       else scale_frame(bg0, self.scale / s0))  # as its frames
-        if self.scale > 1.05 * s0:
+            self.bg = self._reduce(bg0, self.scale / s0)  # as its frames
+        if small:
             self.source.restart()  # decode again at full resolution (a second pass)
         self.size_w = (self.bg.shape[1], self.bg.shape[0])
         self.noise = cv2.resize(noise0, self.size_w, interpolation=cv2.INTER_LINEAR)
         self.min_area = int(0.0015 * self.size_w[0] * self.size_w[1])
+
+    def _reduce(self, img: np.ndarray, scale: float,
+                size: tuple[int, int] | None = None) -> np.ndarray:
+        """The held frames' resampling (and their background's): area averaging for a
+        video under ~800 lines, exact halvings and a bilinear remainder otherwise."""
+        if self.area_head:
+            return cv2.resize(img, size or target_size(img.shape, scale),
+                              interpolation=cv2.INTER_AREA)
+        return scale_frame(img, scale, size)
 
     def new_follower(self) -> BlobFollower:
         return BlobFollower(self.size_w, expected_height=self.body_height_guess * self.scale,
@@ -174,7 +179,7 @@ class FramePipeline:
             fw = np.empty((H, W, 3), np.uint8)
             fw[ry0:ry1, rx0:rx1] = scale_region(frame, self.size_w, (rx0, ry0, rx1, ry1))
         elif frame_scale != 1.0 and self.area_head:
-            fw = cv2.resize(frame, self.size_w, interpolation=cv2.INTER_AREA)
+            fw = self._reduce(frame, self.scale / frame_scale, self.size_w)
         else:
             fw = scale_frame(frame, self.scale / frame_scale)
             if fw.shape[:2] != self.bg.shape[:2]:

@@ -80,8 +80,11 @@ def exposure_gain(frame: np.ndarray, bg: np.ndarray, step: int = 4) -> float:
     under half of the pixels, so the median ratio is the scene's gain.  Dark pixels (< 16
     in the background) say little and are left out.
     """
-    f = frame[::step, ::step].astype(np.float32).reshape(-1, frame.shape[-1] if frame.ndim == 3 else 1).sum(1)
-    b = bg[::step, ::step].astype(np.float32).reshape(-1, bg.shape[-1] if bg.ndim == 3 else 1).sum(1)
+    def grey(img: np.ndarray) -> np.ndarray:  # channel sum per grid pixel, flat
+        g = img[::step, ::step].astype(np.float32)
+        return (g.sum(axis=-1) if g.ndim == 3 else g).ravel()
+
+    f, b = grey(frame), grey(bg)
     ok = b > 16.0 * (bg.shape[-1] if bg.ndim == 3 else 1)
     if ok.sum() < 50:
         return 1.0
