@@ -2,7 +2,7 @@
 """A track of a real video against an independent 2D reference (e.g. MediaPipe Pose).
 
     python scripts/real_video_check.py TRACK_DIR [--ref docs/reference/sports2d_mediapipe_joints2d.csv]
-        [--first 59 --last 185] [--split 88 125]
+        [--first 59 --last 185] [--split 88 125] [--track-with KEY=VALUE ...]
 
 Angles of the reference by DESIGN.md §2 from its keypoints (the ankle clinically, from
 its heel -> toe sole line when it has heels), in the track's walking direction.  Per
@@ -73,8 +73,25 @@ def main() -> int:
     ap.add_argument("--first", type=int, default=59)
     ap.add_argument("--last", type=int, default=185)
     ap.add_argument("--split", type=int, nargs="*", default=[88, 125])
+    ap.add_argument("--track-with", nargs="*", default=None, metavar="KEY=VALUE",
+                    help="first track assets/sports2d_demo.mp4 into TRACK with these "
+                         "TrackerSettings changes (e.g. arm_explore=0.1 explore_far=false)")
     a = ap.parse_args()
     td = Path(a.track)
+    if a.track_with is not None:
+        from mocap_bench.tracking.run import track_video
+        from mocap_bench.tracking.tracker import TrackerSettings
+
+        base = TrackerSettings()
+        changes = {}
+        for kv in a.track_with:
+            k, _, v = kv.partition("=")
+            if not hasattr(base, k) or not v:
+                ap.error(f"--track-with {kv}: not KEY=VALUE of a TrackerSettings field")
+            kind = type(getattr(base, k))
+            changes[k] = (v.lower() in ("1", "true", "yes")) if kind is bool else kind(v)
+        track_video(ROOT / "assets/sports2d_demo.mp4", td, settings=TrackerSettings(**changes),
+                    progress=False)
     summ = json.loads((td / "summary.json").read_text())
     d = int(summ["direction"])
     H = float(summ["body_height_px"])
