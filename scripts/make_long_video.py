@@ -29,12 +29,20 @@ def main() -> int:
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--size", default="1920x1080")
     a = ap.parse_args()
-    w, h = (int(v) for v in a.size.lower().split("x"))
+    try:
+        w, h = (int(v) for v in a.size.lower().split("x"))
+    except ValueError:
+        ap.error(f"--size {a.size}: not WIDTHxHEIGHT")
+    if a.minutes <= 0 or w < 16 or h < 16:
+        ap.error("--minutes must be positive and --size at least 16x16")
     src = ROOT / "assets/sports2d_demo.mp4"
     _, info = open_video(src)
     frames = [cv2.resize(f, (w, h), interpolation=cv2.INTER_LINEAR) for _, f in iter_frames(src)]
     n = int(a.minutes * 60 * info.fps)
     vw = cv2.VideoWriter(a.out, cv2.VideoWriter_fourcc(*"mp4v"), info.fps, (w, h))
+    if not vw.isOpened():
+        print(f"error: {a.out}: cannot write a video there", file=sys.stderr)
+        return 2
     for i in range(n):
         vw.write(frames[i % len(frames)])
     vw.release()
