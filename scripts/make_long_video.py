@@ -20,6 +20,7 @@ import cv2
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from mocap_bench.io.atomic import atomic_path  # noqa: E402
 from mocap_bench.video import iter_frames, open_video  # noqa: E402
 
 
@@ -39,13 +40,17 @@ def main() -> int:
     _, info = open_video(src)
     frames = [cv2.resize(f, (w, h), interpolation=cv2.INTER_LINEAR) for _, f in iter_frames(src)]
     n = int(a.minutes * 60 * info.fps)
-    vw = cv2.VideoWriter(a.out, cv2.VideoWriter_fourcc(*"mp4v"), info.fps, (w, h))
-    if not vw.isOpened():
-        print(f"error: {a.out}: cannot write a video there", file=sys.stderr)
+    try:
+        with atomic_path(a.out) as tmp:  # no half-written video if stopped
+            vw = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*"mp4v"), info.fps, (w, h))
+            if not vw.isOpened():
+                raise OSError("cannot open a video writer")
+            for i in range(n):
+                vw.write(frames[i % len(frames)])
+            vw.release()
+    except OSError as e:
+        print(f"error: {a.out}: cannot write a video there ({e.strerror or e})", file=sys.stderr)
         return 2
-    for i in range(n):
-        vw.write(frames[i % len(frames)])
-    vw.release()
     print(f"wrote {a.out}: {n} frames of {w}x{h} at {info.fps:g} fps")
     return 0
 
