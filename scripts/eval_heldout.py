@@ -90,6 +90,7 @@ def main() -> int:
                     help="body height / frame height (default: 0.5 to 0.6 per seed)")
     ap.add_argument("--looks", nargs="+", default=["colour"],
                     help=f"appearance classes ({', '.join(LOOKS)}, or all)")
+    ap.add_argument("--model", default=None, help="motion model .npz (default: the shipped one)")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="tracker settings to change (TrackerSettings fields), e.g. swap_window=0")
     a = ap.parse_args()
@@ -124,7 +125,8 @@ def main() -> int:
                                      fps=a.fps, height_frac=a.height_frac, look=look))
             est = td / (name + "_track")
             try:
-                summ = track_video(seq / "video.mp4", est, progress=False, settings=settings)
+                summ = track_video(seq / "video.mp4", est, model=a.model, progress=False,
+                                   settings=settings)
             except MocapError as e:  # counted as a sequence with nothing tracked
                 print(f"{name:44s} FAILED: {e}", flush=True)
                 row = (np.nan, np.nan, 0.0, np.nan, np.nan, np.nan, np.nan, np.nan, -100.0)

@@ -73,6 +73,8 @@ def main() -> int:
     ap.add_argument("--first", type=int, default=59)
     ap.add_argument("--last", type=int, default=185)
     ap.add_argument("--split", type=int, nargs="*", default=[88, 125])
+    ap.add_argument("--per-joint", action="store_true",
+                    help="also print each angle's MAE and mean signed error (track - reference)")
     ap.add_argument("--track-with", nargs="*", default=None, metavar="KEY=VALUE",
                     help="first track assets/sports2d_demo.mp4 into TRACK with these "
                          "TrackerSettings changes (e.g. arm_explore=0.1 explore_far=false)")
@@ -132,6 +134,14 @@ def main() -> int:
         print(f"{label:>9s} {np.nanmean(legs[ok]):8.1f} {np.nanmean(err[ok][:, ARM]):8.1f} "
               f"{int(swapped[ok].sum()):5d} of {int(ok.sum()):3d}  "
               f"{100 * agree:10.0f} % of {int((m & apart).sum()):3d} {ank:9.1f}")
+    if a.per_joint:
+        from mocap_bench.pose import ANGLE_NAMES
+
+        ok = np.isfinite(legs)
+        sig = wrap180(est - ref)[ok]
+        print(f"{'angle':>11s} {'MAE':>5s} {'bias':>6s}")
+        for j, n in enumerate(ANGLE_NAMES):
+            print(f"{n:>11s} {np.nanmean(np.abs(sig[:, j])):5.1f} {np.nanmean(sig[:, j]):+6.1f}")
     return 0
 
 

@@ -343,3 +343,31 @@ def test_explore_lets_the_image_win_only_when_it_is_better(assets):
     flat = lambda pp: np.zeros(len(pp))                     # noqa: E731  the far arm: flat PEF
     p3, w3 = tr._explore(parts, logw, flat(parts), [2, 3], flat)
     assert np.array_equal(p3, parts) and np.array_equal(w3, logw)
+
+
+def test_the_first_frames_are_tracked_again_backward(held_out, tmp_path, monkeypatch):
+    """A start from a wrong phase (as when she emerges from behind a tree) is repaired:
+    the frames after the initialization, tracked again backward from the converged
+    state, are closer to the truth than the forward pass; statuses stay the forward's."""
+    import mocap_bench.tracking.tracker as tr
+
+    located = tr.locate_phase
+
+    def late(images, V, fps):  # the located phase an eighth of a cycle off
+        (phi, dphi, score), *rest = located(images, V, fps)
+        return [((phi + V.shape[0] / 8) % V.shape[0], dphi, score), *rest]
+
+    monkeypatch.setattr(tr, "locate_phase", late)
+    seq, _, _ = held_out
+    gt = read_posture_csv(seq / "gt_posture.csv")
+    err, status = {}, {}
+    for k in (0, tr.TrackerSettings().backward_frames):
+        track_video(seq / "video.mp4", tmp_path / str(k), progress=False,
+                    settings=tr.TrackerSettings(backward_frames=k))
+        t = read_posture_csv(tmp_path / str(k) / "posture.csv")
+        first = t.status.index("init")
+        span = slice(first, first + 6)   # where a wrong start shows (then both converge)
+        err[k], status[k] = evaluate_arrays(gt.angles[span], t.angles[span]).legs, t.status
+    off, on = err.values()
+    assert list(status.values())[0] == list(status.values())[1]
+    assert on < 0.75 * off, err

@@ -33,7 +33,11 @@ are buffered; their normalized silhouettes are located in the reference cycle V 
 correlation (:mod:`.refcycle`), which gives the phase and its rate; body height comes
 from the blob heights and direction from the blob's motion; the half-cycle ambiguity is
 settled by the PEF.  The buffered frames are then tracked from the prior
-``G(u_t, s_t)`` and reported with status ``init``.
+``G(u_t, s_t)`` and reported with status ``init``.  Once the L/R decision is made,
+the first ``backward_frames`` frames are tracked again backward in time from the chosen
+hypothesis's (converged) state, and those estimates are reported instead
+(:meth:`Tracker._retrack_backward`; the real clip's legs over frames 59-87, where she
+emerges from behind a tree, 10.9 -> 8.9 deg against MediaPipe).
 
 The tracker imports no writer: it yields :class:`FrameResult` objects.
 """
@@ -92,6 +96,11 @@ class TrackerSettings:
     # legs 23 deg off), on 24 tuning walks it changed nothing; the step check
     # (steps.py) repairs a half-cycle slip instead
     swap_window: int = 0
+    # frames (at 25 fps) after an initialization that are tracked again backward in time
+    # from the chosen hypothesis's state there (0 = off): the first frames are tracked
+    # from a phase located on a few silhouettes and lag the image until it has converged
+    backward_frames: int = 30
+    backward_particles: float = 0.25  # of the full particle counts, in that pass
     swap_margin: float = 0.85  # the mirror must cost less than this fraction to win
     stop_frames: int = 4
     fail_error: float = 0.7    # body error (eq. 8's a E_b + (1 - a) E_r) of a failed fit
@@ -142,6 +151,14 @@ class _State:
     spread: dict = field(default_factory=dict)  # per limb: eq. 6 std multiplier
     steps: StepCheck = field(default_factory=StepCheck)
     swaps: int = 0
+
+
+@dataclass
+class _Reversed:
+    """What a backward pass needs of the blob follower: her pace and the occlusion flag."""
+
+    vx: float
+    occluded: bool
 
 
 def _lost(o: Observation, fps: float, event: str = "") -> FrameResult:
@@ -255,6 +272,7 @@ class Tracker:
                         h[2] += self._lr_score(obs, h[0])
                 if self._decided(hyps):
                     state, results, _ = _best(hyps, self.st.lr_arm_weight)
+                    self._retrack_backward(results, state, fps)
                     self._full_counts(state)
                     hyps = None
                     yield from results
@@ -288,7 +306,50 @@ class Tracker:
                 follower.lose()  # re-find her from scratch, at her remembered pace
             yield r
         if hyps is not None:  # the video ended while deciding
-            yield from _best(hyps, self.st.lr_arm_weight)[1]
+            state, results, _ = _best(hyps, self.st.lr_arm_weight)
+            self._retrack_backward(results, state, fps)
+            yield from results
+
+    def _retrack_backward(self, results: list[FrameResult], state: _State, fps: float) -> None:
+        """Track the first frames after an initialization again, backward in time.
+
+        The forward track starts from a phase located on ``init_frames`` silhouettes
+        (paper §4, the reference cycle V) and needs about a step to converge: on the real
+        clip her near leg was drawn lifted five frames before her foot left the ground.
+        From the chosen hypothesis's state ``backward_frames`` frames later -- converged,
+        and with the L/R decision made -- the same filters run on the same observations
+        in reverse order, the phase going backward (eq. 6 with ``u_t`` and ``u_{t-1}``
+        exchanged in time), and their estimates replace the forward ones.  Statuses and
+        events stay those of the forward pass; nothing is read twice from the video.
+        """
+        n = min(len(results), self.st.backward_frames * self._k)
+        if n < 2 or results[n - 1].limbs == {}:
+            return
+        r0 = results[n - 1]
+        filters = {}
+        for limb, f in r0.limbs.items():
+            full = self.st.arm_particles if limb.endswith("arm") else self.st.leg_particles
+            k = max(10, int(round(full * self.st.backward_particles)))
+            idx = systematic_resample(normalize(f.logw), self.rng, k) if k != len(f.logw) else None
+            filters[limb] = f if idx is None else LimbState(limb, f.names, f.particles[idx],
+                                                            np.zeros(k), float(k), f.estimate)
+        s = _State(state.shape, state.direction, r0.phase, -state.dphi, r0.posture.copy(),
+                   filters)
+        live = self._follower
+        try:
+            for j in range(n - 2, -1, -1):
+                o = results[j].obs
+                if o is None:
+                    break
+                # her pace reversed; whether something merged with her, as seen forward
+                self._follower = _Reversed(-live.vx, o.occluded)
+                fwd = results[j]
+                r = self._step(o, s, fps, "tracking", xy=fwd.posture[:2].copy())
+                r.status, r.event = fwd.status, fwd.event
+                r.xy_logpef, r.xy_offsets, r.error = fwd.xy_logpef, fwd.xy_offsets, fwd.error
+                results[j] = r
+        finally:
+            self._follower = live
 
     # --- initialization ----------------------------------------------------------------------
     def _initialize(self, buffer: list[Observation], follower, fps: float) -> list[list]:
@@ -448,7 +509,12 @@ class Tracker:
 
     # --- one frame -----------------------------------------------------------------------------
     def _step(self, o: Observation, s: _State, fps: float, status: str, first: bool = False,
-              deciding: bool = False) -> FrameResult:
+              deciding: bool = False, xy: np.ndarray | None = None) -> FrameResult:
+        """One frame: eq. 6 prediction, the global position, each limb's filter.
+
+        ``xy``: the global position is known (the backward pass reuses the forward
+        pass's): no search, and no failure test.
+        """
         st, model = self.st, self.model
         phase_prev = s.phase
         s.phase = (s.phase + s.dphi) % model.T
@@ -471,8 +537,11 @@ class Tracker:
         else:
             base = np.r_[x_pred, s.posture[1], pred_angles]
         occluded = self._follower is not None and self._follower.occluded
-        base, _, grid, offs = self._global_search(o, base, s.shape, s.direction,
-                                                  narrow=occluded)
+        if xy is None:
+            base, _, grid, offs = self._global_search(o, base, s.shape, s.direction,
+                                                      narrow=occluded)
+        else:
+            base[:2], grid, offs = xy, None, None
         if st.model_only:
             s.posture = base
             err = self._body_error(o, base, s)
@@ -497,7 +566,7 @@ class Tracker:
                 self._mirror_state(s)
                 event = "step slip repaired (the same foot ahead twice)"
         err = np.nan   # the failure test runs once one hypothesis is being tracked
-        if status == "tracking" and not deciding:
+        if status == "tracking" and not deciding and xy is None:
             err = self._body_error(o, s.posture, s)
             if not occluded:  # something merged with her: the image cannot judge the fit
                 s.bad = s.bad + 1 if err > st.fail_error else 0
@@ -622,6 +691,8 @@ class Tracker:
         off = float(np.arange(-8, 9)[np.argmin(d)])
         s.phase = (s.phase + self.st.phase_gain * off) % T
         lo, hi = T / (1.6 * self.pipeline.info.fps), T / (0.7 * self.pipeline.info.fps)
+        if s.dphi < 0:  # tracking backward in time: the same pace, the other way
+            lo, hi = -hi, -lo
         s.dphi = float(np.clip(s.dphi + 0.02 * off, lo, hi))
 
     def _body_ctx(self, o: Observation, direction: int):

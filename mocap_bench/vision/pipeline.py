@@ -40,6 +40,7 @@ class Observation:
     scale: float                      # video -> working
     mask: np.ndarray | None = None    # full working-scale foreground (all blobs)
     frame_scale: float = 1.0          # video -> ``frame`` pixels (< 1: a set-up copy)
+    occluded: bool = False            # something merged with the walker (the follower's view)
 
     def blob_video(self) -> tuple[float, float, float, float] | None:
         """The walker's bbox (x0, y0, x1, y1) in video pixels."""
@@ -201,7 +202,8 @@ class FramePipeline:
         if self.keep_mask:
             full = np.zeros((H, W), np.uint8)
             full[ry0:ry1, rx0:rx1] = mask
-        return Observation(index, frame, feats, blob, self.scale, full, frame_scale)
+        return Observation(index, frame, feats, blob, self.scale, full, frame_scale,
+                           bool(follower.occluded))
 
     def frames(self, start: int = 0, stop: int | None = None, margin: float = 0.15
                ) -> Iterator[Observation]:
