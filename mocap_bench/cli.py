@@ -41,7 +41,7 @@ def cmd_learn(a: argparse.Namespace) -> int:
     from .motion.normative import compare, load_band
 
     seqs = [load_motion(m) for m in a.motion]
-    model = learn_model(seqs, bin_width=a.bin_width)
+    model = learn_model(seqs, bin_width=a.bin_width, balance=a.balance)
     model.save(a.out)
     print(f"wrote {a.out}: T={model.T}, {int(model.n_cycles.sum())} cycles (x2 mirrored)")
     for s, p, n in zip(model.sources, model.periods, model.n_cycles):
@@ -192,6 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="model .npz to write")
     p.add_argument("--plots", default=None, help="folder for the Fig. 1 plots")
     p.add_argument("--bin-width", type=float, default=5.0, help="constraint bin width, degrees")
+    p.add_argument("--balance", action="store_true",
+                   help="every source weighs the same, whatever its number of cycles")
     p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("track", help="track a walker in a video (paper §3)")

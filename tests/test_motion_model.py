@@ -161,7 +161,7 @@ def test_default_model_is_rebuilt_deterministically(tmp_path, assets):
     sys.path.insert(0, str(assets.parent / "scripts"))
     from build_default_model import TRAINING
 
-    m = learn_model([load_motion(assets / t) for t in TRAINING])
+    m = learn_model([load_motion(assets / t) for t in TRAINING], balance=True)
     shipped = MotionModel.load(assets / "model_default.npz")
     assert np.allclose(m.mean, shipped.mean) and np.allclose(m.std, shipped.std)
 
@@ -182,3 +182,44 @@ def test_cli_learn_with_plots(tmp_path, assets):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "legs.npz").exists()
+
+
+def test_normative_curves_as_a_looped_leg_cycle(assets):
+    """The Schwartz file's band centres (mean - SD, mean + SD columns), hip from the
+    vertical (flexion minus pelvic tilt), the right leg half a cycle after the left."""
+    import json
+
+    from mocap_bench.motion.io import load_motion
+    from mocap_bench.pose import ANGLE_IDX
+
+    seq = load_motion(assets / "Schwartz2008.json")
+    d = json.loads((assets / "Schwartz2008.json").read_text())["Schwartz2008"]["Free"]
+    knee = np.array(d["KneeAngles"]["X"])[:-1]
+    hip = np.array(d["HipAngles"]["X"])[:-1]
+    tilt = np.array(d["PelvisAngles"]["X"])[:-1]
+    assert seq.loop and len(seq.angles) == len(knee) == 50
+    assert np.allclose(seq.angles[:, ANGLE_IDX["l_knee"]], (knee[:, 1] + knee[:, 2]) / 2)
+    assert np.allclose(seq.angles[:, ANGLE_IDX["l_hip"]],
+                       (hip[:, 1] + hip[:, 2]) / 2 - (tilt[:, 1] + tilt[:, 2]) / 2)
+    assert np.allclose(seq.angles[25, ANGLE_IDX["r_knee"]], seq.angles[0, ANGLE_IDX["l_knee"]])
+    assert np.isnan(seq.angles[:, ANGLE_IDX["l_elbow"]]).all()
+
+
+def test_balanced_sources_weigh_the_same():
+    """Balanced, a one-cycle clip moves the mean as far as a many-cycle recording: the
+    mean of a long walk and of a looped clip 10 deg off is halfway between them."""
+    from mocap_bench.motion.sequence import MotionSequence
+
+    long = walk(1.1, 0.0, seconds=12)
+    per = 1.1
+    n = int(round(per * long.fps))
+    clip = MotionSequence(long.angles[:n] + 10.0, long.fps, "clip", loop=True)
+    plain, balanced = learn_model([long, clip]), learn_model([long, clip], balance=True)
+    alone = learn_model([long])
+    cycles = int(plain.n_cycles[0])
+    assert cycles >= 8 and list(balanced.n_cycles) == list(plain.n_cycles)
+    legs = [2, 3, 7, 8]
+    shift_plain = np.mean(plain.mean[:, legs] - alone.mean[:, legs])
+    shift_bal = np.mean(balanced.mean[:, legs] - alone.mean[:, legs])
+    assert abs(shift_plain - 10.0 / (cycles + 1)) < 1.0
+    assert abs(shift_bal - 5.0) < 1.0

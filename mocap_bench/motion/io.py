@@ -9,7 +9,8 @@ import numpy as np
 from ..errors import MocapError
 from .sequence import MotionSequence
 
-FORMATS = "C3D (.c3d), DeepMimic JSON (.txt/.json), BVH (.bvh), posture.csv (.csv)"
+FORMATS = ("C3D (.c3d), DeepMimic JSON (.txt/.json), BVH (.bvh), posture.csv (.csv), "
+           "Schwartz 2008 normative curves (.json)")
 
 
 def read_posture_motion(path: str | Path) -> MotionSequence:
@@ -25,7 +26,7 @@ def read_posture_motion(path: str | Path) -> MotionSequence:
 
 
 def load_motion(path: str | Path) -> MotionSequence:
-    """Read a walk from C3D, DeepMimic, BVH or posture.csv.
+    """Read a walk from C3D, DeepMimic, BVH, posture.csv or the normative curves.
 
     ``PATH@START:END`` (seconds, either may be empty) keeps only that time slice, e.g.
     ``treadmill_events.c3d@0:8`` -- how the default model holds part of a recording out.
@@ -57,6 +58,10 @@ def load_motion(path: str | Path) -> MotionSequence:
         return read_bvh(p)
     if suffix == ".csv":
         return read_posture_motion(p)
+    if suffix == ".json":
+        from .normative import is_normative, read_normative
+        if is_normative(p):
+            return read_normative(p)
     if suffix in (".txt", ".json") or head.lstrip().startswith(b"{"):
         from .deepmimic import read_deepmimic
         return read_deepmimic(p)

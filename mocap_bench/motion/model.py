@@ -241,8 +241,14 @@ def _prepare(seq: MotionSequence, max_gap: int) -> tuple[np.ndarray, float]:
 
 def learn_model(seqs: list[MotionSequence], T: int = 100, bin_width: float = 5.0,
                 min_count: int = 20, std_floor: float = 1.0, margin: float = 5.0,
-                max_gap: int = 10, refine: int = 8) -> MotionModel:
-    """Learn the motion model from example walks (the first is the phase reference)."""
+                max_gap: int = 10, refine: int = 8, balance: bool = False) -> MotionModel:
+    """Learn the motion model from example walks (the first is the phase reference).
+
+    ``balance``: every source weighs as much as the one with the most cycles (its cycles
+    are repeated), so that a one-cycle clip or the normative mean cycle is not outweighed
+    by a long recording of one subject.  The mean is then the average of the sources'
+    means, and the spread includes how much the sources differ.
+    """
     if not seqs:
         raise MocapError("no training motion given")
     prepared = [_prepare(s, max_gap) for s in seqs]
@@ -280,6 +286,9 @@ def learn_model(seqs: list[MotionSequence], T: int = 100, bin_width: float = 5.0
             cyc = np.stack(cyc)
         cycles.append(cyc)
         n_cycles.append(len(cyc))
+    if balance:
+        most = max(n_cycles)
+        cycles = [np.concatenate([c] * (most // len(c)) + [c[:most % len(c)]]) for c in cycles]
     W = np.concatenate(cycles)
     W = np.concatenate([W, np.roll(mirror_angles(W), -T // 2, axis=1)])  # left/right symmetry
     mean = _nanmean0(W)

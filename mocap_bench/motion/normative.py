@@ -1,4 +1,5 @@
-"""Normative check of a learned model against Schwartz et al. (2008) free-speed gait curves.
+"""Normative gait curves of Schwartz et al. (2008): a check of a learned model, and a
+training source.
 
 The paper claims its model "corresponds very well to Murray's results".  We compare the
 model's mean hip, knee and ankle curves (phase 0 = foot strike, as in clinical curves)
@@ -6,6 +7,13 @@ with the free-speed normative band ``mean +- 1 SD`` of Schwartz, Rozumalski & Tr
 per joint, the fraction of the cycle inside the band and the RMS distance to its centre.
 Note the definitions differ for the hip: Schwartz's hip flexion is measured from the
 pelvis (anterior tilt adds ~10 degrees), ours from the vertical.
+
+:func:`read_normative` turns the band centres into one looped gait cycle of the legs
+(hip from the vertical: hip flexion minus the pelvic tilt), so that ``learn`` can take
+the population's mean walk as a source beside recorded walks: a motion model learned
+from one subject's treadmill walk alone has that subject's stance knee (15-25 deg at
+mid-stance against the normative 5-10), and a tracker following it draws every new
+walker's hidden far leg with it.
 """
 
 from __future__ import annotations
@@ -18,6 +26,7 @@ import numpy as np
 
 from ..errors import MocapError
 from ..pose import ANGLE_IDX
+from .sequence import MotionSequence
 
 _KEYS = {"hip": "HipAngles", "knee": "KneeAngles", "ankle": "AnkleAngles"}
 
@@ -43,6 +52,45 @@ def load_band(path: str | Path, speed: str = "Free") -> dict:
         out[j] = np.stack([np.interp(ph, rows[:, 0], rows[:, 1]),
                            np.interp(ph, rows[:, 0], rows[:, 2])], 1)
     return out
+
+
+def is_normative(path: str | Path) -> bool:
+    """Whether a file is a Schwartz 2008 normative JSON (it starts with that key)."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(200)
+    except OSError:
+        return False
+    return head.lstrip()[:1] == b"{" and b'"Schwartz2008"' in head
+
+
+def read_normative(path: str | Path, speed: str = "Free", period_s: float = 1.1
+                   ) -> MotionSequence:
+    """The normative mean gait cycle of the legs as a looped one-cycle MotionSequence.
+
+    Per joint the centre of the band (its two columns are mean - SD and mean + SD, every
+    2 % of the cycle, 0 = foot strike); the right leg is the left half a cycle later;
+    the arms are not covered (NaN).  ``period_s`` only sets the clip's frame rate: a
+    looped clip is resampled by its own length.
+    """
+    try:
+        d = json.loads(Path(path).read_text())["Schwartz2008"][speed]
+        centre = {k: np.asarray(d[k]["X"], dtype=float) for k in
+                  ("HipAngles", "KneeAngles", "AnkleAngles", "PelvisAngles")}
+        centre = {k: v[:-1, 1:3].mean(axis=1) for k, v in centre.items()}  # 0..98 %: a loop
+    except (OSError, KeyError, TypeError, IndexError, ValueError) as e:
+        raise MocapError(f"{path}: not a Schwartz2008 normative file ({e})") from None
+    legs = {"hip": centre["HipAngles"] - centre["PelvisAngles"],
+            "knee": centre["KneeAngles"], "ankle": centre["AnkleAngles"]}
+    n = len(legs["hip"])
+    if n < 10 or not all(np.isfinite(v).all() and len(v) == n for v in legs.values()):
+        raise MocapError(f"{path}: the {speed} curves are incomplete")
+    a = np.full((n, 10), np.nan)
+    for side, shift in (("l", 0), ("r", n // 2)):
+        for j, v in legs.items():
+            a[:, ANGLE_IDX[f"{side}_{j}"]] = np.roll(v, shift)
+    return MotionSequence(a, n / period_s, f"{Path(path).name} (Schwartz 2008, {speed} mean)",
+                          loop=True)
 
 
 def compare(mean: np.ndarray, band: dict, side: str = "l") -> list[NormRow]:

@@ -88,6 +88,7 @@ class TrackerSettings:
     # the model's near arm at each hypothesis's phase against the image, in the L/R
     # decision (0 = occluding contours only; 1 took the same tuning walks 5.3 -> 4.7 %)
     lr_arm_weight: float = 1.0
+    lr_combine: str = "log"    # "log": the sum of each source's log-ratio; "sum": of the costs
     # the L/R evidence on every n-th frame of the decision: 2 is ~7 % faster on the
     # re-initializing bench, but took the tuning walks' mirrored frames 4.7 -> 5.3 %
     lr_every: int = 1
@@ -196,7 +197,32 @@ def _hypothesis_costs(hyps: list[list], arm_weight: float = 1.0) -> np.ndarray:
     return cost
 
 
-def _best(hyps: list[list], arm_weight: float = 1.0) -> list:
+def _log_ratio(hyps: list[list], arm_weight: float = 1.0) -> float:
+    """The L/R evidence as one log-ratio: ``log(c_A / c_B)`` of the occluding-contour
+    costs plus ``arm_weight`` times that of the near-arm errors (negative: A is better).
+
+    Each source is judged by its own ratio, so that the arm error (~0.5 per frame in
+    both hypotheses) does not dilute the contour evidence (~0.05 against ~0.12) the way
+    a sum does: on the real clip the summed costs were 0.59 against 0.69 (ratio 0.85,
+    undecided after 30 frames) while the contours alone said 0.08 against 0.13.
+    """
+    (a, b) = (h[2] for h in hyps)
+    own = np.array([a[0] + b[2], b[0] + a[2]])
+    n = np.array([a[1] + b[3], b[1] + a[3]])
+    L = 0.0
+    if (n > 0).all():
+        c = np.maximum(own / n, 1e-6)
+        L += float(np.log(c[0] / c[1]))
+    k = a[6] + b[6]
+    if arm_weight > 0 and k > 0:
+        e = np.maximum(np.array([a[4] + b[5], b[4] + a[5]]) / k, 1e-6)
+        L += arm_weight * float(np.log(e[0] / e[1]))
+    return L
+
+
+def _best(hyps: list[list], arm_weight: float = 1.0, combine: str = "sum") -> list:
+    if combine == "log":
+        return hyps[0] if _log_ratio(hyps, arm_weight) <= 0 else hyps[1]
     return hyps[int(np.argmin(_hypothesis_costs(hyps, arm_weight)))]
 
 
@@ -271,7 +297,7 @@ class Tracker:
                     if len(h[1]) % self.st.lr_every == 0:  # neighbouring frames agree
                         h[2] += self._lr_score(obs, h[0])
                 if self._decided(hyps):
-                    state, results, _ = _best(hyps, self.st.lr_arm_weight)
+                    state, results, _ = _best(hyps, self.st.lr_arm_weight, self.st.lr_combine)
                     self._retrack_backward(results, state, fps)
                     self._full_counts(state)
                     hyps = None
@@ -306,7 +332,7 @@ class Tracker:
                 follower.lose()  # re-find her from scratch, at her remembered pace
             yield r
         if hyps is not None:  # the video ended while deciding
-            state, results, _ = _best(hyps, self.st.lr_arm_weight)
+            state, results, _ = _best(hyps, self.st.lr_arm_weight, self.st.lr_combine)
             self._retrack_backward(results, state, fps)
             yield from results
 
@@ -391,6 +417,8 @@ class Tracker:
             return True
         if n < self.st.decide_early * self._k:
             return False
+        if self.st.lr_combine == "log":
+            return abs(_log_ratio(hyps, self.st.lr_arm_weight)) > -np.log(self.st.decide_margin)
         a, b = sorted(_hypothesis_costs(hyps, self.st.lr_arm_weight))
         return a < self.st.decide_margin * b
 
