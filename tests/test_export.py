@@ -9,23 +9,40 @@ import pygltflib
 import pytest
 from bvh import Bvh
 
+from mocap_bench.io.export import export
 from mocap_bench.io.tables import read_posture_csv
 from mocap_bench.motion.bvh import read_bvh
-from mocap_bench.synth.sequence import SynthSettings, synthesize
-from mocap_bench.tracking.run import track_video
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory, assets):
+    """posture.csv written from a DeepMimic walk (arms and legs, no video: fast enough
+    for the mutation runs), three frames lost in the middle, then exported."""
+    from mocap_bench.io.tables import PostureTable, velocities, write_posture_csv
+    from mocap_bench.motion.io import load_motion
+
     d = tmp_path_factory.mktemp("export")
-    synthesize(assets / "deepmimic/humanoid3d_walk.txt", d / "seq", SynthSettings(seed=81, max_frames=40))
-    track_video(d / "seq" / "video.mp4", d / "track", progress=False)
-    r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "export", str(d / "track" / "posture.csv"),
-                        "--glb", str(d / "walk.glb"), "--bvh", str(d / "walk.bvh")],
-                       capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+    m = load_motion(assets / "deepmimic/humanoid3d_walk.txt")
+    fps = 25.0
+    src = np.arange(0.0, len(m.angles) - 1, m.fps / fps)
+    angles = np.stack([np.interp(src, np.arange(len(m.angles)), m.angles[:, j])
+                       for j in range(10)], 1)
+    n = len(angles)
+    status = ["tracking"] * n
+    angles[n // 2:n // 2 + 3] = np.nan
+    for k in range(n // 2, n // 2 + 3):
+        status[k] = "lost"
+    xy = np.stack([100.0 + 3.0 * np.arange(n), np.full(n, 200.0)], 1)
+    xy[np.isnan(angles[:, 0])] = np.nan
+    (d / "track").mkdir()
+    write_posture_csv(d / "track" / "posture.csv",
+                      PostureTable(np.arange(n), np.arange(n) / fps, status, xy,
+                                   np.full(n, np.nan), angles, velocities(angles, fps)))
+    # in this process, so that the mutation runs see the export code run (the CLI is
+    # tested by test_export_bad_input)
+    export(d / "track" / "posture.csv", d / "walk.glb", d / "walk.bvh")
     return d
 
 

@@ -166,6 +166,7 @@ def test_default_model_is_rebuilt_deterministically(tmp_path, assets):
     assert np.allclose(m.mean, shipped.mean) and np.allclose(m.std, shipped.std)
 
 
+@pytest.mark.slow
 def test_cli_learn_with_plots(tmp_path, assets):
     r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "learn",
                         str(assets / "treadmill_events.c3d@0:8"),

@@ -26,6 +26,7 @@ def held_out(tmp_path_factory, assets):
     return seq, out, summary
 
 
+@pytest.mark.slow
 def test_track_folder_follows_the_contract(held_out):
     seq, out, summary = held_out
     assert (out / "posture.csv").read_text().splitlines()[0] == ",".join(POSTURE_HEADER)
@@ -48,6 +49,7 @@ def test_track_folder_follows_the_contract(held_out):
     assert np.all(np.isnan(t.angles[[st == "lost" for st in t.status]]))
 
 
+@pytest.mark.slow
 def test_held_out_accuracy(held_out):
     """Targets of the tracker issue on one held-out walk (the full table: eval_heldout.py)."""
     seq, out, _ = held_out
@@ -97,6 +99,7 @@ def test_evaluate_against_a_second_computation():
     assert r.kp_error_pct == pytest.approx(100 * 4.0 / (180.0 / 0.9))
 
 
+@pytest.mark.slow
 def test_written_velocities_are_degrees_per_second(held_out):
     """posture.csv ``_vel`` against finite differences of its own angles over time_s."""
     _, out, _ = held_out
@@ -114,6 +117,7 @@ def test_written_velocities_are_degrees_per_second(held_out):
     assert np.corrcoef(a, b)[0, 1] > 0.8
 
 
+@pytest.mark.slow
 def test_a_forced_failure_is_recovered(tmp_path, assets):
     """The walker hidden for a second (her frames replaced by the empty scene): the
     tracker must give up while she is gone and re-initialize when she is back."""
@@ -173,6 +177,7 @@ def run_cli(*args):
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_cli_track_bad_inputs(tmp_path, assets):
     r = run_cli("track", str(tmp_path / "missing.mp4"), "--out", str(tmp_path / "o1"))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
@@ -199,6 +204,7 @@ def test_cli_track_bad_inputs(tmp_path, assets):
     assert r.returncode == 2
 
 
+@pytest.mark.slow
 def test_unwritable_output_fails_before_any_work(tmp_path, synth_right):
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
@@ -208,6 +214,7 @@ def test_unwritable_output_fails_before_any_work(tmp_path, synth_right):
     assert "tracking frame" not in r.stderr  # it did not track first
 
 
+@pytest.mark.slow
 def test_an_interrupted_track_keeps_the_frames_done(tmp_path, synth_right):
     """Ctrl-C after part of a long video: a valid folder of the frames so far."""
     from mocap_bench.errors import Interrupted
@@ -245,6 +252,7 @@ def test_an_interrupted_track_keeps_the_frames_done(tmp_path, synth_right):
     assert not (tmp_path / "u").exists()
 
 
+@pytest.mark.slow
 def test_demo_runs_and_prints_the_table(tmp_path):
     r = run_cli("demo", "--out", str(tmp_path / "demo"))
     assert r.returncode == 0, r.stderr
@@ -254,6 +262,7 @@ def test_demo_runs_and_prints_the_table(tmp_path):
     assert (tmp_path / "demo" / "contact_sheet.png").is_file()
 
 
+@pytest.mark.slow
 def test_real_video_walker_followed_until_she_leaves(tmp_path, assets):
     """The shipped real video: she walks right to left past a grey box while a second man
     jumps off it (frames ~150-230).  She is tracked from when she is in view until she
@@ -271,6 +280,7 @@ def test_real_video_walker_followed_until_she_leaves(tmp_path, assets):
     assert np.all(np.diff(x[ok]) < 40)                   # never jumps back to the right
 
 
+@pytest.mark.slow
 def test_track_folder_has_events_confidence_and_gait(held_out):
     """gait_events.csv, posture_sd.csv and summary.json ``gait`` follow DESIGN.md §3, and
     the detected foot strikes sit on the synthetic walker's own foot contacts."""
@@ -345,6 +355,7 @@ def test_explore_lets_the_image_win_only_when_it_is_better(assets):
     assert np.array_equal(p3, parts) and np.array_equal(w3, logw)
 
 
+@pytest.mark.slow
 def test_the_first_frames_are_tracked_again_backward(held_out, tmp_path, monkeypatch):
     """A start from a wrong phase (as when she emerges from behind a tree) is repaired:
     the frames after the initialization, tracked again backward from the converged

@@ -26,6 +26,7 @@ def walks(tmp_path_factory, assets):
     return out
 
 
+@pytest.mark.slow
 def test_pef_peaks_at_the_true_pose(walks):
     """Over many frames and both directions, each observable limb's PEF maximum (searched
     on a 1-degree grid of +-6 degrees per joint, the rest of the body at the truth) sits
@@ -59,6 +60,7 @@ def test_pef_peaks_at_the_true_pose(walks):
         assert np.all(s["within3_deg"] >= floors), (name, s)
 
 
+@pytest.mark.slow
 def test_pef_is_vectorized_consistently(walks):
     d = walks[0]
     meta = json.loads((d / "meta.json").read_text())
@@ -74,6 +76,7 @@ def test_pef_is_vectorized_consistently(walks):
     assert np.argmax(batch) == np.argmax(one)
 
 
+@pytest.mark.slow
 def test_median_background_ignores_the_walker(walks):
     d = walks[1]
     bg = median_background(d / "video.mp4")
@@ -156,6 +159,7 @@ def test_head_fraction_person_against_panel():
     assert head_fraction(panel) > 0.95
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("size", [(384, 288), (768, 576)])
 def test_working_scale_makes_features_size_independent(tmp_path, assets, size):
     d = tmp_path / "seq"
@@ -168,6 +172,7 @@ def test_working_scale_makes_features_size_independent(tmp_path, assets, size):
     assert 110 <= h <= 150  # ~WORK_HEIGHT whatever the video size
 
 
+@pytest.mark.slow
 def test_real_video_walker_followed_and_not_hijacked(assets):
     fp = FramePipeline(assets / "sports2d_demo.mp4")
     boxes = {}

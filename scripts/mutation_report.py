@@ -1,0 +1,90 @@
+#!/usr/bin/env python
+"""Mutation testing of the core modules (issue 18): the killed fraction per module.
+
+    pip install -e ".[test,mutation]"
+    python scripts/mutation_report.py [--no-run] [--survivors MODULE]
+
+Runs ``mutmut run`` (mutmut 3, configured in pyproject.toml ``[tool.mutmut]``: the core
+modules, the fast tests -- ``-m "not slow"``) unless ``--no-run``, then reads the
+results mutmut keeps under ``mutants/`` and prints, per module, the mutants killed,
+survived, not reached by any fast test ("no tests"), timed out, and the killed fraction
+of those a test reached.  ``--survivors MODULE`` (e.g. ``vision/pef``) also lists that
+module's surviving mutant names; ``mutmut show NAME`` prints one as a diff.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests",
+          34: "skipped", 36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout",
+          255: "timeout", 37: "type check", None: "not checked"}
+
+
+def read_results(mutants: Path) -> dict[str, Counter]:
+    """{module path: Counter of statuses} from mutmut's ``*.py.meta`` files."""
+    out: dict[str, Counter] = {}
+    for meta in sorted(mutants.rglob("*.py.meta")):
+        try:
+            d = json.loads(meta.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue
+        mod = str(meta.relative_to(mutants))[:-len(".py.meta")]
+        c = Counter(STATUS.get(code, "suspicious") for code in d.get("exit_code_by_key", {}).values())
+        if c:
+            out[mod] = c
+    return out
+
+
+def survivors(mutants: Path, module: str) -> list[str]:
+    meta = mutants / f"{module}.py.meta"
+    if not meta.is_file():
+        meta = mutants / "mocap_bench" / f"{module}.py.meta"
+    if not meta.is_file():
+        return []
+    d = json.loads(meta.read_text())
+    return sorted(k for k, v in d["exit_code_by_key"].items() if v == 0)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--no-run", action="store_true", help="only read the last run's results")
+    ap.add_argument("--survivors", default=None, metavar="MODULE")
+    a = ap.parse_args()
+    if not a.no_run:
+        r = subprocess.run([sys.executable, "-m", "mutmut", "run"], cwd=ROOT)
+        if r.returncode not in (0, 1):
+            print(f"error: mutmut run exited with {r.returncode}", file=sys.stderr)
+            return 2
+    res = read_results(ROOT / "mutants")
+    if not res:
+        print("error: no mutation results under mutants/ (run without --no-run)", file=sys.stderr)
+        return 2
+    print(f"{'module':34s} {'mutants':>7s} {'killed':>6s} {'survived':>8s} {'no tests':>8s} "
+          f"{'timeout':>7s} {'killed %':>8s}")
+    tot = Counter()
+    for mod, c in res.items():
+        tot.update(c)
+        reached = c["killed"] + c["survived"] + c["timeout"]
+        frac = 100.0 * (c["killed"] + c["timeout"]) / reached if reached else float("nan")
+        print(f"{mod:34s} {sum(c.values()):7d} {c['killed']:6d} {c['survived']:8d} "
+              f"{c['no tests']:8d} {c['timeout']:7d} {frac:8.1f}")
+    reached = tot["killed"] + tot["survived"] + tot["timeout"]
+    print(f"{'all':34s} {sum(tot.values()):7d} {tot['killed']:6d} {tot['survived']:8d} "
+          f"{tot['no tests']:8d} {tot['timeout']:7d} "
+          f"{100.0 * (tot['killed'] + tot['timeout']) / max(reached, 1):8.1f}")
+    print("(killed % of the mutants a fast test reached; a timeout counts as killed)")
+    if a.survivors:
+        for name in survivors(ROOT / "mutants", a.survivors):
+            print(name)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,147 @@
+"""Fast value tests for the core pieces, each against an independent computation
+(issue 18: written for the mutation runs, `python scripts/mutation_report.py`)."""
+
+import numpy as np
+
+from mocap_bench.io.tables import (PostureTable, read_posture_csv, savgol_derivative,
+                                   velocities, write_posture_csv)
+from mocap_bench.tracking.condensation import ess, normalize, systematic_resample, weighted_mean
+from mocap_bench.tracking.dynamics import DynamicsParams, predict_mean
+
+
+def test_velocities_are_a_derivative_over_time_in_degrees_per_second():
+    """A quadratic's derivative is exact for a quadratic Savitzky-Golay fit, inside and
+    at both ends; a gap splits the runs; a two-frame run gets a plain difference."""
+    fps = 30.0
+    t = np.arange(40) / fps
+    a = np.zeros((40, 10))
+    a[:, 3] = 5.0 + 40.0 * t - 25.0 * t ** 2           # deg
+    a[:, 7] = 10.0
+    a[20:23, 7] = np.nan
+    a[30:32, 5] = [1.0, 2.0]
+    a[:30, 5] = np.nan
+    a[32:, 5] = np.nan
+    v = velocities(a, fps)
+    assert np.allclose(v[:, 3], 40.0 - 50.0 * t, atol=1e-6)
+    assert np.allclose(v[np.isfinite(a[:, 7]), 7], 0.0) and np.isnan(v[20:23, 7]).all()
+    assert np.allclose(v[30:32, 5], 30.0)               # 1 deg per frame at 30 fps
+    assert np.isnan(v[:30, 5]).all()
+    y = np.arange(12.0) ** 2
+    assert np.allclose(savgol_derivative(y, 5), 2 * np.arange(12.0))
+    assert np.allclose(savgol_derivative(y, 7), 2 * np.arange(12.0))
+
+
+def test_posture_csv_round_trip_keeps_values_and_gaps(tmp_path):
+    n = 6
+    ang = np.arange(n * 10, dtype=float).reshape(n, 10) / 7.0
+    ang[2] = np.nan
+    t = PostureTable(np.arange(n) + 3, np.arange(n) / 25.0, ["init", "tracking", "lost",
+                     "tracking", "tracking", "gt"], np.c_[np.arange(n) * 2.0, np.ones(n)],
+                     np.linspace(0, 50, n), ang, velocities(ang, 25.0))
+    write_posture_csv(tmp_path / "p.csv", t)
+    b = read_posture_csv(tmp_path / "p.csv")
+    assert list(b.frame) == list(t.frame) and b.status == t.status
+    assert np.allclose(b.time_s, t.time_s)
+    assert np.allclose(b.angles, t.angles, equal_nan=True, atol=0.01)
+    assert np.allclose(b.velocities, t.velocities, equal_nan=True, atol=0.01)
+    assert np.allclose(b.xy, t.xy, atol=0.01) and abs(b.fps - 25.0) < 1e-6
+
+
+def test_condensation_weights_resampling_and_mean():
+    logw = np.log(np.array([0.1, 0.2, 0.3, 0.4])) + 7.0   # an offset changes nothing
+    w = normalize(logw)
+    assert np.allclose(w, [0.1, 0.2, 0.3, 0.4])
+    assert abs(ess(logw) - 1.0 / np.sum(w ** 2)) < 1e-9
+    assert abs(ess(np.zeros(8)) - 8.0) < 1e-9
+    rng = np.random.default_rng(3)
+    idx = systematic_resample(w, rng, 1000)
+    counts = np.bincount(idx, minlength=4)
+    assert np.all(np.abs(counts - 1000 * w) <= 1)      # systematic: within one of n w_i
+    assert np.all(np.diff(idx) >= 0)
+    assert len(systematic_resample(w, rng)) == 4
+    p = np.array([[0.0, 1.0], [1.0, 3.0], [2.0, 5.0], [3.0, 7.0]])
+    assert np.allclose(weighted_mean(p, w), [w @ p[:, 0], w @ p[:, 1]])
+
+
+def test_eq6_mean_is_the_deviation_decaying_by_g():
+    p = DynamicsParams()
+    u_prev, u_t = np.array([10.0, 0.0]), np.array([20.0, 5.0])
+    q_prev = np.array([14.0, -2.0])
+    m = predict_mean(q_prev, u_t, u_prev, p)
+    assert np.allclose(m - u_t, p.g * (q_prev - u_prev))
+    arm = p.for_limb(("l_shoulder", "l_elbow"))
+    assert arm.g == p.g_arm and abs(arm.a + arm.b + arm.g - 1.0) < 1e-12
+    assert p.for_limb(("l_hip", "l_knee", "l_ankle")) is p
+    assert np.allclose(predict_mean(q_prev, u_t, u_prev, DynamicsParams(random_walk=True)), q_prev)
+
+
+import json  # noqa: E402
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def frame(tmp_path_factory, assets):
+    """One rendered frame's features, the true posture and body (a short synthetic walk)."""
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.synth.truth import true_shape
+    from mocap_bench.vision.pipeline import FramePipeline
+
+    d = tmp_path_factory.mktemp("guards") / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", d,
+               SynthSettings(seed=23, direction="right", max_frames=30))
+    gt = read_posture_csv(d / "gt_posture.csv").posture
+    o = [o for o in FramePipeline(d / "video.mp4").frames(0, 30) if o.feats is not None][-1]
+    direction = json.loads((d / "meta.json").read_text())["direction"]
+    return o, gt[o.index], true_shape(d), direction
+
+
+def test_pef_prefers_the_true_pose_and_shifts_move_the_body(frame):
+    """Each near limb's log-PEF is highest at the truth against the same limb moved
+    12 deg at one joint; eq. 8's form -(a E_b + (1 - a) E_r) / s^2 with both errors in
+    [0, 1]; a shift of the body scores as the posture moved by it."""
+    from mocap_bench.body import near_side
+    from mocap_bench.vision.pef import (PefParams, body_context, limb_context, limb_errors,
+                                        log_pef)
+    from mocap_bench.pose import ANGLE_IDX, LIMBS
+
+    o, post, shape, d = frame
+    near = near_side(d)
+    for limb in (f"{near}_leg", f"{near}_arm"):
+        ctx = limb_context(o.feats, post, shape, d, limb)
+        P = [post.copy()]
+        for name in LIMBS[limb]:
+            for s in (-12.0, 12.0):
+                q = post.copy()
+                q[2 + ANGLE_IDX[name]] += s
+                P.append(q)
+        P = np.array(P)
+        lp = log_pef(o.feats, ctx, P, shape, d)
+        assert lp.shape == (len(P),) and np.argmax(lp) == 0, (limb, lp)
+        eb, er = limb_errors(o.feats, ctx, P, shape, d)
+        assert np.all((eb >= 0) & (eb <= 1) & (er >= 0) & (er <= 1))
+        assert np.allclose(lp, -(ctx.a * eb + (1 - ctx.a) * er) / PefParams().s2)
+        one = np.array([log_pef(o.feats, ctx, p[None], shape, d)[0] for p in P])
+        assert np.allclose(lp, one, atol=1e-5)
+    ctx = body_context(o.feats, d, PefParams())
+    shifts = np.array([[0.0, 0.0], [6.0, 0.0], [-4.0, 3.0], [0.0, -5.0]])
+    by_shift = log_pef(o.feats, ctx, post[None], shape, d, shifts=shifts)
+    moved = np.tile(post, (len(shifts), 1))
+    moved[:, :2] += shifts
+    assert np.allclose(by_shift, log_pef(o.feats, ctx, moved, shape, d), atol=1e-4)
+    assert np.argmax(by_shift) == 0
+
+
+def test_silhouette_covers_the_walker_and_little_else(frame):
+    """The foreground of a rendered frame against its background: the true body's
+    keypoints fall inside it, and it is a small part of the frame."""
+    from mocap_bench.body import forward_keypoints
+
+    o, post, shape, d = frame
+    sil = o.feats.sil
+    kp = forward_keypoints(post[None], shape, d)[0]
+    w = o.feats.to_crop(kp)
+    inside = [sil[int(round(y)), int(round(x))] > 0 for x, y in w
+              if 0 <= int(round(y)) < sil.shape[0] and 0 <= int(round(x)) < sil.shape[1]]
+    assert len(inside) >= 15 and np.mean(inside) >= 0.8
+    assert 0.05 < sil.mean() < 0.6
