@@ -16,10 +16,12 @@ from mocap_bench.motion.bvh import read_bvh
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def exported(tmp_path_factory, assets):
     """posture.csv written from a DeepMimic walk (arms and legs, no video: fast enough
-    for the mutation runs), three frames lost in the middle, then exported."""
+    for the mutation runs), three frames lost in the middle, then exported.  Per test,
+    not per module: mutmut forks each mutant's run from a process that has already set up
+    module fixtures, so an export made once would never run the mutated code."""
     from mocap_bench.io.tables import PostureTable, velocities, write_posture_csv
     from mocap_bench.motion.io import load_motion
 

@@ -145,3 +145,61 @@ def test_silhouette_covers_the_walker_and_little_else(frame):
               if 0 <= int(round(y)) < sil.shape[0] and 0 <= int(round(x)) < sil.shape[1]]
     assert len(inside) >= 15 and np.mean(inside) >= 0.8
     assert 0.05 < sil.mean() < 0.6
+
+
+def test_track_writer_writes_what_it_was_given(tmp_path, assets):
+    """A FrameResult stream made from a recorded walk (no video): posture.csv holds its
+    angles and their derivative in deg/s, joints2d.csv its keypoints, posture_sd.csv each
+    angle's particle spread and each limb's ESS, lost frames are blank, the feet's
+    alternation gives alternating strikes, and summary.json one pass in its direction."""
+    from mocap_bench.body import BodyShape, forward_keypoints
+    from mocap_bench.io.tables import read_events_csv, read_joints_csv, read_sd_csv
+    from mocap_bench.io.track_writer import TrackWriter
+    from mocap_bench.motion.io import load_motion
+    from mocap_bench.pose import LIMBS, ANGLE_IDX
+    from mocap_bench.tracking.results import FrameResult, LimbState
+
+    m = load_motion(assets / "deepmimic/humanoid3d_walk.txt")
+    fps, n = 25.0, 75
+    src = (np.arange(n) * m.fps / fps) % (len(m.angles) - 1)
+    ang = np.stack([np.interp(src, np.arange(len(m.angles)), m.angles[:, j]) for j in range(10)], 1)
+    shape = BodyShape.from_height(300.0)
+    post = np.c_[200.0 - 4.0 * np.arange(n), np.full(n, 250.0), ang]   # walking left
+    kps = forward_keypoints(post, shape, -1)
+    rng = np.random.default_rng(0)
+    spread = {"l_arm": 1.0, "r_arm": 2.0, "l_leg": 3.0, "r_leg": 4.0}
+    w = TrackWriter(tmp_path / "t", fps)
+    lost = {72, 73}
+    for i in range(n):
+        if i in lost:
+            w.add(FrameResult.unknown(i, i / fps))
+            continue
+        limbs = {}
+        for limb, names in LIMBS.items():
+            cols = [ANGLE_IDX[x] for x in names]
+            p = ang[i, cols] + spread[limb] * rng.standard_normal((400, len(cols)))
+            limbs[limb] = LimbState(limb, names, p, np.zeros(400), 400.0, p.mean(0))
+        w.add(FrameResult(i, i / fps, "tracking", post[i], 10.0, kps[i], limbs=limbs,
+                          direction=-1))
+    s = w.close({"body_height_px": 300.0, "fps": fps, "direction": -1})
+    t = read_posture_csv(tmp_path / "t" / "posture.csv")
+    ok = np.array([i not in lost for i in range(n)])
+    assert np.allclose(t.angles[ok], ang[ok], atol=0.01) and np.isnan(t.angles[~ok]).all()
+    assert t.status[72] == "lost" and t.status[0] == "tracking"
+    inner = np.r_[5:68]                  # away from the gap and the ends
+    fd = np.gradient(ang, 1.0 / fps, axis=0)
+    scale = np.nanmedian(np.abs(fd[inner]))
+    assert scale > 20.0                                      # a real motion, not zeros
+    # (a 5-frame smoothed slope against a 3-frame one: close, not equal)
+    assert np.nanmedian(np.abs(t.velocities[inner] - fd[inner])) < 0.1 * scale
+    jf, jk = read_joints_csv(tmp_path / "t" / "joints2d.csv")
+    assert np.allclose(jk[ok], kps[ok], atol=0.01) and np.isnan(jk[~ok]).all()
+    sf, sd, es = read_sd_csv(tmp_path / "t" / "posture_sd.csv")
+    for limb, v in spread.items():
+        cols = [ANGLE_IDX[x] for x in LIMBS[limb]]
+        assert abs(np.nanmedian(sd[ok][:, cols]) - v) < 0.15 * v, limb
+    assert np.allclose(es[ok], 400.0) and np.isnan(es[~ok]).all()
+    ev = [e for e in read_events_csv(tmp_path / "t" / "gait_events.csv") if e.event == "foot_strike"]
+    assert len(ev) >= 4 and all(a.side != b.side for a, b in zip(ev, ev[1:]) if b.frame - a.frame < 25)
+    assert s["passes"][0] == {"first": 0, "last": 71, "direction": -1} and s["direction"] == -1
+    assert s["gait"]["cadence_spm"] > 60
