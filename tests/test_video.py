@@ -157,3 +157,59 @@ def test_light_that_changes_during_the_walk(tmp_path, assets, gain):
     track_video(video, tmp_path / "t", progress=False)
     r = evaluate_files(tmp_path / "seq/gt_posture.csv", tmp_path / "t/posture.csv")
     assert r.coverage > 0.95 and r.swap_rate == 0.0 and r.legs < 3.5  # measured 1.88, 1.99
+
+
+def test_a_walker_coming_toward_the_camera_is_told_it_is_not_a_side_view(tmp_path, assets):
+    """The walker of a synthetic walk cut out and pasted on the spot, growing from 0.6 to
+    1.2 of her size over 3 s after 2 s of the empty scene, as someone walking toward the
+    camera: one clear line saying why nothing was tracked, and no output folder."""
+    import subprocess
+    import sys
+
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    seq = tmp_path / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq,
+               SynthSettings(seed=12, direction="right", size=(384, 288)))
+    bg = cv2.imread(str(seq / "background.png"))
+    frames = [f for _, f in iter_frames(seq / "video.mp4")]
+    H, W = bg.shape[:2]
+    ground = int(json.loads((seq / "meta.json").read_text())["ground_y"])
+    video = tmp_path / "toward.mp4"
+    vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (W, H))
+    sprites = []
+    for f in frames:
+        m = (np.abs(f.astype(int) - bg.astype(int)).max(axis=2) > 25).astype(np.uint8)
+        m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+        n_, lab, st, _ = cv2.connectedComponentsWithStats(m)
+        if n_ < 2:
+            continue
+        j = 1 + int(np.argmax(st[1:, cv2.CC_STAT_AREA]))   # the walker: the largest part
+        x, y, w, h, area = st[j]
+        if area < 300 or x < 2 or x + w > W - 3:
+            continue
+        sl = (slice(y, y + h), slice(x, x + w))
+        sprites.append((f[sl], (lab[sl] == j).astype(np.uint8)))
+    assert len(sprites) >= 20
+    for _ in range(50):     # the empty scene first (she comes into view from afar)
+        vw.write(bg)
+    n = 75
+    for k in range(n):
+        img, m = sprites[k % len(sprites)]
+        s = 0.6 + 0.6 * k / (n - 1)
+        img = cv2.resize(img, None, fx=s, fy=s, interpolation=cv2.INTER_LINEAR)
+        m = cv2.resize(m, (img.shape[1], img.shape[0]), interpolation=cv2.INTER_NEAREST)
+        out = bg.copy()
+        h, w = m.shape
+        y1 = min(H, ground + int(10 * k / n))
+        x0 = W // 2 - w // 2
+        roi = out[y1 - h:y1, x0:x0 + w]
+        roi[m > 0] = img[m > 0]
+        vw.write(out)
+    vw.release()
+    r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "track", str(video), "--out",
+                        str(tmp_path / "t")], capture_output=True, text=True, timeout=300)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    lines = [x for x in r.stderr.splitlines() if x.strip() and "tracking frame" not in x]
+    assert len(lines) == 1 and "toward or away from the camera" in lines[0], r.stderr
+    assert not (tmp_path / "t").exists()

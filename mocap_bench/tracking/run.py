@@ -89,6 +89,11 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
     rows = writer.rows
     if all(r[2] == "lost" for r in rows):
         _discard(Path(out), created)
+        f = tracker.follower
+        if f is not None and f.frontal >= 5:
+            raise MocapError(f"{video}: someone walks toward or away from the camera, not "
+                             "across it: mocap-bench tracks side views (film the walk from "
+                             "the side)")
         raise MocapError(f"{video}: nobody was tracked in the video")
     summary = {
         "frames": n, "fps": n / dt, "direction": tracker.direction,

@@ -268,6 +268,11 @@ class Tracker:
         return iv
 
     # --- public --------------------------------------------------------------------------
+    @property
+    def follower(self):
+        """The blob follower of the last :meth:`run` (None before)."""
+        return self._follower
+
     def run(self, video: str | Path, background: str | Path | None = None,
             threads: int = 1) -> Iterator[FrameResult]:
         pipe = FramePipeline(video, background, threads=threads)

@@ -212,6 +212,9 @@ class BlobFollower:
         self.occluded = False
         self.last_seen: tuple[float, int] | None = None  # (cx, frame) of her last blob
         self.exited = False  # the walker left through a side of the frame
+        # frames in which a person-shaped candidate grew or shrank steadily on the spot:
+        # someone walking toward or away from the camera (not a side view)
+        self.frontal = 0
 
     # -- helpers --------------------------------------------------------------------------
     def _person_like(self, b: Blob) -> bool:
@@ -238,7 +241,12 @@ class BlobFollower:
         dx = np.diff([b.cx for b in bs])
         hs = np.array([b.h for b in bs])
         if np.any(np.sign(dx) != np.sign(dx.sum())) or abs(dx.mean()) < 0.012 * hs.mean():
-            return 0.0  # a walker covers > 1 % of her height per frame, always the same way
+            # a walker covers > 1 % of her height per frame, always the same way; one who
+            # grows (or shrinks) steadily instead walks toward (away from) the camera
+            if (abs(dx.mean()) < 0.012 * hs.mean() and np.all(np.diff(hs) * (hs[-1] - hs[0]) >= 0)
+                    and abs(hs[-1] / hs[0] - 1.0) > 0.01 * (len(hs) - 1)):
+                self.frontal += 1
+            return 0.0
         if dx.std() > 0.6 * abs(dx.mean()):
             return 0.0  # ... at a steady pace (arms waved on the spot are not)
         if abs(bs[-1].cy - bs[0].cy) > 0.06 * hs.mean():
