@@ -6,7 +6,7 @@ Each case takes a valid file, damages it (truncation, flipped or inserted bytes,
 dropped, duplicated or garbled, a value made NaN, an empty file), runs the command that
 reads it in-process (``mocap_bench.cli.main``, so an uncaught exception *is* a failure
 here) and checks the outcome.  Hypothesis draws the damage from a fixed seed
-(``derandomize``): the same 7 x 30 = 210 inputs every run.
+(``derandomize``): the same 8 x 30 = 240 inputs every run.
 """
 
 from __future__ import annotations
@@ -50,6 +50,7 @@ def seeds(tmp_path_factory, assets):
         "deepmimic": assets / "deepmimic/humanoid3d_walk.txt",
         "model": assets / "model_default.npz",
         "c3d": assets / "treadmill_events.c3d",
+        "normative": assets / "Schwartz2008.json",
     }
 
 
@@ -114,6 +115,9 @@ COMMANDS = {
     "bvh": (".bvh", True, lambda f, o, s: ["learn", str(f), "--out", str(o / "m.npz")],
             ["m.npz"]),
     "deepmimic": (".txt", True, lambda f, o, s: ["learn", str(f), "--out", str(o / "m.npz")],
+                  ["m.npz"]),
+    "normative": (".json", True, lambda f, o, s: ["learn", str(s["deepmimic"]), str(f),
+                                                  "--balance", "--out", str(o / "m.npz")],
                   ["m.npz"]),
     "model": (".npz", False, lambda f, o, s: ["track", str(s["video"]), "--out", str(o / "t"),
                                               "--model", str(f), "--threads", "1"],
