@@ -203,3 +203,29 @@ def test_track_writer_writes_what_it_was_given(tmp_path, assets):
     assert len(ev) >= 4 and all(a.side != b.side for a, b in zip(ev, ev[1:]) if b.frame - a.frame < 25)
     assert s["passes"][0] == {"first": 0, "last": 71, "direction": -1} and s["direction"] == -1
     assert s["gait"]["cadence_spm"] > 60
+
+
+def test_texture_correlation_is_the_local_normalized_cross_correlation():
+    """Against the window formula computed directly, colour and grey inputs alike: a
+    shadow (the background dimmed) correlates ~1 with it, a new texture does not."""
+    import cv2
+
+    from mocap_bench.vision.silhouette import texture_correlation
+
+    rng = np.random.default_rng(5)
+    bg = rng.integers(40, 200, (40, 60, 3)).astype(np.uint8)
+    frame = bg.copy()
+    frame[:, :30] = (0.6 * bg[:, :30]).astype(np.uint8)              # a shadow
+    frame[:, 30:] = rng.integers(40, 200, (40, 30, 3)).astype(np.uint8)  # something else
+    ncc, sd = texture_correlation(frame, bg, 7)
+    f = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(float)
+    b = cv2.cvtColor(bg, cv2.COLOR_BGR2GRAY).astype(float)
+    for y, x in ((10, 10), (20, 15), (30, 45), (12, 50)):
+        wf, wb = f[y - 3:y + 4, x - 3:x + 4], b[y - 3:y + 4, x - 3:x + 4]
+        cov = np.mean((wf - wf.mean()) * (wb - wb.mean()))
+        assert abs(ncc[y, x] - cov / np.sqrt(wf.var() * wb.var())) < 1e-3
+        assert abs(sd[y, x] - wb.std()) < 1e-2
+    assert np.median(ncc[5:-5, 5:25]) > 0.95 and np.median(ncc[5:-5, 35:-5]) < 0.3
+    g_ncc, g_sd = texture_correlation(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY),
+                                      cv2.cvtColor(bg, cv2.COLOR_BGR2GRAY), 7)
+    assert np.allclose(g_ncc, ncc, atol=1e-4) and np.allclose(g_sd, sd, atol=1e-4)
