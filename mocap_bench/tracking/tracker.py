@@ -345,7 +345,7 @@ class Tracker:
         """Track the first frames after an initialization again, backward in time.
 
         The forward track starts from a phase located on ``init_frames`` silhouettes
-        (paper §4, the reference cycle V) and needs about a step to converge: on the real
+        (paper §3.1, the reference cycle V) and needs about a step to converge: on the real
         clip her near leg was drawn lifted five frames before her foot left the ground.
         From the chosen hypothesis's state ``backward_frames`` frames later -- converged,
         and with the L/R decision made -- the same filters run on the same observations
