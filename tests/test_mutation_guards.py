@@ -229,3 +229,34 @@ def test_texture_correlation_is_the_local_normalized_cross_correlation():
     g_ncc, g_sd = texture_correlation(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY),
                                       cv2.cvtColor(bg, cv2.COLOR_BGR2GRAY), 7)
     assert np.allclose(g_ncc, ncc, atol=1e-4) and np.allclose(g_sd, sd, atol=1e-4)
+
+
+@pytest.mark.parametrize("conditional", ["phase", "binned"])
+def test_eq7_children_follow_the_motion_constraint(assets, conditional):
+    """With q = 0 every knee is drawn from the constraint given its (new) hip: its mean
+    is the learned regression on the hip, its spread the residual (phase) or the bin's
+    std (binned) -- per particle, not one draw for all."""
+    from mocap_bench.motion.model import PAIRS, MotionModel
+    from mocap_bench.pose import ANGLE_IDX
+    from mocap_bench.tracking.dynamics import propagate
+
+    m = MotionModel.load(assets / "model_default.npz")
+    p = DynamicsParams(q=0.0, conditional=conditional)
+    names = ("l_hip", "l_knee", "l_ankle")
+    phase = 30.0
+    u, _ = m.at_phase(np.array(phase))
+    start = np.tile(u[[ANGLE_IDX[x] for x in names]], (4000, 1))
+    out = propagate(start, names, m, phase, phase - 1.0, p, np.random.default_rng(1),
+                    intervals=np.tile([[-180.0, 180.0]], (10, 1)))
+    hip, knee = out[:, 0], out[:, 1]
+    k = PAIRS.index(("hip", "knee"))
+    if conditional == "phase":
+        beta, res = m.phase_regression(k, 0, phase)
+        mu = u[ANGLE_IDX["l_knee"]] + beta * (hip - u[ANGLE_IDX["l_hip"]])
+        sd = max(float(res), 1.0)
+    else:
+        mu, sd_ = m.conditionals["hip->knee"](hip)
+        sd = float(np.mean(np.maximum(sd_, 1.0)))
+    resid = knee - mu
+    assert abs(resid.mean()) < 0.1 * sd + 0.05
+    assert abs(resid.std() / sd - 1.0) < 0.1
