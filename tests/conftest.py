@@ -30,3 +30,16 @@ def synth_left(tmp_path_factory) -> Path:
     synthesize(ASSETS / "deepmimic/humanoid3d_walk.txt", out,
                SynthSettings(seed=4, direction="left", occluder=True))
     return out
+
+
+@pytest.fixture(autouse=True)
+def _fresh_caches():
+    """Each test computes the PEF's sample templates, coefficients and scaled bodies and
+    the silhouette's structuring elements itself: a cache filled by an earlier test (or,
+    under mutmut, by the process each mutant's run is forked from) would hide what the
+    code computes now."""
+    from mocap_bench.vision import pef, silhouette
+
+    for cache in (pef._TEMPLATES, pef._COEFFS, pef._SCALED, silhouette._DISCS):
+        cache.clear()
+    yield
