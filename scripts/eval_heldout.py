@@ -94,17 +94,10 @@ def main() -> int:
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="tracker settings to change (TrackerSettings fields), e.g. swap_window=0")
     a = ap.parse_args()
-    changes = {}
-    for kv in a.set:
-        k, _, v = kv.partition("=")
-        if not hasattr(TrackerSettings(), k) or not v:
-            ap.error(f"--set {kv}: not KEY=VALUE of a TrackerSettings field")
-        kind = type(getattr(TrackerSettings(), k))
-        try:
-            changes[k] = (v.lower() in ("1", "true", "yes")) if kind is bool else kind(v)
-        except (TypeError, ValueError):
-            ap.error(f"--set {kv}: {k} takes a {kind.__name__}")
-    settings = TrackerSettings(**changes)
+    try:
+        settings = TrackerSettings().with_changes(a.set)
+    except ValueError as e:
+        ap.error(f"--set {e}")
     looks = list(LOOKS) if a.looks == ["all"] else a.looks
     td = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="heldout-"))
     rows = []

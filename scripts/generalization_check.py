@@ -19,7 +19,6 @@ import argparse
 import subprocess
 import sys
 import tempfile
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -36,22 +35,6 @@ LOOKS = {241: ("left", "colour"), 242: ("right", "colour"), 243: ("left", "gray"
          244: ("right", "matched")}
 
 
-def settings_from(pairs: list[str]) -> TrackerSettings:
-    st = TrackerSettings()
-    top, nested = {}, {"dynamics": {}, "pef": {}}
-    for kv in pairs:
-        k, _, v = kv.partition("=")
-        group, _, name = k.rpartition(".")
-        obj = getattr(st, group) if group else st
-        if group and group not in nested or not hasattr(obj, name) or not v:
-            raise SystemExit(f"--set {kv}: not KEY=VALUE of a TrackerSettings field")
-        kind = type(getattr(obj, name))
-        val = (v.lower() in ("1", "true", "yes")) if kind is bool else kind(v)
-        (nested[group] if group else top)[name] = val
-    return replace(st, dynamics=replace(st.dynamics, **nested["dynamics"]),
-                   pef=replace(st.pef, **nested["pef"]), **top)
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", default=None)
@@ -60,7 +43,10 @@ def main() -> int:
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
-    st = settings_from(a.set)
+    try:
+        st = TrackerSettings().with_changes(a.set)
+    except ValueError as e:
+        ap.error(f"--set {e}")
     out = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="general-"))
     legs, arms, swaps = [], [], []
     for seed in a.seeds:

@@ -84,16 +84,11 @@ def main() -> int:
         from mocap_bench.tracking.run import track_video
         from mocap_bench.tracking.tracker import TrackerSettings
 
-        base = TrackerSettings()
-        changes = {}
-        for kv in a.track_with:
-            k, _, v = kv.partition("=")
-            if not hasattr(base, k) or not v:
-                ap.error(f"--track-with {kv}: not KEY=VALUE of a TrackerSettings field")
-            kind = type(getattr(base, k))
-            changes[k] = (v.lower() in ("1", "true", "yes")) if kind is bool else kind(v)
-        track_video(ROOT / "assets/sports2d_demo.mp4", td, settings=TrackerSettings(**changes),
-                    progress=False)
+        try:
+            settings = TrackerSettings().with_changes(a.track_with)
+        except ValueError as e:
+            ap.error(f"--track-with {e}")
+        track_video(ROOT / "assets/sports2d_demo.mp4", td, settings=settings, progress=False)
     summ = json.loads((td / "summary.json").read_text())
     d = int(summ["direction"])
     H = float(summ["body_height_px"])

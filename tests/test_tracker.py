@@ -382,3 +382,16 @@ def test_the_first_frames_are_tracked_again_backward(held_out, tmp_path, monkeyp
     off, on = err.values()
     assert list(status.values())[0] == list(status.values())[1]
     assert on < 0.75 * off, err
+
+
+def test_settings_changes_from_key_value_pairs():
+    """The scripts' --set: typed values, nested dynamics/pef fields, a clear error."""
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    s = TrackerSettings().with_changes(["arm_explore=0.1", "explore_far=false",
+                                        "dynamics.g=0.85", "backward_frames=12"])
+    assert (s.arm_explore, s.explore_far, s.dynamics.g, s.backward_frames) == (0.1, False, 0.85, 12)
+    assert s.pef == TrackerSettings().pef and s.leg_particles == TrackerSettings().leg_particles
+    for bad in (["nope=1"], ["arm_explore="], ["foo.g=1"], ["backward_frames=abc"]):
+        with pytest.raises(ValueError, match=bad[0].split("=")[0]):
+            TrackerSettings().with_changes(bad)

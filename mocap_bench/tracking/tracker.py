@@ -137,6 +137,29 @@ class TrackerSettings:
 
         return asdict(self)
 
+    def with_changes(self, pairs: list[str]) -> "TrackerSettings":
+        """These settings with ``KEY=VALUE`` changes (``dynamics.g=0.85`` and ``pef.s2=...``
+        reach the nested ones), each value of its field's type; ValueError names a bad
+        pair.  What the evaluation scripts' ``--set`` / ``--track-with`` take."""
+        from dataclasses import replace
+
+        top: dict = {}
+        nested: dict = {"dynamics": {}, "pef": {}}
+        for kv in pairs:
+            k, _, v = kv.partition("=")
+            group, _, name = k.rpartition(".")
+            obj = getattr(self, group) if group in nested else self
+            if (group and group not in nested) or not hasattr(obj, name) or not v:
+                raise ValueError(f"{kv}: not KEY=VALUE of a TrackerSettings field")
+            kind = type(getattr(obj, name))
+            try:
+                val = (v.lower() in ("1", "true", "yes")) if kind is bool else kind(v)
+            except (TypeError, ValueError):
+                raise ValueError(f"{kv}: {name} takes a {kind.__name__}") from None
+            (nested[group] if group else top)[name] = val
+        return replace(self, dynamics=replace(self.dynamics, **nested["dynamics"]),
+                       pef=replace(self.pef, **nested["pef"]), **top)
+
 
 @dataclass
 class _State:
