@@ -89,6 +89,14 @@ def _floats(rows: list[list[str]], cols: slice, path: Path) -> np.ndarray:
         raise MocapError(f"{path}: a value is not a number") from None
 
 
+def _frames(col: np.ndarray, path: Path) -> np.ndarray:
+    """A table's frame column as ints: every one present and whole (1e999 or 3.5 is no
+    frame number)."""
+    if not np.all(np.isfinite(col)) or np.any(col != np.round(col)):
+        raise MocapError(f"{path}: frame numbers must be present and whole")
+    return col.astype(int)
+
+
 def read_posture_csv(path: str | Path) -> PostureTable:
     """Read a posture.csv (contract header required)."""
     path = Path(path)
@@ -99,9 +107,7 @@ def read_posture_csv(path: str | Path) -> PostureTable:
     unknown = sorted(set(status) - set(STATUSES))
     if unknown:
         raise MocapError(f"{path}: unknown status '{unknown[0]}'")
-    if not np.all(np.isfinite(num[:, 0])) or np.any(num[:, 0] != np.round(num[:, 0])):
-        raise MocapError(f"{path}: frame numbers must be present and whole")
-    return PostureTable(num[:, 0].astype(int), num[:, 1], status, vals[:, 0:2], vals[:, 2],
+    return PostureTable(_frames(num[:, 0], path), num[:, 1], status, vals[:, 0:2], vals[:, 2],
                         vals[:, 3:13], vals[:, 13:23])
 
 
@@ -121,9 +127,7 @@ def read_joints_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     path = Path(path)
     rows = _read_rows(path, JOINTS_HEADER)
     v = _floats(rows, slice(0, None), path)
-    if not np.all(np.isfinite(v[:, 0])) or np.any(v[:, 0] != np.round(v[:, 0])):
-        raise MocapError(f"{path}: frame numbers must be present and whole")
-    return v[:, 0].astype(int), v[:, 1:].reshape(len(rows), len(KEYPOINT_NAMES), 2)
+    return _frames(v[:, 0], path), v[:, 1:].reshape(len(rows), len(KEYPOINT_NAMES), 2)
 
 
 def savgol_derivative(y: np.ndarray, window: int = 5) -> np.ndarray:
