@@ -48,7 +48,8 @@ def load_motion(path: str | Path) -> MotionSequence:
             if c.is_file():
                 return read_posture_motion(c)
         raise MocapError(f"{p}: a folder without posture.csv or gt_posture.csv")
-    head = p.read_bytes()[:64]
+    with open(p, "rb") as fh:
+        head = fh.read(200)
     suffix = p.suffix.lower()
     if suffix == ".c3d":
         from .c3d import read_c3d
@@ -60,7 +61,7 @@ def load_motion(path: str | Path) -> MotionSequence:
         return read_posture_motion(p)
     if suffix == ".json":
         from .normative import is_normative, read_normative
-        if is_normative(p):
+        if is_normative(head):
             return read_normative(p)
     if suffix in (".txt", ".json") or head.lstrip().startswith(b"{"):
         from .deepmimic import read_deepmimic

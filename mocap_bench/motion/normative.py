@@ -39,12 +39,17 @@ class NormRow:
     bias: float        # mean (model - centre), degrees
 
 
+def _curves(path: str | Path, speed: str) -> dict:
+    """The file's curves at one walking speed (``{"HipAngles": {"X": rows}, ...}``)."""
+    try:
+        return json.loads(Path(path).read_text())["Schwartz2008"][speed]
+    except (OSError, KeyError, TypeError, ValueError) as e:  # ValueError: bad JSON
+        raise MocapError(f"{path}: not a Schwartz2008 normative file ({e})") from None
+
+
 def load_band(path: str | Path, speed: str = "Free") -> dict:
     """{joint: (T=100, 2) [lo, hi]} for hip, knee, ankle, resampled to 100 phases."""
-    try:
-        d = json.loads(Path(path).read_text())["Schwartz2008"][speed]
-    except (OSError, KeyError, json.JSONDecodeError) as e:
-        raise MocapError(f"{path}: not a Schwartz2008 normative file ({e})") from None
+    d = _curves(path, speed)
     out = {}
     for j, key in _KEYS.items():
         rows = np.asarray(d[key]["X"], dtype=float)
@@ -54,13 +59,9 @@ def load_band(path: str | Path, speed: str = "Free") -> dict:
     return out
 
 
-def is_normative(path: str | Path) -> bool:
-    """Whether a file is a Schwartz 2008 normative JSON (it starts with that key)."""
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(200)
-    except OSError:
-        return False
+def is_normative(head: bytes) -> bool:
+    """Whether a file whose first bytes are ``head`` is a Schwartz 2008 normative JSON
+    (an object whose first key is that name)."""
     return head.lstrip()[:1] == b"{" and b'"Schwartz2008"' in head
 
 
@@ -73,12 +74,12 @@ def read_normative(path: str | Path, speed: str = "Free", period_s: float = 1.1
     the arms are not covered (NaN).  ``period_s`` only sets the clip's frame rate: a
     looped clip is resampled by its own length.
     """
+    d = _curves(path, speed)
     try:
-        d = json.loads(Path(path).read_text())["Schwartz2008"][speed]
         centre = {k: np.asarray(d[k]["X"], dtype=float) for k in
                   ("HipAngles", "KneeAngles", "AnkleAngles", "PelvisAngles")}
         centre = {k: v[:-1, 1:3].mean(axis=1) for k, v in centre.items()}  # 0..98 %: a loop
-    except (OSError, KeyError, TypeError, IndexError, ValueError) as e:
+    except (KeyError, TypeError, IndexError, ValueError) as e:
         raise MocapError(f"{path}: not a Schwartz2008 normative file ({e})") from None
     legs = {"hip": centre["HipAngles"] - centre["PelvisAngles"],
             "knee": centre["KneeAngles"], "ankle": centre["AnkleAngles"]}
