@@ -22,13 +22,13 @@ from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests",
-          34: "skipped", 36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout",
-          255: "timeout", 37: "type check", None: "not checked"}
 
 
 def read_results(mutants: Path) -> dict[str, Counter]:
-    """{module path: Counter of statuses} from mutmut's ``*.py.meta`` files."""
+    """{module path: Counter of statuses} from mutmut's ``*.py.meta`` files (statuses by
+    mutmut's own table of exit codes)."""
+    from mutmut.stats import status_by_exit_code
+
     out: dict[str, Counter] = {}
     for meta in sorted(mutants.rglob("*.py.meta")):
         try:
@@ -36,7 +36,7 @@ def read_results(mutants: Path) -> dict[str, Counter]:
         except (OSError, json.JSONDecodeError):
             continue
         mod = str(meta.relative_to(mutants))[:-len(".py.meta")]
-        c = Counter(STATUS.get(code, "suspicious") for code in d.get("exit_code_by_key", {}).values())
+        c = Counter(status_by_exit_code[code] for code in d.get("exit_code_by_key", {}).values())
         if c:
             out[mod] = c
     return out
@@ -57,6 +57,11 @@ def main() -> int:
     ap.add_argument("--no-run", action="store_true", help="only read the last run's results")
     ap.add_argument("--survivors", default=None, metavar="MODULE")
     a = ap.parse_args()
+    try:
+        import mutmut  # noqa: F401
+    except ImportError:
+        print('error: mutmut is not installed (pip install -e ".[test,mutation]")', file=sys.stderr)
+        return 2
     if not a.no_run:
         r = subprocess.run([sys.executable, "-m", "mutmut", "run"], cwd=ROOT)
         if r.returncode not in (0, 1):
