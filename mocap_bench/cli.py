@@ -166,6 +166,35 @@ def cmd_eval(a: argparse.Namespace) -> int:
         raise MocapError("--gt-joints and --est-joints go together")
     r = evaluate_files(a.gt, a.est, a.gt_joints, a.est_joints)
     print(r.table())
+    gt_ev = Path(a.gt_events) if a.gt_events else Path(a.gt).parent / "gt_gait_events.csv"
+    est_ev = Path(a.est_events) if a.est_events else Path(a.est).parent / "gait_events.csv"
+    if a.gt_events or a.est_events or (gt_ev.is_file() and est_ev.is_file()):
+        import numpy as np
+
+        from .evaluate import gait_table, score_gait, tracked_span
+        from .io.tables import read_events_csv, read_posture_csv
+
+        gt = read_posture_csv(a.gt)
+        dt = np.diff(gt.time_s) / np.maximum(np.diff(gt.frame), 1)
+        fps = 1.0 / float(np.median(dt)) if len(dt) and np.median(dt) > 0 else 0.0
+        if not fps > 0:
+            raise MocapError(f"{a.gt}: time_s does not advance; cannot score gait events")
+        whole = bool(np.all(np.diff(gt.frame) == 1))   # consecutive frames: a cadence too
+        summ = Path(a.est).parent / "summary.json"
+        cad = None
+        if summ.is_file():
+            import json
+
+            try:
+                cad = json.loads(summ.read_text()).get("gait", {}).get("cadence_spm")
+            except (ValueError, AttributeError):
+                raise MocapError(f"{summ}: not a track's summary.json") from None
+        g = score_gait(read_events_csv(gt_ev), read_events_csv(est_ev),
+                       gt.angles if whole else None, fps, first_frame=int(gt.frame[0]),
+                       est_cadence=cad if isinstance(cad, (int, float)) else None,
+                       span_s=tracked_span(read_posture_csv(a.est)))
+        if g:
+            print(gait_table(g))
     return 0
 
 
@@ -261,6 +290,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--est", required=True, help="estimated posture.csv")
     p.add_argument("--gt-joints", default=None)
     p.add_argument("--est-joints", default=None)
+    p.add_argument("--gt-events", default=None,
+                   help="true gait_events.csv (default: gt_gait_events.csv beside --gt, if any)")
+    p.add_argument("--est-events", default=None,
+                   help="estimated gait_events.csv (default: gait_events.csv beside --est)")
     p.set_defaults(func=cmd_eval)
 
     p = sub.add_parser("synth", help="render a synthetic walking sequence with ground truth")

@@ -6,12 +6,16 @@
 * 2D keypoint error as a percentage of the body height (when both joints2d files are
   given);
 * left/right swap rate: frames where swapping the two legs' angles would cut the legs'
-  mean error by more than 5 degrees (the classic side-view confusion).
+  mean error by more than 5 degrees (the classic side-view confusion);
+* gait events, when both sides have them (:func:`score_gait`): per kind the offset of
+  each true event's nearest estimate and the recall within 2 frames, and the cadence
+  against the walker's own (from the true angles' strikes at sub-frame instants, over
+  the span the estimated events cover).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -90,3 +94,60 @@ def evaluate_files(gt_path, est_path, gt_joints=None, est_joints=None) -> EvalRe
         gk = np.stack([gmap.get(f, np.full((17, 2), np.nan)) for f in common])
         ek = np.stack([emap.get(f, np.full((17, 2), np.nan)) for f in common])
     return evaluate_arrays(gt.angles[gi], est.angles[ei], gk, ek)
+
+
+def score_gait(gt_events: list, est_events: list, gt_angles: np.ndarray | None, fps: float,
+               tol: int = 2, first_frame: int = 0, est_cadence: float | None = None,
+               span_s: tuple[float, float] | None = None) -> dict:
+    """Events and cadence of a track against ground truth (DESIGN.md §3 gait_events.csv).
+
+    ``foot_strike`` / ``foot_off``: :func:`~mocap_bench.motion.gait.match_events`.
+    ``cadence``: both sides' alternate-step cadence over the estimated strikes' span, the
+    truth's from the true angles (:func:`~mocap_bench.motion.gait.strikes_from_angles`,
+    sub-frame: the truth's whole-frame contacts alone would quantize a short walk's
+    cadence by 1/45 of it); ``gt_angles`` are consecutive frames from ``first_frame``
+    (None: no cadence, e.g. a labelling of every 5th frame); ``est_cadence`` the track's
+    own (summary.json ``gait``, from its phase over the tracked frames) instead of its
+    strikes', with ``span_s`` (seconds) the tracked span it covers, where the truth's
+    steps are counted; empty when either has fewer than two strikes there.
+    """
+    from .motion.gait import cadence_between, match_events, strikes_from_angles
+
+    out = match_events(gt_events, est_events, tol)
+    est_st = [e for e in est_events if e.event == "foot_strike"]
+    if est_st and gt_angles is not None:
+        lo = min(e.seconds(fps) for e in est_st) - tol / fps
+        hi = max(e.seconds(fps) for e in est_st) + tol / fps
+        if est_cadence and span_s is not None:
+            lo, hi = span_s
+        c_est = est_cadence or cadence_between(est_st, lo, hi, fps)
+        t0 = first_frame / fps
+        truth = [replace(e, frame=e.frame + first_frame, time_s=e.time_s + t0)
+                 for e in strikes_from_angles(gt_angles, fps)]
+        c_gt = cadence_between(truth, lo, hi, fps)
+        if c_est and c_gt:
+            out["cadence"] = {"est_spm": c_est, "true_spm": c_gt,
+                              "error_pct": 100.0 * (c_est / c_gt - 1.0)}
+    return out
+
+
+def tracked_span(table) -> tuple[float, float] | None:
+    """(first, last) time_s of a posture table's frames with all ten angles: the span a
+    track's phase cadence covers."""
+    ok = np.flatnonzero(np.all(np.isfinite(table.angles), axis=1))
+    return (float(table.time_s[ok[0]]), float(table.time_s[ok[-1]])) if len(ok) else None
+
+
+def gait_table(g: dict) -> str:
+    """Lines for ``mocap-bench eval``: events' recall and offset, cadence error."""
+    lines = []
+    for kind in ("foot_strike", "foot_off"):
+        if kind in g:
+            k = g[kind]
+            lines.append(f"{kind:12s} {k['n']} true events, {100 * k['recall']:.0f} % within "
+                         f"2 frames, mean offset {k['mean_offset']:+.2f} frames")
+    if "cadence" in g:
+        c = g["cadence"]
+        lines.append(f"cadence      {c['est_spm']:.1f} steps/min, true {c['true_spm']:.1f} "
+                     f"({c['error_pct']:+.1f} %)")
+    return "\n".join(lines)

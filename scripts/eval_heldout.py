@@ -27,9 +27,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.errors import MocapError  # noqa: E402
-from mocap_bench.evaluate import evaluate_files  # noqa: E402
-from mocap_bench.io.tables import read_events_csv, read_joints_csv, read_posture_csv  # noqa: E402
-from mocap_bench.motion.gait import gait_parameters, match_events  # noqa: E402
+from mocap_bench.evaluate import evaluate_files, score_gait, tracked_span  # noqa: E402
+from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
+from mocap_bench.motion.gait import match_events  # noqa: E402
 from mocap_bench.synth.looks import LOOKS  # noqa: E402
 from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
 from mocap_bench.tracking.run import track_video  # noqa: E402
@@ -63,17 +63,16 @@ def recovery_frames(seq: Path, est: Path) -> float:
     return float(k - occ[-1] - 1)
 
 
-def cadence_error(gt_ev: list, est_ev: list, seq: Path, meta: dict, summ: dict) -> float:
-    """% error of the track's cadence against the truth's, its strikes within the span
-    the track's events cover (NaN when either has no cadence)."""
-    est_c = summ.get("gait", {}).get("cadence_spm")
-    if not est_ev or est_c is None:
-        return float("nan")
-    lo, hi = min(e.frame for e in est_ev) - 2, max(e.frame for e in est_ev) + 2
-    gt_c = gait_parameters([e for e in gt_ev if lo <= e.frame <= hi],
-                           read_joints_csv(seq / "gt_joints2d.csv")[1], meta["direction"],
-                           meta["fps"], meta["body_height_px"]).get("cadence_spm")
-    return 100.0 * (est_c / gt_c - 1.0) if gt_c else float("nan")
+def cadence_error(gt_ev: list, est_ev: list, seq: Path, est: Path, meta: dict, summ: dict
+                  ) -> float:
+    """% error of the track's cadence (summary.json) against the walker's own over the span the track's
+    strikes cover (``evaluate.score_gait``: the truth's strikes from the true angles at
+    sub-frame instants); NaN when either has no cadence there."""
+    gt = read_posture_csv(seq / "gt_posture.csv")
+    c = score_gait(gt_ev, est_ev, gt.angles, meta["fps"],
+                   est_cadence=summ.get("gait", {}).get("cadence_spm"),
+                   span_s=tracked_span(read_posture_csv(est / "posture.csv"))).get("cadence")
+    return c["error_pct"] if c else float("nan")
 
 
 def main() -> int:
@@ -136,7 +135,7 @@ def main() -> int:
             gt_ev = read_events_csv(seq / "gt_gait_events.csv")
             est_ev = read_events_csv(est / "gait_events.csv")
             ev = match_events(gt_ev, est_ev, tol=2).get("foot_strike")
-            cad = cadence_error(gt_ev, est_ev, seq, meta, summ)
+            cad = cadence_error(gt_ev, est_ev, seq, est, meta, summ)
             if np.isfinite(cad):
                 cadences.append(cad)
             if ev:  # strikes within +-2 frames of the walker's own contacts, over all walks

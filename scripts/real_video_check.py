@@ -66,6 +66,33 @@ def forward_foot(kps: np.ndarray, direction: int, min_gap: float) -> np.ndarray:
     return out
 
 
+def gait_check(td: Path, summ: dict, rf: np.ndarray, rk: np.ndarray, d: int, dt: float,
+               first: int, last: int) -> None:
+    """The track's foot strikes against the reference's (the same Zeni rule on the
+    reference keypoints, ``motion.gait.events_from_keypoints``) over first..last, and the
+    track's cadence (summary.json) against the reference's strikes over that span."""
+    from mocap_bench.io.tables import read_events_csv
+    from mocap_bench.motion.gait import cadence_between, events_from_keypoints, match_events
+
+    fps = 1.0 / dt
+    sel = (rf >= first) & (rf <= last)
+    k = rk[sel]
+    ok = np.all(np.isfinite(k.reshape(len(k), -1)), axis=1)
+    ref_ev = [e.__class__(int(rf[sel][0]) + e.frame, e.side, e.event,
+                          e.time_s + rf[sel][0] / fps)
+              for e in events_from_keypoints(np.where(ok[:, None, None], k, np.nan), d, fps)]
+    est_ev = [e for e in read_events_csv(td / "gait_events.csv") if first <= e.frame <= last]
+    m = match_events(ref_ev, est_ev, tol=2).get("foot_strike")
+    c_ref = cadence_between(ref_ev, first / fps, last / fps, fps)
+    c_est = summ.get("gait", {}).get("cadence_spm")
+    if m:
+        print(f"foot strikes: {int(round(m['recall'] * m['n']))} of {m['n']} of the reference's "
+              f"within 2 frames (mean offset {m['mean_offset']:+.1f})")
+    if c_ref and c_est:
+        print(f"cadence: track {c_est:.1f} steps/min ({summ['gait'].get('cadence_source', '?')}), "
+              f"reference's strikes {c_ref:.1f} ({100 * (c_est / c_ref - 1):+.1f} %)")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("track")
@@ -129,6 +156,8 @@ def main() -> int:
         print(f"{label:>9s} {np.nanmean(legs[ok]):8.1f} {np.nanmean(err[ok][:, ARM]):8.1f} "
               f"{int(swapped[ok].sum()):5d} of {int(ok.sum()):3d}  "
               f"{100 * agree:10.0f} % of {int((m & apart).sum()):3d} {ank:9.1f}")
+    gait_check(td, summ, rf, rk, d, float(post.time_s[1] - post.time_s[0]) if len(post.time_s) > 1
+               else 1 / 30, a.first, a.last)
     if a.per_joint:
         from mocap_bench.pose import ANGLE_NAMES
 

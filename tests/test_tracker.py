@@ -284,9 +284,8 @@ def test_real_video_walker_followed_until_she_leaves(tmp_path, assets):
 def test_track_folder_has_events_confidence_and_gait(held_out):
     """gait_events.csv, posture_sd.csv and summary.json ``gait`` follow DESIGN.md §3, and
     the detected foot strikes sit on the synthetic walker's own foot contacts."""
+    from mocap_bench.evaluate import score_gait, tracked_span
     from mocap_bench.io.tables import EVENTS_HEADER, SD_HEADER, read_events_csv
-    from mocap_bench.io.tables import read_joints_csv
-    from mocap_bench.motion.gait import gait_parameters, match_events
 
     seq, out, summary = held_out
     assert (out / "gait_events.csv").read_text().splitlines()[0] == ",".join(EVENTS_HEADER)
@@ -306,18 +305,19 @@ def test_track_folder_has_events_confidence_and_gait(held_out):
     gt = read_events_csv(seq / "gt_gait_events.csv")
     est = read_events_csv(out / "gait_events.csv")
     # issue 13's targets: strikes within +-2 frames of the walker's own contacts for
-    # >= 95 % of strikes (report seeds 331-333: 21 of 21), cadence within 2 % -- not yet:
-    # these walks have 4-5 strikes on whole frames, one frame over their ~45-frame span
-    # is 2.2 %; on seeds 331-333 the cadence came within -2.9..+3.6 % (eval_heldout.py
-    # prints it); 5 % asserted
-    m = match_events(gt, est, tol=2)
-    assert m["foot_strike"]["n"] >= 3 and m["foot_strike"]["recall"] >= 0.95, m
+    # >= 95 % of strikes, cadence within 2 % of the walker's own (its true angles' strikes
+    # at sub-frame instants; the track's from its phase over every tracked frame)
     meta = json.loads((seq / "meta.json").read_text())
-    lo, hi = min(e.frame for e in est) - 2, max(e.frame for e in est) + 2   # the same span
-    cad_gt = gait_parameters([e for e in gt if lo <= e.frame <= hi],
-                             read_joints_csv(seq / "gt_joints2d.csv")[1],
-                             meta["direction"], meta["fps"], meta["body_height_px"])["cadence_spm"]
-    assert abs(g["cadence_spm"] / cad_gt - 1) < 0.05, (g["cadence_spm"], cad_gt)
+    sc = score_gait(gt, est, read_posture_csv(seq / "gt_posture.csv").angles, meta["fps"],
+                    est_cadence=g["cadence_spm"], span_s=tracked_span(t))
+    assert g["cadence_source"] == "phase"
+    assert sc["foot_strike"]["n"] >= 3 and sc["foot_strike"]["recall"] >= 0.95, sc
+    assert abs(sc["cadence"]["error_pct"]) < 2.0, sc["cadence"]
+    # the strikes alone (sub-frame instants from gait_events.csv) agree within a step's
+    # timing: one frame over the span
+    by_strikes = score_gait(gt, est, read_posture_csv(seq / "gt_posture.csv").angles,
+                            meta["fps"])["cadence"]
+    assert abs(by_strikes["error_pct"]) < 5.0, by_strikes
 
 
 def test_step_check_finds_a_slip_within_the_step():

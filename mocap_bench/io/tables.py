@@ -182,7 +182,7 @@ def write_events_csv(path: str | Path, events, fps: float) -> None:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(EVENTS_HEADER)
     for e in events:
-        w.writerow([int(e.frame), _fmt(e.frame / fps, 4), e.side, e.event])
+        w.writerow([int(e.frame), _fmt(e.seconds(fps), 4), e.side, e.event])
     write_text(path, buf.getvalue())
 
 
@@ -199,9 +199,12 @@ def read_events_csv(path: str | Path) -> list:
         if len(r) != 4 or r[2] not in ("l", "r") or r[3] not in ("foot_strike", "foot_off"):
             raise MocapError(f"{p}: bad row {r}")
         try:
-            out.append(GaitEvent(int(r[0]), r[2], r[3]))
+            t = float(r[1])
+            if not np.isfinite(t):
+                raise ValueError
+            out.append(GaitEvent(int(r[0]), r[2], r[3], t))
         except ValueError:
-            raise MocapError(f"{p}: bad frame number {r[0]!r}") from None
+            raise MocapError(f"{p}: bad frame number or time {r[0]!r}, {r[1]!r}") from None
     return out
 
 

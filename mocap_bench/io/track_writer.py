@@ -10,6 +10,7 @@ written atomically when the stream ends.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -85,9 +86,15 @@ class TrackWriter:
         direction = np.where(direction != 0, direction, int(summary.get("direction", 1) or 1))
         events = events_from_keypoints(kps, direction, self.fps)
         H = float(summary.get("body_height_px", float("nan")))
-        summary["gait"] = (gait_parameters(events, kps, direction, self.fps, H, self.height_m)
-                           if np.isfinite(H) else {})
-        events = [type(e)(int(frames[e.frame]), e.side, e.event) for e in events]
+        phase = np.array([r[4] for r in self.rows], float)
+        summary["gait"] = (gait_parameters(events, kps, direction, self.fps, H, self.height_m,
+                                           phase=phase) if np.isfinite(H) else {})
+        # rows -> the video's frame numbers and times (sub-frame instants between rows'
+        # times: a variable frame rate's timestamps hold)
+        rows = np.arange(len(frames), dtype=float)
+        events = [replace(e, frame=int(frames[e.frame]),
+                          time_s=float(np.interp(e.seconds(self.fps) * self.fps, rows, table.time_s)))
+                  for e in events]
         summary["gait_events"] = len(events)
         self.out.mkdir(parents=True, exist_ok=True)
         write_posture_csv(self.out / "posture.csv", table)

@@ -37,14 +37,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..pose import KP
-from .events import ZENI_LAG, refined_peaks
+from .events import ZENI_LAG, foot_strikes, refined_peaks
 
 
 @dataclass(frozen=True)
 class GaitEvent:
+    """One foot strike or foot off.  ``frame`` is the nearest frame; ``time_s`` the
+    instant in seconds, between frames when the detector has it (a parabola through the
+    peak) -- both are ``gait_events.csv`` columns.  Cadence and stride times use the
+    instant: whole frames quantize a 15-frame step to 1/15 of itself."""
+
     frame: int
     side: str    # "l" / "r"
     event: str   # "foot_strike" / "foot_off"
+    time_s: float | None = None
+
+    def seconds(self, fps: float) -> float:
+        """The instant in seconds: ``time_s`` if known, else the frame's time."""
+        return float(self.frame / fps if self.time_s is None else self.time_s)
 
 
 def _runs(ok: np.ndarray) -> list[tuple[int, int]]:
@@ -90,8 +100,10 @@ def events_from_keypoints(kps: np.ndarray, direction, fps: float,
             st = refined_peaks(ahead, dist)
             period = float(np.median(np.diff(st))) if len(st) > 1 else 1.1 * fps
             st = st + ZENI_LAG * period
-            out += [GaitEvent(a + int(round(t)), s, "foot_strike") for t in st if a + round(t) < b]
-            out += [GaitEvent(a + int(round(t)), s, "foot_off") for t in refined_peaks(behind, dist)]
+            out += [GaitEvent(a + int(round(t)), s, "foot_strike", (a + float(t)) / fps)
+                    for t in st if a + round(t) < b]
+            out += [GaitEvent(a + int(round(t)), s, "foot_off", (a + float(t)) / fps)
+                    for t in refined_peaks(behind, dist)]
     return sorted(out, key=lambda e: (e.frame, e.side, e.event))
 
 
@@ -142,11 +154,45 @@ def sole_sliding(points: np.ndarray, fps: float, speed: float, frac: float = 0.5
     return ~np.stack([slow[:, 0] | slow[:, 1], slow[:, 2] | slow[:, 3]], 1)
 
 
+def cadence_from_phase(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
+                       min_s: float = 1.0) -> float | None:
+    """Cadence (steps/min) from the tracker's gait phase (0-100 per cycle): the slope of
+    the *step* phase (phase mod 50, unwrapped) over every tracked frame, one least-squares
+    line per pass with a common slope.
+
+    Why: a short walk has 3-5 strikes, and the cadence of strikes rests on the timing of
+    the first and the last alone (one frame off over a 45-frame span is 2.2 %); the phase
+    is estimated at every frame by the motion model's filter (paper eq. 6) and its slope
+    averages them all.  Modulo a step, a left/right swap repair (a half-cycle jump of the
+    phase) does not count as a step.  None when the passes span less than ``min_s``.
+    """
+    ph = np.asarray(phase, float)
+    ok = np.asarray(ok, bool) & np.isfinite(ph)
+    sxx = sxy = 0.0
+    span = 0
+    for a, b, _ in _directed_runs(ok, direction):
+        if b - a < 3:
+            continue
+        y = np.unwrap(ph[a:b] % 50.0, period=50.0)
+        t = np.arange(b - a, dtype=float) / fps
+        t -= t.mean()
+        sxx += float(t @ t)
+        sxy += float(t @ (y - y.mean()))
+        span += b - a - 1
+    if span < min_s * fps or sxx <= 0:
+        return None
+    slope = sxy / sxx   # step-phase units (50 per step) per second
+    return 60.0 * slope / 50.0 if slope > 0 else None
+
+
 def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: float,
-                    body_height_px: float, height_m: float | None = None) -> dict:
+                    body_height_px: float, height_m: float | None = None,
+                    phase: np.ndarray | None = None) -> dict:
     """Cadence, stride time, step length, stance % and speed (DESIGN.md §3 ``gait``).
 
-    Empty dict when there are fewer than two strikes.
+    With the track's ``phase`` (N,) the cadence is :func:`cadence_from_phase` over the
+    tracked frames (``cadence_source`` "phase"), else the strikes' ("strikes").  Empty
+    dict when there are fewer than two strikes.
     """
     strikes = [e for e in events if e.event == "foot_strike"]
     if len(strikes) < 2:
@@ -158,22 +204,29 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
     for j, (a, b, _) in enumerate(_directed_runs(ok, direction)):
         run[a:b] = j
     same = lambda a, b: run[a] >= 0 and run[a] == run[b]  # noqa: E731
+    strikes = sorted(strikes, key=lambda e: e.seconds(fps))
     t = [e.frame for e in strikes]
+    at = [e.seconds(fps) for e in strikes]
     sides = [e.side for e in strikes]
     # (both feet "striking" in one frame is no step either)
-    alt = [t[i + 1] - t[i] for i in range(len(t) - 1)
+    alt = [at[i + 1] - at[i] for i in range(len(t) - 1)
            if sides[i + 1] != sides[i] and same(t[i], t[i + 1]) and t[i + 1] > t[i]]
-    stride = [b - a for s in "lr" for a, b in zip(*(lambda x: (x[:-1], x[1:]))(
-        [e.frame for e in strikes if e.side == s])) if same(a, b)]
+    stride = [b.seconds(fps) - a.seconds(fps) for s in "lr" for a, b in zip(*(lambda x: (x[:-1], x[1:]))(
+        [e for e in strikes if e.side == s])) if same(a.frame, b.frame)]
     out: dict = {}
     if alt:
-        # steps over the time they took (not the median step: strikes fall on whole
-        # frames, so one step is quantized to 1/15 of itself at 25 fps; a span of them
-        # only at its two ends)
-        step_s = float(np.sum(alt)) / len(alt) / fps
+        # steps over the time they took, at sub-frame instants where the detector has
+        # them (not the median step of whole frames: one step is quantized to 1/15 of
+        # itself at 25 fps)
+        step_s = float(np.sum(alt)) / len(alt)
         out["cadence_spm"] = 60.0 / step_s
+        out["cadence_source"] = "strikes"
+    if phase is not None:
+        c = cadence_from_phase(phase, ok, direction, fps)
+        if c is not None:
+            out["cadence_spm"], out["cadence_source"] = c, "phase"
     if stride:
-        st = np.array(stride, float) / fps
+        st = np.array(stride, float)
         out["stride_time_s"] = {"mean": float(st.mean()), "sd": float(st.std())}
     elif "cadence_spm" in out:
         out["stride_time_s"] = {"mean": 120.0 / out["cadence_spm"], "sd": float("nan")}
@@ -214,6 +267,25 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
         if "speed_h_per_s" in out:
             out["speed_m_per_s"] = out["speed_h_per_s"] * height_m
     return out
+
+
+def strikes_from_angles(angles: np.ndarray, fps: float) -> list[GaitEvent]:
+    """Foot strikes of both sides from joint angles alone (Zeni on the body model's ankle,
+    :func:`~mocap_bench.motion.events.foot_strikes`), at sub-frame instants: the walker's
+    true step timing when the angles are a ground truth's (single pass, no gaps)."""
+    out = [GaitEvent(int(round(t)), s, "foot_strike", float(t) / fps)
+           for s in "lr" for t in foot_strikes(angles, fps, s) if 0 <= round(t) < len(angles)]
+    return sorted(out, key=lambda e: e.time_s)
+
+
+def cadence_between(events: list[GaitEvent], lo: float, hi: float, fps: float) -> float | None:
+    """Cadence (steps/min) of the alternate-foot strikes whose instants lie in [lo, hi]
+    (seconds): the steps over the time they took.  None with fewer than two."""
+    st = sorted((e for e in events if e.event == "foot_strike" and lo <= e.seconds(fps) <= hi),
+                key=lambda e: e.seconds(fps))
+    alt = [b.seconds(fps) - a.seconds(fps) for a, b in zip(st[:-1], st[1:])
+           if a.side != b.side and b.seconds(fps) > a.seconds(fps)]
+    return 60.0 * len(alt) / float(np.sum(alt)) if alt else None
 
 
 def match_events(gt: list[GaitEvent], est: list[GaitEvent], tol: int = 2) -> dict:

@@ -744,7 +744,12 @@ class Tracker:
         cand = (s.phase + np.arange(-8, 9)) % T
         u, sd = self.model.at_phase(cand)
         d = np.sum(((u[:, legs] - s.posture[2:][legs]) / np.maximum(sd[:, legs], 3.0)) ** 2, axis=1)
-        off = float(np.arange(-8, 9)[np.argmin(d)])
+        j = int(np.argmin(d))
+        off = float(j - 8)
+        if 0 < j < 16:   # between candidates: a parabola through the best and its neighbours
+            den = d[j - 1] - 2 * d[j] + d[j + 1]
+            if den > 1e-12:
+                off += 0.5 * (d[j - 1] - d[j + 1]) / den
         s.phase = (s.phase + self.st.phase_gain * off) % T
         lo, hi = T / (1.6 * self.pipeline.info.fps), T / (0.7 * self.pipeline.info.fps)
         if s.dphi < 0:  # tracking backward in time: the same pace, the other way

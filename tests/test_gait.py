@@ -1,0 +1,84 @@
+"""Gait parameters from sub-frame instants and from the tracker's phase (issue 13's
+cadence), checked against walks whose cadence is known by construction."""
+
+import subprocess
+import sys
+
+import numpy as np
+
+from mocap_bench.evaluate import score_gait
+from mocap_bench.io.tables import read_events_csv, read_posture_csv, write_events_csv
+from mocap_bench.motion.gait import GaitEvent, cadence_between, cadence_from_phase
+
+
+def _step_phase(n: int, fps: float, spm: float, t0: float = 0.0) -> np.ndarray:
+    """Gait phase (0-100 per cycle) of a walker at ``spm`` steps/min, frame by frame."""
+    t = np.arange(n) / fps
+    return (100.0 * (t - t0) * spm / 120.0) % 100.0
+
+
+def test_cadence_from_phase_is_the_walker_cadence():
+    fps, spm = 25.0, 103.7
+    ph = _step_phase(50, fps, spm)
+    ph += np.random.default_rng(0).normal(0, 1.0, ph.shape)   # +-1 % of a cycle, per frame
+    ok = np.ones(50, bool)
+    assert abs(cadence_from_phase(ph % 100, ok, 1, fps) / spm - 1) < 0.01
+
+
+def test_a_half_cycle_swap_repair_is_not_a_step():
+    """A left/right repair moves the phase by half a cycle: the step phase does not see it."""
+    fps, spm = 30.0, 110.0
+    ph = _step_phase(90, fps, spm)
+    ph[45:] = (ph[45:] + 50.0) % 100.0
+    ok = np.ones(90, bool)
+    assert abs(cadence_from_phase(ph, ok, 1, fps) / spm - 1) < 1e-6
+    # the plain cycle phase would count the jump: half a cycle over 3 s is ~10 steps/min
+    y = np.unwrap(ph / 100 * 2 * np.pi) / (2 * np.pi)
+    naive = 120 * np.polyfit(np.arange(90) / fps, y, 1)[0]
+    assert abs(naive - spm) > 5
+
+
+def test_cadence_from_phase_fits_passes_apart_and_skips_gaps():
+    fps, spm = 25.0, 96.0
+    ph = _step_phase(120, fps, spm)
+    ok = np.ones(120, bool)
+    ok[50:70] = False            # she is hidden; the phase across the gap is not a step
+    ph[70:] = (ph[70:] + 37.0) % 100.0   # the track resumes at another phase
+    d = np.r_[np.ones(50), np.zeros(20), -np.ones(50)].astype(int)
+    assert abs(cadence_from_phase(ph, ok, d, fps) / spm - 1) < 1e-6
+    assert cadence_from_phase(ph, np.zeros(120, bool), 1, fps) is None   # nothing tracked
+
+
+def test_strike_instants_between_frames_survive_the_csv(tmp_path):
+    """The cadence of strikes rests on their instants: 15.6-frame steps, not 15 or 16."""
+    fps = 25.0
+    t = 3.3 + 15.6 * np.arange(5)
+    ev = [GaitEvent(int(round(x)), "lr"[i % 2], "foot_strike", x / fps) for i, x in enumerate(t)]
+    write_events_csv(tmp_path / "gait_events.csv", ev, fps)
+    back = read_events_csv(tmp_path / "gait_events.csv")
+    assert [e.frame for e in back] == [int(round(x)) for x in t]
+    c = cadence_between(back, 0, 10, fps)
+    assert abs(c - 60 * fps / 15.6) < 0.05
+    whole = [GaitEvent(e.frame, e.side, e.event) for e in back]   # whole frames only
+    assert abs(cadence_between(whole, 0, 10, fps) - 60 * fps / 15.6) > 0.1
+
+
+def test_eval_prints_events_and_cadence(tmp_path, assets):
+    """``mocap-bench eval`` scores a track's events against the truth beside --gt."""
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    seq = tmp_path / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq, SynthSettings(seed=5, max_frames=60))
+    r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "eval", "--gt",
+                        str(seq / "gt_posture.csv"), "--est", str(seq / "gt_posture.csv"),
+                        "--est-events", str(seq / "gt_gait_events.csv")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "foot_strike" in r.stdout and "100 % within" in r.stdout
+    # the truth against itself: the contacts' whole-frame strikes give the cadence of
+    # the true angles within a frame's timing over the walk
+    g = score_gait(read_events_csv(seq / "gt_gait_events.csv"),
+                   read_events_csv(seq / "gt_gait_events.csv"),
+                   read_posture_csv(seq / "gt_posture.csv").angles, 25.0)
+    assert g["foot_strike"]["recall"] == 1.0
+    assert abs(g["cadence"]["error_pct"]) < 5.0
