@@ -42,13 +42,15 @@ class Blob:
 
 
 def find_blobs(mask: np.ndarray, min_area: int, join_px: int = 4,
-               offset: tuple[int, int] = (0, 0)) -> tuple[list[Blob], "BlobLabels"]:
+               offset: tuple[int, int] = (0, 0), stacked: bool = True
+               ) -> tuple[list[Blob], "BlobLabels"]:
     """Foreground groups of a 0/1 mask with at least ``min_area`` pixels, and their labels.
 
     Grouping runs at half resolution (a 2x2 max-pool of the mask, dilated vertically by
     ``join_px`` so that a head or hand split from the body joins it); each group's
     area and centroid count the original pixels of the pooled mask.  ``offset`` (x, y)
     is where ``mask`` sits in the frame: blob coordinates are frame coordinates.
+    ``stacked``: groups one above the other are then joined (:func:`join_stacked`).
     """
     ox, oy = offset
     H, W = mask.shape
@@ -83,7 +85,47 @@ def find_blobs(mask: np.ndarray, min_area: int, join_px: int = 4,
                           int(min(H, 2 * max(y1, y0 + 1))) + oy, int(area[L]),
                           float(2 * sx[L] / c + 0.5) + ox, float(2 * sy[L] / c + 0.5) + oy, int(L),
                           hf))
+    if stacked and len(blobs) > 1:
+        blobs = join_stacked(blobs)
+        for k, b in enumerate(blobs):
+            if isinstance(b.label, tuple):   # its shape, as for one group
+                x0, y0 = (b.x0 - ox) // 2, (b.y0 - oy) // 2
+                x1, y1 = (b.x1 - ox + 1) // 2, (b.y1 - oy + 1) // 2
+                m = np.isin(lab[y0:y1, x0:x1], b.label) & (small[y0:y1, x0:x1] > 0)
+                blobs[k] = Blob(b.x0, b.y0, b.x1, b.y1, b.area, b.cx, b.cy, b.label,
+                                head_fraction(m))
     return blobs, labels
+
+
+def join_stacked(blobs: list[Blob], max_gap: float = 0.35, min_overlap: float = 0.3
+                 ) -> list[Blob]:
+    """Groups one above the other joined into one blob: a person whose trousers (or
+    shorts, or shirt) match the background falls apart into a trunk and a pair of legs,
+    with a gap of up to a third of either part's height between them, and the trunk
+    alone is person-shaped -- it was chosen as the walker, 37 % too short (issue 12,
+    the ``matched`` look).  Joined when they overlap along x by ``min_overlap`` of the
+    narrower and the vertical gap is under ``max_gap`` times the taller part's height.
+    Side by side (two people, a person and a pole) is never joined.
+    """
+    out = sorted(blobs, key=lambda b: b.y0)
+    merged = True
+    while merged and len(out) > 1:
+        merged = False
+        for i in range(len(out)):
+            for j in range(len(out)):
+                a, b = out[i], out[j]
+                if i == j or not (a.y0 <= b.y0 and a.cy < b.cy):
+                    continue
+                ox = min(a.x1, b.x1) - max(a.x0, b.x0)
+                gap = b.y0 - a.y1
+                if ox >= min_overlap * min(a.w, b.w) and gap <= max_gap * max(a.h, b.h) \
+                        and b.y1 > a.y1:
+                    out = [x for k, x in enumerate(out) if k not in (i, j)] + [_union([a, b])]
+                    merged = True
+                    break
+            if merged:
+                break
+    return sorted(out, key=lambda b: b.y0)
 
 
 def head_fraction(m: np.ndarray, top: float = 0.1) -> float:
@@ -243,7 +285,9 @@ class BlobFollower:
         if np.any(np.sign(dx) != np.sign(dx.sum())) or abs(dx.mean()) < 0.012 * hs.mean():
             # a walker covers > 1 % of her height per frame, always the same way; one who
             # grows (or shrinks) steadily instead walks toward (away from) the camera
-            if (abs(dx.mean()) < 0.012 * hs.mean() and np.all(np.diff(hs) * (hs[-1] - hs[0]) >= 0)
+            # (one reversal allowed: a part joining or leaving the blob for a frame)
+            if (abs(dx.mean()) < 0.012 * hs.mean()
+                    and np.mean(np.diff(hs) * (hs[-1] - hs[0]) >= 0) >= 0.75
                     and abs(hs[-1] / hs[0] - 1.0) > 0.01 * (len(hs) - 1)):
                 self.frontal += 1
             return 0.0
