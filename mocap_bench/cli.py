@@ -151,6 +151,25 @@ def cmd_view(a: argparse.Namespace) -> int:
     return serve(a.src, host=a.host, port=a.port, gt=a.gt, video=a.video, run_seconds=a.seconds)
 
 
+def cmd_label(a: argparse.Namespace) -> int:
+    from .labels import open_labelling
+
+    lab, resumed = open_labelling(a.video, a.out, a.track, a.every, a.first, a.last)
+    print(f"label: {'resumed' if resumed else 'new'} labelling of {len(lab.frames)} frames "
+          f"({lab.frames[0]}..{lab.frames[-1]}), {lab.corrections} corrections so far, in {a.out}",
+          flush=True)
+    if a.no_serve:
+        return 0
+    from .label_page import serve_labeller
+    from .viewer import is_loopback
+
+    if not is_loopback(a.host):
+        print(f"label: warning: serving on {a.host}: anyone who can reach this machine can "
+              "open the page (it has no authentication)", file=sys.stderr)
+    serve_labeller(lab, a.out, host=a.host, port=a.port, run_seconds=a.seconds)
+    return 0
+
+
 def cmd_report(a: argparse.Namespace) -> int:
     from .report import build_report
 
@@ -279,6 +298,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", default=None, help="video to show behind the avatar")
     p.add_argument("--seconds", type=float, default=None, help="stop after this long")
     p.set_defaults(func=cmd_view)
+
+    p = sub.add_parser("label", help="label keypoints of a real video in the browser "
+                                     "(semi-automatic, pre-filled by a track)")
+    p.add_argument("video")
+    p.add_argument("--out", required=True, help="labelling folder (resumed when it is one)")
+    p.add_argument("--track", default=None, help="track folder to pre-fill from "
+                                                 "(default: track the video into OUT/track)")
+    p.add_argument("--every", type=int, default=5, help="label every K-th frame")
+    p.add_argument("--first", type=int, default=None, help="first frame (default: the track's)")
+    p.add_argument("--last", type=int, default=None, help="last frame (default: the track's)")
+    p.add_argument("--port", type=int, default=8080, help="port (0: any free port)")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--seconds", type=float, default=None, help="stop after this long")
+    p.add_argument("--no-serve", action="store_true", help="create or check the folder only")
+    p.set_defaults(func=cmd_label)
 
     p = sub.add_parser("report", help="the paper's experiments and ablations, as Markdown")
     p.add_argument("--out", required=True)

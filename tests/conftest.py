@@ -43,3 +43,50 @@ def _fresh_caches():
     for cache in (pef._TEMPLATES, pef._COEFFS, pef._SCALED, silhouette._DISCS):
         cache.clear()
     yield
+
+
+def tracked_walk(d: Path, seed: int, frames: int) -> Path:
+    """A short DeepMimic walk rendered into ``d/seq`` and tracked into ``d/track``."""
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+
+    synthesize(ASSETS / "deepmimic/0walk_forward.txt", d / "seq",
+               SynthSettings(seed=seed, max_frames=frames))
+    track_video(d / "seq" / "video.mp4", d / "track", progress=False)
+    return d
+
+
+def serve_and_wait(args: list[str], prefix: str, seconds: float = 60.0):
+    """Start ``mocap-bench ARGS`` and read its stdout until it prints ``PREFIX: URL`` on
+    127.0.0.1: (process, url or None)."""
+    import re
+    import subprocess
+    import sys
+    import time
+
+    p = subprocess.Popen([sys.executable, "-m", "mocap_bench.cli", *map(str, args)],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    url, t0 = None, time.time()
+    while url is None and time.time() - t0 < seconds:
+        m = re.search(rf"{prefix}: (http://127\.0\.0\.1:\d+/)", p.stdout.readline())
+        url = m.group(1) if m else None
+    return p, url
+
+
+def chromium(pw, executable: str):
+    """Headless Chromium with software WebGL (the viewer's and the labeller's tests)."""
+    return pw.chromium.launch(executable_path=executable, args=[
+        "--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader",
+        "--enable-unsafe-swiftshader", "--disable-background-networking"])
+
+
+def until(pg, pred, seconds: float) -> bool:
+    """Poll ``pred`` (software WebGL under load is slow: no fixed waits)."""
+    import time
+
+    t = time.time()
+    while time.time() - t < seconds:
+        if pred():
+            return True
+        pg.wait_for_timeout(200)
+    return pred()

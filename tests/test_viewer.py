@@ -1,16 +1,11 @@
 """The viser viewer in a real browser: headless Chromium driven by Playwright."""
 
-import re
 import shutil
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pytest
 
-from mocap_bench.synth.sequence import SynthSettings, synthesize
-from mocap_bench.tracking.run import track_video
+from conftest import chromium, serve_and_wait, tracked_walk, until
 from mocap_bench.viewer import avatar_pose
 from mocap_bench.avatar import avatar_segments, motion_from_posture
 
@@ -18,11 +13,8 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 @pytest.fixture(scope="module")
-def track(tmp_path_factory, assets):
-    d = tmp_path_factory.mktemp("view")
-    synthesize(assets / "deepmimic/0walk_forward.txt", d / "seq", SynthSettings(seed=91, max_frames=45))
-    track_video(d / "seq" / "video.mp4", d / "track", progress=False)
-    return d
+def track(tmp_path_factory):
+    return tracked_walk(tmp_path_factory.mktemp("view"), seed=91, frames=45)
 
 
 def test_avatar_pose_follows_the_angles(track):
@@ -41,21 +33,12 @@ def test_avatar_pose_follows_the_angles(track):
 def test_viewer_in_headless_chromium(track, tmp_path):
     from playwright.sync_api import sync_playwright
 
-    p = subprocess.Popen([sys.executable, "-m", "mocap_bench.cli", "view", str(track / "track"),
-                          "--port", "0", "--gt", str(track / "seq" / "gt_posture.csv"),
-                          "--seconds", "90"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    p, url = serve_and_wait(["view", track / "track", "--port", "0", "--gt",
+                             track / "seq" / "gt_posture.csv", "--seconds", "90"], "viewer")
     try:
-        url = None
-        t0 = time.time()
-        while url is None and time.time() - t0 < 60:
-            line = p.stdout.readline()
-            m = re.search(r"viewer: (http://127\.0\.0\.1:\d+/)", line)
-            url = m.group(1) if m else None
         assert url, "the viewer printed no URL on 127.0.0.1"
         with sync_playwright() as pw:
-            b = pw.chromium.launch(executable_path=CHROMIUM, args=[
-                "--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader",
-                "--enable-unsafe-swiftshader", "--disable-background-networking"])
+            b = chromium(pw, CHROMIUM)
             pg = b.new_page(viewport={"width": 1000, "height": 700})
             pg.goto(url)
             pg.wait_for_timeout(5000)
@@ -80,17 +63,9 @@ def test_viewer_in_headless_chromium(track, tmp_path):
             def value() -> int:
                 return int(float(frame.input_value()))
 
-            def until(pred, seconds: float) -> bool:  # software WebGL under load is slow:
-                t = time.time()                      # poll instead of fixed waits
-                while time.time() - t < seconds:
-                    if pred():
-                        return True
-                    pg.wait_for_timeout(200)
-                return pred()
-
-            assert until(lambda: value() > 0, 20), "playback did not start"
+            assert until(pg, lambda: value() > 0, 20), "playback did not start"
             v1 = value()
-            assert until(lambda: value() != v1, 20), "playback did not advance"
+            assert until(pg, lambda: value() != v1, 20), "playback did not advance"
             v2 = value()
             assert v2 > v1 or v2 < v1 / 2                    # advancing (or looped)
             play = pg.get_by_label("play")

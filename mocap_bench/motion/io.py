@@ -43,6 +43,10 @@ def load_motion(path: str | Path) -> MotionSequence:
     if not p.exists():
         raise MocapError(f"{p}: no such file")
     if p.is_dir():
+        from ..labels import is_labelling
+
+        if is_labelling(p):   # a labelling folder: every frame, filled between the labels
+            return read_posture_motion(p / "filled_posture.csv")
         cand = [p / "gt_posture.csv", p / "posture.csv"]
         for c in cand:
             if c.is_file():
