@@ -89,6 +89,7 @@ class TrackerSettings:
     # decision (0 = occluding contours only; 1 took the same tuning walks 5.3 -> 4.7 %)
     lr_arm_weight: float = 1.0
     lr_combine: str = "log"    # "log": the sum of each source's log-ratio; "sum": of the costs
+    lr_contour_arm: bool = True  # the near arm's outline over the trunk in the contour evidence
     # the L/R evidence on every n-th frame of the decision: 2 is ~7 % faster on the
     # re-initializing bench, but took the tuning walks' mirrored frames 4.7 -> 5.3 %
     lr_every: int = 1
@@ -489,9 +490,11 @@ class Tracker:
 
     def _depth_evidence(self, o: Observation, s: _State) -> np.ndarray:
         """(cost, points) on the occluding contours of the estimate, then of its mirror."""
-        return np.array(occluding_contour_cost(o.feats, s.posture, s.shape, s.direction, self.st.pef)
+        arm = self.st.lr_contour_arm
+        return np.array(occluding_contour_cost(o.feats, s.posture, s.shape, s.direction,
+                                               self.st.pef, arm=arm)
                         + occluding_contour_cost(o.feats, _mirrored(s.posture), s.shape,
-                                                 s.direction, self.st.pef))
+                                                 s.direction, self.st.pef, arm=arm))
 
     def _full_counts(self, s: _State) -> None:
         """Resample every filter of the chosen hypothesis up to the full particle count."""

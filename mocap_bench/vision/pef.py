@@ -569,8 +569,8 @@ def log_pef(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray, shape:
 
 
 def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: BodyShape,
-                           direction: int, p: PefParams = PefParams(), search: int = 2
-                           ) -> tuple[float, float]:
+                           direction: int, p: PefParams = PefParams(), search: int = 2,
+                           arm: bool = True) -> tuple[float, float]:
     """Evidence against a posture's depth order: (sum of costs, number of points).
 
     Where a near limb passes in front of a far part (the near leg over the far leg, the
@@ -582,7 +582,8 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
     normal: the image gradient across the hypothesized occluding outline, with no edge
     threshold so that weak internal edges still count, saturating at a step of about 64
     grey levels per pixel so that a few strong edges of clutter cannot outweigh them, and
-    found even when the tracked limb sits a pixel or two off its edge.
+    found even when the tracked limb sits a pixel or two off its edge.  ``arm=False``:
+    the legs' crossing only.
     ``python scripts/lr_margin.py --seeds 207 ... 216`` (40 tuning walks): at the true
     pose the mirror costs at least 6 % more in every 25-frame window; at the tracked pose,
     over the first 30 tracked frames, the wrong order costs more in every walk (10th
@@ -596,7 +597,7 @@ def occluding_contour_cost(feats: FrameFeatures, posture: np.ndarray, shape: Bod
     near = near_side(direction)
     far = "l" if near == "r" else "r"
     pairs = ((LIMB_SEGMENTS[f"{near}_leg"], LIMB_SEGMENTS[f"{far}_leg"]),
-             (LIMB_SEGMENTS[f"{near}_arm"], ("trunk",)))
+             (LIMB_SEGMENTS[f"{near}_arm"], ("trunk",)))[:2 if arm else 1]
     total, count = 0.0, 0.0
     h, w = feats.shape
     gpad = getattr(feats, "_grad_pad", None)
