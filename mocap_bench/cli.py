@@ -84,9 +84,14 @@ def cmd_track(a: argparse.Namespace) -> int:
         from .viewer import LiveViewer
 
         sinks.append(LiveViewer())
+    if a.person < 1:
+        raise MocapError(f"--person {a.person}: 1 is the tallest walker, 2 the next")
+    from .tracking.tracker import TrackerSettings
+
     summary = track_video(a.video, a.out, model=a.model, background=a.background,
                           arm_particles=a.arm_particles, leg_particles=a.leg_particles,
-                          seed=a.seed, sinks=sinks, height_m=a.height_m, threads=a.threads)
+                          seed=a.seed, sinks=sinks, height_m=a.height_m, threads=a.threads,
+                          settings=TrackerSettings(person=a.person))
     if a.rrd:
         print(f"wrote {a.rrd}")
     if a.live:
@@ -260,6 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=2,
                    help="2: decode the video on a second thread while tracking; 1: one "
                         "thread (and OpenCV on one core)")
+    p.add_argument("--person", type=int, default=1,
+                   help="several people walking at once: follow the N-th tallest (1)")
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("record", help="rerun recording of an existing track folder (no re-tracking)")

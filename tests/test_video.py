@@ -213,3 +213,83 @@ def test_a_walker_coming_toward_the_camera_is_told_it_is_not_a_side_view(tmp_pat
     lines = [x for x in r.stderr.splitlines() if x.strip() and "tracking frame" not in x]
     assert len(lines) == 1 and "toward or away from the camera" in lines[0], r.stderr
     assert not (tmp_path / "t").exists()
+
+
+def _two_walkers(tmp_path, assets, scale: float = 0.6):
+    """Walker A (tall, walking right) and walker B (another motion and body, walking
+    left, pasted at ``scale`` farther back: A hides B where they cross)."""
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    synthesize(assets / "deepmimic/0walk_forward.txt", a,
+               SynthSettings(seed=61, direction="right", height_frac=0.6))
+    synthesize(assets / "treadmill_events.c3d", b,
+               SynthSettings(seed=62, direction="left", height_frac=0.6))
+    bga = cv2.imread(str(a / "background.png")).astype(int)
+    bgb = cv2.imread(str(b / "background.png")).astype(int)
+    fa = [f for _, f in iter_frames(a / "video.mp4")]
+    fb = [f for _, f in iter_frames(b / "video.mp4")]
+    n = min(len(fa), len(fb))
+    H, W = fa[0].shape[:2]
+    video = tmp_path / "two.mp4"
+    vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (W, H))
+    small_h, small_w = int(round(H * scale)), int(round(W * scale))
+    ys, xs = H - small_h - int(0.12 * H), (W - small_w) // 2
+    for i in range(n):
+        out = fa[i].copy()
+        mb = (np.abs(fb[i].astype(int) - bgb).max(axis=2) > 30).astype(np.uint8)
+        mb = cv2.morphologyEx(mb, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+        small = cv2.resize(fb[i], (small_w, small_h), interpolation=cv2.INTER_AREA)
+        ms = cv2.resize(mb, (small_w, small_h), interpolation=cv2.INTER_NEAREST) > 0
+        ma = (np.abs(fa[i].astype(int) - bga).max(axis=2) > 30)[ys:ys + small_h, xs:xs + small_w]
+        roi = out[ys:ys + small_h, xs:xs + small_w]
+        roi[ms & ~ma] = small[ms & ~ma]
+        vw.write(out)
+    vw.release()
+    # B's pelvis in the composite's pixels
+    from mocap_bench.io.tables import read_posture_csv
+
+    gb = read_posture_csv(b / "gt_posture.csv")
+    b_xy = gb.xy[:n] * np.array([small_w / W, small_h / H]) + np.array([xs, ys])
+    return video, a, b, b_xy
+
+
+@pytest.mark.slow
+def test_two_walkers_the_tallest_by_default_the_other_with_person(tmp_path, assets):
+    """Two people cross, one in front of the other: the tallest is tracked by default,
+    ``--person 2`` tracks the other, and neither track jumps to the other walker; a
+    third person that is not there is one clear line."""
+    import subprocess
+    import sys
+
+    from mocap_bench.evaluate import evaluate_files
+    from mocap_bench.io.tables import read_posture_csv
+
+    video, a, b, b_xy = _two_walkers(tmp_path, assets)
+    runs = {}
+    for person in (1, 2, 3):
+        out = tmp_path / f"t{person}"
+        r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "track", str(video), "--out",
+                            str(out), "--person", str(person)], capture_output=True, text=True)
+        runs[person] = (r, out)
+    r1, t1 = runs[1]
+    r2, t2 = runs[2]
+    assert r1.returncode == 0 and r2.returncode == 0, (r1.stderr, r2.stderr)
+    a_xy = read_posture_csv(a / "gt_posture.csv").xy
+    ha = json.loads((a / "meta.json").read_text())["body_height_px"]
+    for t, want, h, gt in ((t1, a_xy, ha, a), (t2, b_xy, 0.6 * ha, b)):
+        p = read_posture_csv(t / "posture.csv")
+        ok = np.all(np.isfinite(p.xy), axis=1)
+        n = min(len(want), len(p.xy))
+        err = np.abs(p.xy[:n, 0][ok[:n]] - want[:n, 0][ok[:n]])
+        assert ok.mean() > 0.8 and err.max() < 0.15 * h, (t, err.max(), h)   # never the other
+    # A's angles are hers (B, small and hidden behind A half the time, is followed but
+    # its left/right is a harder call: legs 3.5-11 deg depending on the compositing)
+    assert evaluate_files(a / "gt_posture.csv", t1 / "posture.csv").legs < 5.0
+    s1 = json.loads((t1 / "summary.json").read_text())
+    s2 = json.loads((t2 / "summary.json").read_text())
+    assert s1["direction"] == 1 and s2["direction"] == -1
+    assert s2["body_height_px"] < 0.75 * s1["body_height_px"]
+    r3, t3 = runs[3]
+    assert r3.returncode == 2 and "Traceback" not in r3.stderr and not t3.exists()
+    assert r3.stderr.strip().count("\n") == 0 and "--person 3" in r3.stderr

@@ -94,6 +94,9 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
             raise MocapError(f"{video}: someone walks toward or away from the camera, not "
                              "across it: mocap-bench tracks side views (film the walk from "
                              "the side)")
+        if f is not None and f.person > max(1, f.most_walkers):
+            raise MocapError(f"{video}: --person {f.person}, but at most {f.most_walkers} "
+                             "walker(s) were in view at once")
         raise MocapError(f"{video}: nobody was tracked in the video")
     summary = {
         "frames": n, "fps": n / dt, "direction": tracker.direction,

@@ -90,6 +90,7 @@ class TrackerSettings:
     lr_arm_weight: float = 1.0
     lr_combine: str = "log"    # "log": the sum of each source's log-ratio; "sum": of the costs
     lr_contour_arm: bool = True  # the near arm's outline over the trunk in the contour evidence
+    person: int = 1            # several walkers at once: follow the person-th tallest
     # the L/R evidence on every n-th frame of the decision: 2 is ~7 % faster on the
     # re-initializing bench, but took the tuning walks' mirrored frames 4.7 -> 5.3 %
     lr_every: int = 1
@@ -306,7 +307,7 @@ class Tracker:
         # 2 or 5 times as many frames (the same time; the L/R decision at 120 fps had
         # 0.5 s instead of 2.4 s and chose the mirror)
         self._k = max(1, int(round(fps / 25.0)))
-        follower = pipe.new_follower()
+        follower = pipe.new_follower(self.st.person)
         self._follower = follower
         state: _State | None = None
         hyps: list[list] | None = None      # [state, results, score] per L/R hypothesis

@@ -228,7 +228,8 @@ class BlobFollower:
 
     def __init__(self, frame_size: tuple[int, int], confirm: int = 6, max_misses: int = 8,
                  min_height_frac: float = 0.12, expected_height: float | None = None,
-                 memory_frames: int = 25, max_head_frac: float = 0.8, fps: float = 25.0):
+                 memory_frames: int = 25, max_head_frac: float = 0.8, fps: float = 25.0,
+                 person: int = 1):
         self.W, self.H = frame_size
         # the walking tests below are per 25-fps step: at 60 or 120 fps a walker moves a
         # fraction of a pixel per frame and the centroid's jitter swamps it, so a
@@ -239,7 +240,9 @@ class BlobFollower:
         self.confirm = confirm
         self.max_misses = max_misses
         self.min_h = min_height_frac * self.H
-        if expected_height:  # the set-up's estimate of the walker's height (same pixels)
+        if expected_height and person <= 1:
+            # the set-up's estimate of the (tallest) walker's height, in the same pixels;
+            # another walker (``person`` > 1) may be smaller
             self.min_h = max(self.min_h, 0.6 * expected_height)
         self.tracks: list[_Track] = []
         self.walker: _Track | None = None
@@ -257,6 +260,9 @@ class BlobFollower:
         # frames in which a person-shaped candidate grew or shrank steadily on the spot:
         # someone walking toward or away from the camera (not a side view)
         self.frontal = 0
+        # which walker to follow when several walk at once: 1 = the tallest, 2 = the next
+        self.person = max(1, int(person))
+        self.most_walkers = 0  # the most walkers seen eligible at once (for the error)
 
     # -- helpers --------------------------------------------------------------------------
     def _person_like(self, b: Blob) -> bool:
@@ -322,8 +328,8 @@ class BlobFollower:
             return self._follow(blobs)
         self.occluded = False
         self._associate(blobs)
-        best = max(self.tracks, key=self._score, default=None)
-        if best is not None and self._score(best) > 0:
+        best = self._choose()
+        if best is not None:
             self.walker = best
             bs = best.blobs[-self.confirm:]
             self.vx = float(np.mean(np.diff([b.cx for b in bs])))
@@ -337,6 +343,23 @@ class BlobFollower:
             self.clean_widths = [b.w for b in bs]
             return best.blobs[-1]
         return None
+
+    def _choose(self) -> _Track | None:
+        """The candidate to follow: of those walking steadily sideways (``_score`` > 0),
+        the ``person``-th tallest (their median height over the confirmation frames).
+        With ``person`` > 1 nobody is chosen until that many walk at once -- and then
+        only while the first pass has not begun (a lost walker is re-found by her pace
+        and size, not by rank)."""
+        ok = [t for t in self.tracks if self._score(t) > 0]
+        self.most_walkers = max(self.most_walkers, len(ok))
+        if self.memory is not None or self.person == 1:
+            return max(ok, key=self._score, default=None) if self.memory is not None else \
+                max(ok, key=lambda t: float(np.median([b.h for b in t.blobs[-self.confirm:]])),
+                    default=None)
+        if len(ok) < self.person:
+            return None
+        ok.sort(key=lambda t: -float(np.median([b.h for b in t.blobs[-self.confirm:]])))
+        return ok[self.person - 1]
 
     def _associate(self, blobs: list[Blob]) -> None:
         used = set()

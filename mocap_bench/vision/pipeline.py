@@ -152,9 +152,12 @@ class FramePipeline:
                               interpolation=cv2.INTER_AREA)
         return scale_frame(img, scale, size)
 
-    def new_follower(self) -> BlobFollower:
+    def new_follower(self, person: int = 1) -> BlobFollower:
+        """A walker search at the working scale (``person``: which of several walkers,
+        by height; 1 = the tallest)."""
         return BlobFollower(self.size_w, expected_height=self.body_height_guess * self.scale,
-                            memory_frames=int(round(self.info.fps)), fps=self.info.fps)
+                            memory_frames=int(round(self.info.fps)), fps=self.info.fps,
+                            person=person)
 
     def observe(self, index: int, frame: np.ndarray, follower: BlobFollower,
                 margin: float = 0.15, frame_scale: float = 1.0) -> Observation:
