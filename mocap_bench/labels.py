@@ -37,7 +37,7 @@ from .errors import MocapError
 from .io.atomic import write_text
 from .io.tables import (PostureTable, read_joints_csv, velocities, write_joints_csv,
                         write_posture_csv)
-from .pose import KEYPOINT_NAMES, KP
+from .pose import ANGLE_IDX, KEYPOINT_NAMES, KP
 
 KIND = "mocap-bench labels"
 FILES = ("gt_joints2d.csv", "gt_posture.csv", "filled_joints2d.csv", "filled_posture.csv",
@@ -116,11 +116,81 @@ def measured_shape(kps: np.ndarray) -> BodyShape:
     return replace(s, **{k: float(v) for k, v in seg.items() if np.isfinite(v) and v > 0})
 
 
-def fill_between(lab: Labelling) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+TRACK_COLUMNS = [0, 1] + [2 + ANGLE_IDX[f"{s}_{j}"] for s in "lr" for j in ("hip", "knee", "ankle")]
+"""Posture columns the filled frames take from the track held to the labels: x, y and
+the legs.  With the truth's keypoints as labels on every 5th frame of 24 tuning walks
+(seeds 221-233), the frames between had legs 3.12 deg off by angle-space interpolation
+and 1.46 deg by the anchored track (better in 23 of 24 walks), arms 1.08 and 1.25 deg:
+an arm swings smoothly enough to interpolate, and the track's arms are noisier."""
+
+
+def _track_postures(lab: Labelling, frames: np.ndarray) -> np.ndarray | None:
+    """The pre-filling track's (N, 12) postures at ``frames`` (NaN where it has none), or
+    None when its posture.csv is not there any more."""
+    from .io.tables import read_posture_csv
+
+    p = Path(lab.prefill) / "posture.csv" if lab.prefill else None
+    if p is None or not p.is_file():
+        return None
+    try:
+        t = read_posture_csv(p)
+    except MocapError:
+        return None
+    out = np.full((len(frames), 12), np.nan)
+    idx = {int(f): i for i, f in enumerate(t.frame)}
+    for k, f in enumerate(frames):
+        if int(f) in idx:
+            out[k] = t.posture[idx[int(f)]]
+    return out
+
+
+def anchor_track(frames: np.ndarray, lf: np.ndarray, lp: np.ndarray, track: np.ndarray,
+                 fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The track's motion between labelled frames, held to the labels at both ends.
+
+    For each pair of consecutive labelled frames a < b where the track has every frame,
+    the frames between are the track plus the label-minus-track difference, blended
+    linearly from its value at a to its value at b: ``P_t = T_t + (1 - w) D_a + w D_b``,
+    ``w = (t - a) / (b - a)``.  What the track saw between the labels (a knee's flexion
+    peak that linear interpolation over 5 frames flattens) is kept; where it was off, the
+    labels pull it back.  A stretch where the track has the legs the other way round than
+    the labels (its mirror is closer at both ends) uses the mirrored track.  Elsewhere
+    ``fallback`` (the angle-space interpolation).  Returns the postures and a mask of
+    the frames filled from the track.  Only the position and the legs come from the
+    track (:data:`TRACK_COLUMNS`); the arms stay interpolated.
+    """
+    from .pose import mirror_angles
+
+    post = fallback.copy()
+    used = np.zeros(len(frames), bool)
+    pos = {int(f): i for i, f in enumerate(frames)}
+    for k in range(len(lf) - 1):
+        ia, ib = pos[int(lf[k])], pos[int(lf[k + 1])]
+        seg = track[ia:ib + 1].copy()
+        if ib - ia < 2 or not np.all(np.isfinite(seg)):
+            continue
+        mir = seg.copy()
+        mir[:, 2:] = mirror_angles(seg[:, 2:])
+        ends = lambda t: float(np.abs(wrap180(lp[[k, k + 1], 2:] - t[[0, -1], 2:])).sum())  # noqa: E731
+        if ends(mir) < ends(seg):
+            seg = mir
+        da, db = lp[k] - seg[0], lp[k + 1] - seg[-1]
+        da[2:], db[2:] = wrap180(da[2:]), wrap180(db[2:])
+        w = (np.arange(ib - ia + 1) / (ib - ia))[:, None]
+        filled = seg + (1 - w) * da + w * db
+        filled[:, 2:] = wrap180(filled[:, 2:])
+        post[ia + 1:ib, TRACK_COLUMNS] = filled[1:-1, TRACK_COLUMNS]
+        used[ia + 1:ib] = True
+    return post, used
+
+
+def fill_between(lab: Labelling, use_track: bool = True
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every frame from the first to the last labelled one: (frames, labelled mask,
-    (N, 12) postures, (N, 17, 2) keypoints) -- the labels where labelled, the pose
-    interpolated in angle space between them (angles unwrapped, so 179 -> -179 passes
-    through 180, not 0)."""
+    (N, 12) postures, (N, 17, 2) keypoints) -- the labels where labelled; between them
+    the pre-filling track held to the labels (:func:`anchor_track`) where the track has
+    those frames, else the pose interpolated in angle space (angles unwrapped, so
+    179 -> -179 passes through 180, not 0)."""
     lf = np.array(lab.frames)
     lk = np.stack([lab.kps[f] for f in lab.frames])
     lp = keypoints_to_posture(lk, lab.direction)
@@ -131,6 +201,9 @@ def fill_between(lab: Labelling) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     for j in range(12):
         post[:, j] = np.interp(frames, lf, un[:, j])
     post[:, 2:] = wrap180(post[:, 2:])
+    track = _track_postures(lab, frames) if use_track else None
+    if track is not None:
+        post, _ = anchor_track(frames, lf, lp, track, post)
     kps = forward_keypoints(post, measured_shape(lk), lab.direction)
     labelled = np.isin(frames, lf)
     kps[np.searchsorted(frames, lf)] = lk
@@ -173,7 +246,8 @@ def save_labelling(lab: Labelling, out: str | Path) -> dict:
             "corrections": lab.corrections, "frames_corrected": sum(1 for v in lab.touched.values() if v),
             "prefill": lab.prefill, "labeller": who, "created": lab.created,
             "saved": time.strftime("%Y-%m-%dT%H:%M:%S"),
-            "filled": "angle-space interpolation between labelled frames (filled_*.csv)"}
+            "filled": ("the track held to the labels between labelled frames, angle-space "
+                       "interpolation where the track has no frames (filled_*.csv)")}
     write_text(out / "meta.json", json.dumps(meta, indent=1))
     return meta
 

@@ -52,7 +52,7 @@ def test_new_labelling_is_the_track_every_kth_frame(walk, tmp_path):
 
 def test_filled_frames_interpolate_in_angle_space(walk, tmp_path):
     lab, _ = open_labelling(walk / "seq/video.mp4", tmp_path / "lab", walk / "track", every=4)
-    frames, labelled, post, kps = fill_between(lab)
+    frames, labelled, post, kps = fill_between(lab, use_track=False)
     a, b = lab.frames[0], lab.frames[1]
     mid = np.searchsorted(frames, (a + b) // 2)
     pa, pb = (keypoints_to_posture(lab.kps[f][None], lab.direction)[0] for f in (a, b))
@@ -63,6 +63,32 @@ def test_filled_frames_interpolate_in_angle_space(walk, tmp_path):
     np.testing.assert_allclose(kps[np.searchsorted(frames, a)], lab.kps[a])
     t = read_posture_csv(tmp_path / "lab/filled_posture.csv")
     assert t.status[0] == "gt" and t.status[1] == "init" and len(t.frame) == len(frames)
+    # with the track: the arms stay interpolated
+    _, _, post_t, _ = fill_between(lab)
+    elbow = ANGLE_IDX["l_elbow"] + 2
+    np.testing.assert_allclose(post_t[:, elbow], post[:, elbow])
+
+
+def test_the_track_held_to_the_labels_fills_the_legs_better(walk, tmp_path):
+    """Labels = the truth's keypoints on every 5th frame: between them, the track held to
+    the labels is closer to the truth's legs than interpolation in angle space."""
+    from mocap_bench.evaluate import LEG
+    from mocap_bench.labels import Labelling
+
+    meta = json.loads((walk / "seq/meta.json").read_text())
+    gf, gk = read_joints_csv(walk / "seq/gt_joints2d.csv")
+    gt = read_posture_csv(walk / "seq/gt_posture.csv")
+    tr = read_posture_csv(walk / "track/posture.csv")
+    ok = np.flatnonzero(np.all(np.isfinite(tr.angles), axis=1))
+    frames = list(range(int(ok[0]), int(ok[-1]) + 1, 5))
+    lab = Labelling("v", meta["fps"], tuple(meta["size"]), meta["frames"], meta["direction"],
+                    frames, {f: gk[f].copy() for f in frames}, {}, str(walk / "track"))
+    err = {}
+    for use in (False, True):
+        fr, lbl, post, _ = fill_between(lab, use_track=use)
+        d = np.abs((post[~lbl, 2:] - gt.angles[fr[~lbl]] + 180) % 360 - 180)
+        err[use] = d[:, LEG].mean()
+    assert err[True] < 0.8 * err[False], err
 
 
 def test_moves_are_saved_counted_and_resumed(walk, tmp_path):
