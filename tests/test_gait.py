@@ -82,3 +82,64 @@ def test_eval_prints_events_and_cadence(tmp_path, assets):
                    read_posture_csv(seq / "gt_posture.csv").angles, 25.0)
     assert g["foot_strike"]["recall"] == 1.0
     assert abs(g["cadence"]["error_pct"]) < 5.0
+
+
+def _walk_angles(n: int, fps: float, spm: float) -> np.ndarray:
+    """(n, 10) angles whose hips swing at ``spm`` steps/min, knees straight: the ankle is
+    farthest ahead at each hip's maximum (Zeni), the right half a cycle after the left."""
+    from mocap_bench.pose import ANGLE_IDX
+
+    t = np.arange(n) / fps
+    w = 2 * np.pi * spm / 120.0
+    a = np.zeros((n, 10))
+    a[:, ANGLE_IDX["l_hip"]] = 25 * np.sin(w * t)
+    a[:, ANGLE_IDX["r_hip"]] = 25 * np.sin(w * t + np.pi)
+    return a
+
+
+def test_score_gait_against_a_walk_of_known_cadence():
+    """Strikes 1 frame late, foot offs missing, a cadence 1 % high: each shows."""
+    from mocap_bench.evaluate import gait_table
+    from mocap_bench.motion.gait import strikes_from_angles
+
+    fps, spm = 25.0, 100.0
+    ang = _walk_angles(150, fps, spm)
+    truth = strikes_from_angles(ang, fps)
+    assert len(truth) >= 8 and {e.side for e in truth} == {"l", "r"}
+    late = [GaitEvent(e.frame + 1, e.side, e.event, e.time_s + 1 / fps) for e in truth]
+    g = score_gait(truth, late, ang, fps)
+    assert g["foot_strike"]["recall"] == 1.0 and g["foot_strike"]["mean_offset"] == 1.0
+    assert "foot_off" not in g
+    assert abs(g["cadence"]["true_spm"] - spm) < 0.5
+    assert abs(g["cadence"]["error_pct"]) < 0.5        # late by the same amount: same cadence
+    g = score_gait(truth, late, ang, fps, est_cadence=1.01 * g["cadence"]["true_spm"])
+    assert abs(g["cadence"]["error_pct"] - 1.0) < 1e-9
+    # the truth counted over the given span only: its first half
+    half = (0.0, 75 / fps)
+    g2 = score_gait(truth, late, ang, fps, est_cadence=spm, span_s=half)
+    first = [e for e in truth if e.time_s <= half[1]]
+    assert abs(g2["cadence"]["true_spm"] - cadence_between(first, *half, fps)) < 1e-9
+    # frames counted from first_frame: the truth's instants move with it
+    g3 = score_gait([GaitEvent(e.frame + 40, e.side, e.event) for e in truth],
+                    [GaitEvent(e.frame + 40, e.side, e.event, e.time_s + 40 / fps) for e in truth],
+                    ang, fps, first_frame=40)
+    assert g3["foot_strike"]["mean_offset"] == 0.0 and abs(g3["cadence"]["error_pct"]) < 1e-6
+    assert score_gait(truth, late, None, fps).keys() == {"foot_strike"}   # no angles: no cadence
+    lines = gait_table(g).splitlines()
+    assert lines[0].startswith("foot_strike") and "100 % within" in lines[0]
+    assert "+1.0 %" in lines[-1] and lines[-1].startswith("cadence")
+
+
+def test_tracked_span_is_the_frames_with_all_angles(tmp_path):
+    from mocap_bench.evaluate import tracked_span
+    from mocap_bench.io.tables import PostureTable
+
+    n = 10
+    ang = np.full((n, 10), 5.0)
+    ang[:3] = np.nan
+    ang[8:, 4] = np.nan
+    t = PostureTable(np.arange(n), np.arange(n) / 25.0, ["tracking"] * n, np.zeros((n, 2)),
+                     np.zeros(n), ang, np.zeros((n, 10)))
+    assert tracked_span(t) == (3 / 25.0, 7 / 25.0)
+    t.angles[:] = np.nan
+    assert tracked_span(t) is None
