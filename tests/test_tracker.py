@@ -40,6 +40,11 @@ def test_track_folder_follows_the_contract(held_out):
     assert [p["direction"] for p in s["passes"]] == [meta["direction"]]
     assert s["passes"][0]["first"] <= s["passes"][0]["last"] < meta["frames"]
     assert abs(s["body_height_px"] - meta["body_height_px"]) < 0.12 * meta["body_height_px"]
+    ev = s["body_height_evidence"]   # what the height rests on
+    assert ev["blob_height_px"]["median"] == s["body_height_px"] and ev["init_frames"] >= 5
+    assert ev["blob_height_px"]["min"] <= s["body_height_px"] <= ev["blob_height_px"]["max"]
+    assert 0 <= ev["joined_parts_frames"] <= ev["init_frames"]
+    assert abs(ev["setup_estimate_px"] / s["body_height_px"] - 1) < 0.25
     t = read_posture_csv(out / "posture.csv")
     assert len(t.frame) == meta["frames"] and set(t.status) <= {"init", "tracking", "lost"}
     first = t.status.index("init")

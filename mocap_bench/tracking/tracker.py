@@ -272,6 +272,7 @@ class Tracker:
         self.reinitializations = 0
         self.body_height = float("nan")
         self.width_scale = float("nan")
+        self.body_evidence: dict = {}   # what the body height rests on (summary.json)
         self.direction = 0
         self.pipeline: FramePipeline | None = None
         self._follower = None
@@ -419,6 +420,17 @@ class Tracker:
         self.width_scale = w
         shape = BodyShape.from_height(H, width=w)
         self.body_height, self.direction = H, direction
+        # the evidence (issue 12: a body height must not rest on one silhouette alone):
+        # the walker's blob heights over the initialization frames, how many of them
+        # were stacked parts joined into one person, and the set-up's estimate
+        self.body_evidence = {
+            "init_frames": len(heights),
+            "blob_height_px": {"median": H, "min": float(np.min(heights)),
+                               "max": float(np.max(heights))},
+            "joined_parts_frames": int(sum(isinstance(o.blob.label, tuple) for o in buffer)),
+            "setup_estimate_px": float(self.pipeline.body_height_guess)
+            if self.pipeline is not None else float("nan"),
+        }
         images = [normalized_silhouette(o.feats.sil, direction) for o in buffer]
         phi, dphi, _ = locate_phase(images, self.V, fps)[0]
         # a silhouette cannot tell the left leg forward from the right one: both
