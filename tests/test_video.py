@@ -293,3 +293,42 @@ def test_two_walkers_the_tallest_by_default_the_other_with_person(tmp_path, asse
     r3, t3 = runs[3]
     assert r3.returncode == 2 and "Traceback" not in r3.stderr and not t3.exists()
     assert r3.stderr.strip().count("\n") == 0 and "--person 3" in r3.stderr
+
+
+@pytest.mark.slow
+def test_a_walker_who_turns_back_is_a_new_pass_at_once(tmp_path, assets):
+    """She walks right to the far side and straight back (one seed rendered both ways:
+    the same scene and walker, the second walk starting where the first ends): the
+    first pass ends within a few frames of the turn and the second, in its own
+    direction, starts soon after -- not a walker coasting on the other way for a second."""
+    from mocap_bench.io.tables import read_posture_csv
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+
+    for d in ("right", "left"):
+        synthesize(assets / "deepmimic/0walk_forward.txt", tmp_path / d,
+                   SynthSettings(seed=77, direction=d))
+    a = [f for _, f in iter_frames(tmp_path / "right/video.mp4")]
+    b = [f for _, f in iter_frames(tmp_path / "left/video.mp4")]
+    ga = read_posture_csv(tmp_path / "right/gt_posture.csv")
+    gb = read_posture_csv(tmp_path / "left/gt_posture.csv")
+    assert abs(ga.xy[-1, 0] - gb.xy[0, 0]) < 15          # she turns on the spot
+    H, W = a[0].shape[:2]
+    video = tmp_path / "turn.mp4"
+    vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (W, H))
+    for f in a + b:
+        vw.write(f)
+    vw.release()
+    s = track_video(video, tmp_path / "t", progress=False)
+    turn = len(a)
+    assert [p["direction"] for p in s["passes"]] == [1, -1]
+    assert turn - 2 <= s["passes"][0]["last"] <= turn + 8
+    assert s["passes"][1]["first"] <= turn + 15
+    t = read_posture_csv(tmp_path / "t/posture.csv")
+    gt = np.vstack([ga.angles, gb.angles])
+    legs = [2, 3, 4, 7, 8, 9]
+    for lo, hi in ((0, turn), (turn, len(gt))):
+        e, g = t.angles[lo:hi], gt[lo:hi]
+        ok = np.all(np.isfinite(e), axis=1)
+        assert ok.sum() > 0.75 * (hi - lo) - 15
+        assert np.abs((e[ok] - g[ok] + 180) % 360 - 180)[:, legs].mean() < 4.0

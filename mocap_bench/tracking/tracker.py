@@ -353,10 +353,15 @@ class Tracker:
                 buffer = []
                 continue
             r = self._step(obs, state, fps, "tracking")
+            turned = follower.turned   # she walks back: a new pass in the other direction
             failed = (state.bad >= self.st.fail_frames * self._k
                       or state.misses > self.st.coast_frames * self._k
                       or (state.misses > 0 and follower.out_of_frame))  # she walked out
-            if failed and not self.st.no_recovery:
+            if turned and not self.st.no_recovery:
+                r = _lost(obs, fps, "she turned back")
+                state = None
+                follower.turn()   # found again at once, walking the other way
+            elif failed and not self.st.no_recovery:
                 r = _lost(obs, fps, f"failure ({'error' if state.bad else 'lost blob'})")
                 state = None
                 stopped = self.st.stop_frames * self._k

@@ -263,6 +263,7 @@ class BlobFollower:
         # which walker to follow when several walk at once: 1 = the tallest, 2 = the next
         self.person = max(1, int(person))
         self.most_walkers = 0  # the most walkers seen eligible at once (for the error)
+        self.backward = 0      # consecutive frames her own blob moved the other way
 
     # -- helpers --------------------------------------------------------------------------
     def _person_like(self, b: Blob) -> bool:
@@ -428,6 +429,16 @@ class BlobFollower:
         prev_cx, prev_frame = self.last_seen if self.last_seen else (self.anchor.cx, self.anchor_frame)
         along = np.sign(self.vx) * (best.cx - prev_cx) / max(self.frame - prev_frame, 1)
         self.last_seen = (best.cx, self.frame)
+        # she turned back: her own blob (her height and width, where she was, and shaped
+        # like a person: a head narrower than her trunk) moving the other way, frame after
+        # frame -- not an occluder that replaced her or merged with her (another size, a
+        # jump, or a pole beside her making her top as wide as her: head fraction 0.6-0.9
+        # behind a pole on a tuning walk, 0.3-0.5 in a turn)
+        own = (0.85 * h < best.h < 1.15 * h and best.w < 1.6 * np.median(widths)
+               and abs(best.cx - prev_cx) < 0.3 * h
+               and np.isfinite(best.head_frac) and best.head_frac < 0.6)
+        back = along < -0.3 * abs(self.vx) and own
+        self.backward = self.backward + 1 if back else 0
         self.occluded = (best.w > 1.6 * np.median(widths) or best.h > 1.3 * h
                          or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h
                          or along < 0.3 * abs(self.vx) - 0.003 * h)
@@ -451,6 +462,18 @@ class BlobFollower:
         self.walker = None
         self.tracks = []
         self.last_seen = None
+        self.backward = 0
+
+    @property
+    def turned(self) -> bool:
+        """She has walked the other way for 0.2 s (5 frames at 25 fps)."""
+        return self.walker is not None and self.backward >= 5 * self.step
+
+    def turn(self) -> None:
+        """End the pass of a walker who turned back: forget her, and her direction, so
+        that she is found again at once walking the other way (a new pass)."""
+        self.lose()
+        self.memory, self.exited, self.backward = None, False, 0
 
     @property
     def out_of_frame(self) -> bool:
