@@ -143,3 +143,39 @@ def test_tracked_span_is_the_frames_with_all_angles(tmp_path):
     assert tracked_span(t) == (3 / 25.0, 7 / 25.0)
     t.angles[:] = np.nan
     assert tracked_span(t) is None
+
+
+def test_the_truth_cadence_is_counted_where_the_track_has_strikes():
+    """Uneven steps (a slow first half, a fast second): the truth's cadence is the
+    steps within the estimated strikes' span (+-tol frames), so a track of the second
+    half is scored against the fast steps, and a track 3 frames late is outside tol 2."""
+    from mocap_bench.pose import ANGLE_IDX
+
+    fps = 25.0
+    t = np.arange(200) / fps
+    # phase advancing at 90 steps/min, then 110 (a smooth change of pace)
+    rate = np.where(t < 4.0, 90.0, 110.0) / 120.0 * 2 * np.pi
+    ph = np.cumsum(rate) / fps
+    ang = np.zeros((200, 10))
+    ang[:, ANGLE_IDX["l_hip"]] = 25 * np.sin(ph)
+    ang[:, ANGLE_IDX["r_hip"]] = 25 * np.sin(ph + np.pi)
+    from mocap_bench.motion.gait import strikes_from_angles
+
+    truth = strikes_from_angles(ang, fps)
+    late = [e for e in truth if e.time_s > 4.5]
+    g = score_gait(truth, late, ang, fps)
+    assert abs(g["cadence"]["true_spm"] - 110.0) < 2.0, g["cadence"]
+    assert abs(g["cadence"]["est_spm"] - 110.0) < 2.0
+    three = [GaitEvent(e.frame + 3, e.side, e.event, e.time_s + 3 / fps) for e in late]
+    m = score_gait(truth, three, ang, fps)["foot_strike"]
+    assert m["recall"] == 0.0 and m["mean_offset"] == 3.0
+    m = score_gait(truth, three, ang, fps, tol=3)["foot_strike"]
+    assert m["recall"] == 1.0
+    # a track of the change of pace, one frame late: the truth's steps are those from
+    # its first strike -- one frame before the track's, inside the +-2 frame span
+    mid = [GaitEvent(e.frame + 1, e.side, e.event, e.time_s + 1 / fps)
+           for e in truth if 3.0 < e.time_s < 6.0]
+    lo, hi = mid[0].time_s - 2 / fps, mid[-1].time_s + 2 / fps
+    want = cadence_between([e for e in truth], lo, hi, fps)
+    assert want != cadence_between(truth, lo + 2 / fps, hi, fps)   # the edge matters here
+    assert abs(score_gait(truth, mid, ang, fps)["cadence"]["true_spm"] - want) < 1e-9
