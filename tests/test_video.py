@@ -332,3 +332,40 @@ def test_a_walker_who_turns_back_is_a_new_pass_at_once(tmp_path, assets):
         ok = np.all(np.isfinite(e), axis=1)
         assert ok.sum() > 0.75 * (hi - lo) - 15
         assert np.abs((e[ok] - g[ok] + 180) % 360 - 180)[:, legs].mean() < 4.0
+
+
+@pytest.mark.slow
+def test_a_shaking_camera_is_said_to_move(tmp_path, assets):
+    """Each frame shifted at random by up to 3 px (hand-held): tracked, with a warning and
+    summary.json camera_shift_px; by up to 6 px: one line saying the camera moves (not
+    "nobody was tracked"); the still walk: no warning, a shift of ~0."""
+    import subprocess
+    import sys
+
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    seq = tmp_path / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq, SynthSettings(seed=77, direction="right"))
+    frames = [f for _, f in iter_frames(seq / "video.mp4")]
+    H, W = frames[0].shape[:2]
+    rng = np.random.default_rng(0)
+    out = {}
+    for amp in (0, 3, 6):
+        v = tmp_path / f"shake{amp}.mp4"
+        vw = cv2.VideoWriter(str(v), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (W, H))
+        for f in frames:
+            dx, dy = rng.uniform(-amp, amp, 2) if amp else (0.0, 0.0)
+            m = np.float32([[1, 0, dx], [0, 1, dy]])
+            vw.write(cv2.warpAffine(f, m, (W, H), borderMode=cv2.BORDER_REFLECT))
+        vw.release()
+        out[amp] = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "track", str(v), "--out",
+                                   str(tmp_path / f"t{amp}")], capture_output=True, text=True)
+    assert out[0].returncode == 0 and "camera moves" not in out[0].stderr
+    assert json.loads((tmp_path / "t0/summary.json").read_text())["camera_shift_px"] < 0.5
+    assert out[3].returncode == 0 and "warning: the camera moves" in out[3].stderr
+    assert json.loads((tmp_path / "t3/summary.json").read_text())["camera_shift_px"] > 1.44
+    r = out[6]
+    lines = [x for x in r.stderr.replace("\r", "\n").splitlines() if x.strip()
+             and "tracking frame" not in x]
+    assert r.returncode == 2 and "Traceback" not in r.stderr and not (tmp_path / "t6").exists()
+    assert len(lines) == 1 and "the camera moves" in lines[0], r.stderr

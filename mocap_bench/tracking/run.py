@@ -14,6 +14,7 @@ from ..assets import asset
 from ..errors import Interrupted, MocapError
 from ..io.track_writer import TrackWriter
 from ..motion.model import MotionModel
+from ..vision.pipeline import camera_moves
 from .tracker import Tracker, TrackerSettings
 
 DEFAULT_MODEL = "model_default.npz"
@@ -94,6 +95,11 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
             raise MocapError(f"{video}: someone walks toward or away from the camera, not "
                              "across it: mocap-bench tracks side views (film the walk from "
                              "the side)")
+        pipe = tracker.pipeline
+        if pipe is not None and camera_moves(pipe.camera_shift_px, pipe.info.height):
+            raise MocapError(f"{video}: the camera moves (the scene shifts by "
+                             f"{pipe.camera_shift_px:.1f} px from frame to frame) and "
+                             "nobody was tracked: mocap-bench needs a still camera")
         if f is not None and f.person > max(1, f.most_walkers):
             raise MocapError(f"{video}: --person {f.person}, but at most {f.most_walkers} "
                              "walker(s) were in view at once")
@@ -106,6 +112,8 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
         "seed": seed, "settings": st.to_dict(), "video": str(video),
         "video_fps": tracker.pipeline.info.fps, "model": str(model or DEFAULT_MODEL),
         "working_scale": tracker.pipeline.scale,
+        "camera_shift_px": tracker.pipeline.camera_shift_px,
+        "video_size": [tracker.pipeline.info.width, tracker.pipeline.info.height],
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
     if height_m:

@@ -65,6 +65,38 @@ def estimate_walker_height(frames: list[np.ndarray], bg: np.ndarray,
     return float(np.median(hs)) if len(hs) >= 2 else None
 
 
+CAMERA_SHIFT_FRAC = 0.005
+"""A median shift of the frames against the background above this fraction of the
+frame height is a moving camera (1.4 px in a 288-line video: there a +-3 px shake took
+a walk's legs from 1.86 to 2.44 deg, +-6 px lost her entirely; the shipped real clip,
+on a tripod, shows 0.09 px in 994 lines)."""
+
+
+def camera_moves(shift_px: float, height: int) -> bool:
+    return shift_px > CAMERA_SHIFT_FRAC * height
+
+
+def camera_shift(frames: list[np.ndarray], bg: np.ndarray) -> float:
+    """Median translation (pixels of these frames) of the frames against the background:
+    ~0 for a camera on a tripod, a few pixels for a hand-held one.
+
+    Phase correlation of the grey images (a Hanning window against the borders) finds
+    the shift of the whole scene; the walker covers a small part of it.  The background
+    here is the median of these same frames, so a shaking camera gives each frame's
+    deviation from the mean position.
+    """
+    if not frames:
+        return 0.0
+    g = lambda im: cv2.cvtColor(im, cv2.COLOR_BGR2GRAY).astype(np.float32)  # noqa: E731
+    b = g(bg)
+    win = cv2.createHanningWindow((b.shape[1], b.shape[0]), cv2.CV_32F)
+    shifts = []
+    for f in frames:
+        (dx, dy), _ = cv2.phaseCorrelate(b, g(f), win)
+        shifts.append(float(np.hypot(dx, dy)))
+    return float(np.median(shifts))
+
+
 HEAD_MB = 240.0
 """Memory for the first frames held at the analysis scale (~280 frames of 1080p video)."""
 
@@ -124,8 +156,15 @@ class FramePipeline:
             if bg_full is None:
                 bg0 = temporal_median(sampled)
         noise0 = temporal_spread(sampled, bg0)
+        # a camera that is not still: each sampled frame's shift against the median
+        # (phase correlation, at the analysis scale); reported, not compensated
+        self.camera_shift_px = camera_shift(sampled, bg0) / s0
         h0 = estimate_walker_height(sampled, bg0, sil_params, noise0)
         if h0 is None:
+            if camera_moves(self.camera_shift_px, H):
+                raise MocapError(f"{self.video}: the camera moves (the scene shifts by "
+                                 f"{self.camera_shift_px:.1f} px from frame to frame): "
+                                 "mocap-bench needs a still camera")
             raise MocapError(f"{self.video}: nobody found walking in the video "
                              "(no person-sized moving blob)")
         self.body_height_guess = h0 / s0
