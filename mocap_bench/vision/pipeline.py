@@ -69,7 +69,7 @@ CAMERA_SHIFT_FRAC = 0.005
 """A median shift of the frames against the background above this fraction of the
 frame height is a moving camera (1.4 px in a 288-line video: there a +-3 px shake took
 a walk's legs from 1.86 to 2.44 deg, +-6 px lost her entirely; the shipped real clip,
-on a tripod, shows 0.09 px in 994 lines)."""
+on a tripod, shows 0.2 px in 994 lines)."""
 
 
 def camera_moves(shift_px: float, height: int) -> bool:
@@ -87,13 +87,22 @@ def camera_shift(frames: list[np.ndarray], bg: np.ndarray) -> float:
     """
     if not frames:
         return 0.0
-    g = lambda im: cv2.cvtColor(im, cv2.COLOR_BGR2GRAY).astype(np.float32)  # noqa: E731
+    # at most 12 frames at about 160 lines: sub-pixel there is 0.5 % of the height,
+    # the threshold, in ~10 ms instead of 0.3 s for 40 frames of 400 lines
+    k = min(1.0, 160.0 / bg.shape[0])
+    size = (max(8, int(round(bg.shape[1] * k))), max(8, int(round(bg.shape[0] * k))))
+
+    def g(im: np.ndarray) -> np.ndarray:
+        im = cv2.resize(im, size, interpolation=cv2.INTER_AREA) if k < 1.0 else im
+        return cv2.cvtColor(im, cv2.COLOR_BGR2GRAY).astype(np.float32)
+
     b = g(bg)
-    win = cv2.createHanningWindow((b.shape[1], b.shape[0]), cv2.CV_32F)
+    win = cv2.createHanningWindow(size, cv2.CV_32F)
+    pick = np.linspace(0, len(frames) - 1, min(12, len(frames))).round().astype(int)
     shifts = []
-    for f in frames:
-        (dx, dy), _ = cv2.phaseCorrelate(b, g(f), win)
-        shifts.append(float(np.hypot(dx, dy)))
+    for i in sorted(set(pick.tolist())):
+        (dx, dy), _ = cv2.phaseCorrelate(b, g(frames[i]), win)
+        shifts.append(float(np.hypot(dx, dy)) / k)
     return float(np.median(shifts))
 
 
