@@ -101,13 +101,11 @@ def cmd_track(a: argparse.Namespace) -> int:
             pass
         for s in sinks:
             s.stop()
-    from .vision.pipeline import camera_moves
+    from .vision.pipeline import camera_moves, camera_moves_text
 
-    H = int(summary.get("video_size", [0, 0])[1]) if "video_size" in summary else None
-    if H and camera_moves(float(summary.get("camera_shift_px", 0.0)), H):
-        print(f"mocap-bench track: warning: the camera moves (the scene shifts by "
-              f"{summary['camera_shift_px']:.1f} px from frame to frame); the angles "
-              "assume a still camera", file=sys.stderr)
+    if camera_moves(summary["camera_shift_px"], summary["video_size"][1]):
+        print(f"mocap-bench track: warning: {camera_moves_text(summary['camera_shift_px'])}; "
+              "the angles assume a still camera", file=sys.stderr)
     print(f"wrote {a.out}: {summary['frames']} frames at {summary['fps']:.1f} frames/s, "
           f"direction {summary['direction']:+d}, body {summary['body_height_px']:.0f} px, "
           f"{summary['reinitializations']} re-initializations")

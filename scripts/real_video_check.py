@@ -71,6 +71,8 @@ def gait_check(td: Path, summ: dict, rf: np.ndarray, rk: np.ndarray, d: int, dt:
     """The track's foot strikes against the reference's (the same Zeni rule on the
     reference keypoints, ``motion.gait.events_from_keypoints``) over first..last, and the
     track's cadence (summary.json) against the reference's strikes over that span."""
+    from dataclasses import replace
+
     from mocap_bench.io.tables import read_events_csv
     from mocap_bench.motion.gait import cadence_between, events_from_keypoints, match_events
 
@@ -78,8 +80,8 @@ def gait_check(td: Path, summ: dict, rf: np.ndarray, rk: np.ndarray, d: int, dt:
     sel = (rf >= first) & (rf <= last)
     k = rk[sel]
     ok = np.all(np.isfinite(k.reshape(len(k), -1)), axis=1)
-    ref_ev = [e.__class__(int(rf[sel][0]) + e.frame, e.side, e.event,
-                          e.time_s + rf[sel][0] / fps)
+    f0 = int(rf[sel][0])
+    ref_ev = [replace(e, frame=f0 + e.frame, time_s=e.time_s + f0 / fps)
               for e in events_from_keypoints(np.where(ok[:, None, None], k, np.nan), d, fps)]
     est_ev = [e for e in read_events_csv(td / "gait_events.csv") if first <= e.frame <= last]
     m = match_events(ref_ev, est_ev, tol=2).get("foot_strike")

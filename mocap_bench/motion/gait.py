@@ -185,6 +185,14 @@ def cadence_from_phase(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
     return 60.0 * slope / 50.0 if slope > 0 else None
 
 
+def _alternate_steps(strikes: list[GaitEvent], fps: float, keep) -> list[float]:
+    """Durations (s) of the steps between consecutive strikes (sorted by instant) of
+    alternate feet that ``keep(a, b)`` accepts (one pass, a later instant): the steps
+    whose sum over their count is a cadence."""
+    return [b.seconds(fps) - a.seconds(fps) for a, b in zip(strikes[:-1], strikes[1:])
+            if a.side != b.side and keep(a, b)]
+
+
 def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: float,
                     body_height_px: float, height_m: float | None = None,
                     phase: np.ndarray | None = None) -> dict:
@@ -205,12 +213,9 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
         run[a:b] = j
     same = lambda a, b: run[a] >= 0 and run[a] == run[b]  # noqa: E731
     strikes = sorted(strikes, key=lambda e: e.seconds(fps))
-    t = [e.frame for e in strikes]
-    at = [e.seconds(fps) for e in strikes]
-    sides = [e.side for e in strikes]
     # (both feet "striking" in one frame is no step either)
-    alt = [at[i + 1] - at[i] for i in range(len(t) - 1)
-           if sides[i + 1] != sides[i] and same(t[i], t[i + 1]) and t[i + 1] > t[i]]
+    alt = _alternate_steps(strikes, fps,
+                           lambda a, b: same(a.frame, b.frame) and b.frame > a.frame)
     stride = [b.seconds(fps) - a.seconds(fps) for s in "lr" for a, b in zip(*(lambda x: (x[:-1], x[1:]))(
         [e for e in strikes if e.side == s])) if same(a.frame, b.frame)]
     out: dict = {}
@@ -283,8 +288,7 @@ def cadence_between(events: list[GaitEvent], lo: float, hi: float, fps: float) -
     (seconds): the steps over the time they took.  None with fewer than two."""
     st = sorted((e for e in events if e.event == "foot_strike" and lo <= e.seconds(fps) <= hi),
                 key=lambda e: e.seconds(fps))
-    alt = [b.seconds(fps) - a.seconds(fps) for a, b in zip(st[:-1], st[1:])
-           if a.side != b.side and b.seconds(fps) > a.seconds(fps)]
+    alt = _alternate_steps(st, fps, lambda a, b: b.seconds(fps) > a.seconds(fps))
     return 60.0 * len(alt) / float(np.sum(alt)) if alt else None
 
 

@@ -14,7 +14,7 @@ from ..assets import asset
 from ..errors import Interrupted, MocapError
 from ..io.track_writer import TrackWriter
 from ..motion.model import MotionModel
-from ..vision.pipeline import camera_moves
+from ..vision.pipeline import camera_moves, camera_moves_text
 from .tracker import Tracker, TrackerSettings
 
 DEFAULT_MODEL = "model_default.npz"
@@ -97,8 +97,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
                              "the side)")
         pipe = tracker.pipeline
         if pipe is not None and camera_moves(pipe.camera_shift_px, pipe.info.height):
-            raise MocapError(f"{video}: the camera moves (the scene shifts by "
-                             f"{pipe.camera_shift_px:.1f} px from frame to frame) and "
+            raise MocapError(f"{video}: {camera_moves_text(pipe.camera_shift_px)} and "
                              "nobody was tracked: mocap-bench needs a still camera")
         if f is not None and f.person > max(1, f.most_walkers):
             raise MocapError(f"{video}: --person {f.person}, but at most {f.most_walkers} "

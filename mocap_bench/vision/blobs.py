@@ -12,7 +12,7 @@ person passing by (the real video's second man at frame ~190) does not hijack it
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -80,7 +80,7 @@ def find_blobs(mask: np.ndarray, min_area: int, join_px: int = 4,
         x1 = x + w - kx if x + w < w2 else x + w
         y1 = y + h - ky if y + h < h2 else y + h
         c = area[L] / 4
-        hf = head_fraction((lab[y0:y1, x0:x1] == L) & (small[y0:y1, x0:x1] > 0))
+        hf = _group_head_fraction(lab, small, (int(L),), (x0, y0, x1, y1))
         blobs.append(Blob(int(2 * x0) + ox, int(2 * y0) + oy, int(min(W, 2 * max(x1, x0 + 1))) + ox,
                           int(min(H, 2 * max(y1, y0 + 1))) + oy, int(area[L]),
                           float(2 * sx[L] / c + 0.5) + ox, float(2 * sy[L] / c + 0.5) + oy, int(L),
@@ -89,12 +89,18 @@ def find_blobs(mask: np.ndarray, min_area: int, join_px: int = 4,
         blobs = join_stacked(blobs)
         for k, b in enumerate(blobs):
             if isinstance(b.label, tuple):   # its shape, as for one group
-                x0, y0 = (b.x0 - ox) // 2, (b.y0 - oy) // 2
-                x1, y1 = (b.x1 - ox + 1) // 2, (b.y1 - oy + 1) // 2
-                m = np.isin(lab[y0:y1, x0:x1], b.label) & (small[y0:y1, x0:x1] > 0)
-                blobs[k] = Blob(b.x0, b.y0, b.x1, b.y1, b.area, b.cx, b.cy, b.label,
-                                head_fraction(m))
+                box = ((b.x0 - ox) // 2, (b.y0 - oy) // 2, (b.x1 - ox + 1) // 2,
+                       (b.y1 - oy + 1) // 2)
+                blobs[k] = replace(b, head_frac=_group_head_fraction(lab, small, b.label, box))
     return blobs, labels
+
+
+def _group_head_fraction(lab: np.ndarray, small: np.ndarray, labels: tuple[int, ...],
+                         box: tuple[int, int, int, int]) -> float:
+    """:func:`head_fraction` of the groups ``labels`` inside ``box`` (half-resolution
+    x0, y0, x1, y1): one group's, or stacked parts joined into one."""
+    x0, y0, x1, y1 = box
+    return head_fraction(np.isin(lab[y0:y1, x0:x1], labels) & (small[y0:y1, x0:x1] > 0))
 
 
 def join_stacked(blobs: list[Blob], max_gap: float = 0.35, min_overlap: float = 0.3
@@ -351,16 +357,13 @@ class BlobFollower:
         With ``person`` > 1 nobody is chosen until that many walk at once -- and then
         only while the first pass has not begun (a lost walker is re-found by her pace
         and size, not by rank)."""
-        ok = [t for t in self.tracks if self._score(t) > 0]
+        scores = {id(t): self._score(t) for t in self.tracks}   # once each (_score counts)
+        ok = [t for t in self.tracks if scores[id(t)] > 0]
         self.most_walkers = max(self.most_walkers, len(ok))
-        if self.memory is not None or self.person == 1:
-            return max(ok, key=self._score, default=None) if self.memory is not None else \
-                max(ok, key=lambda t: float(np.median([b.h for b in t.blobs[-self.confirm:]])),
-                    default=None)
-        if len(ok) < self.person:
-            return None
+        if self.memory is not None:
+            return max(ok, key=lambda t: scores[id(t)], default=None)
         ok.sort(key=lambda t: -float(np.median([b.h for b in t.blobs[-self.confirm:]])))
-        return ok[self.person - 1]
+        return ok[self.person - 1] if len(ok) >= self.person else None
 
     def _associate(self, blobs: list[Blob]) -> None:
         used = set()

@@ -76,6 +76,11 @@ def camera_moves(shift_px: float, height: int) -> bool:
     return shift_px > CAMERA_SHIFT_FRAC * height
 
 
+def camera_moves_text(shift_px: float) -> str:
+    """The words every message about a moving camera starts with."""
+    return f"the camera moves (the scene shifts by {shift_px:.1f} px from frame to frame)"
+
+
 def camera_shift(frames: list[np.ndarray], bg: np.ndarray) -> float:
     """Median translation (pixels of these frames) of the frames against the background:
     ~0 for a camera on a tripod, a few pixels for a hand-held one.
@@ -171,8 +176,7 @@ class FramePipeline:
         h0 = estimate_walker_height(sampled, bg0, sil_params, noise0)
         if h0 is None:
             if camera_moves(self.camera_shift_px, H):
-                raise MocapError(f"{self.video}: the camera moves (the scene shifts by "
-                                 f"{self.camera_shift_px:.1f} px from frame to frame): "
+                raise MocapError(f"{self.video}: {camera_moves_text(self.camera_shift_px)}: "
                                  "mocap-bench needs a still camera")
             raise MocapError(f"{self.video}: nobody found walking in the video "
                              "(no person-sized moving blob)")
