@@ -45,6 +45,15 @@ def test_track_folder_follows_the_contract(held_out):
     assert ev["blob_height_px"]["min"] <= s["body_height_px"] <= ev["blob_height_px"]["max"]
     assert 0 <= ev["joined_parts_frames"] <= ev["init_frames"]
     assert abs(ev["setup_estimate_px"] / s["body_height_px"] - 1) < 0.25
+    # the left/right decision and its evidence: one per initialization, the winner's cost
+    # below the loser's (negative log-ratio), its frames within the settings' window
+    dec = s["lr_decisions"]
+    assert len(dec) == s["reinitializations"] + 1
+    for d in dec:
+        assert d["log_ratio"] <= 0
+        assert d["log_ratio"] == pytest.approx(d["contour_log_ratio"] + d["arm_log_ratio"])
+        assert 1 <= d["evidence_frames"] <= d["frames"] <= s["settings"]["decide_frames"]
+        assert d["clear"] == (d["log_ratio"] < np.log(s["settings"]["decide_margin"]))
     t = read_posture_csv(out / "posture.csv")
     assert len(t.frame) == meta["frames"] and set(t.status) <= {"init", "tracking", "lost"}
     first = t.status.index("init")

@@ -222,6 +222,23 @@ def _hypothesis_costs(hyps: list[list], arm_weight: float = 1.0) -> np.ndarray:
     return cost
 
 
+def _lr_parts(hyps: list[list]) -> tuple[float, float, float]:
+    """The two sources of the L/R evidence as log-ratios ``log(c_A / c_B)`` (negative: A
+    is better): the occluding contours', the near arm's, and the frames counted."""
+    (a, b) = (h[2] for h in hyps)
+    own = np.array([a[0] + b[2], b[0] + a[2]])
+    n = np.array([a[1] + b[3], b[1] + a[3]])
+    contour = arm = 0.0
+    if (n > 0).all():
+        c = np.maximum(own / n, 1e-6)
+        contour = float(np.log(c[0] / c[1]))
+    k = a[6] + b[6]
+    if k > 0:
+        e = np.maximum(np.array([a[4] + b[5], b[4] + a[5]]) / k, 1e-6)
+        arm = float(np.log(e[0] / e[1]))
+    return contour, arm, float(k) / 2
+
+
 def _log_ratio(hyps: list[list], arm_weight: float = 1.0) -> float:
     """The L/R evidence as one log-ratio: ``log(c_A / c_B)`` of the occluding-contour
     costs plus ``arm_weight`` times that of the near-arm errors (negative: A is better).
@@ -231,18 +248,8 @@ def _log_ratio(hyps: list[list], arm_weight: float = 1.0) -> float:
     a sum does: on the real clip the summed costs were 0.59 against 0.69 (ratio 0.85,
     undecided after 30 frames) while the contours alone said 0.08 against 0.13.
     """
-    (a, b) = (h[2] for h in hyps)
-    own = np.array([a[0] + b[2], b[0] + a[2]])
-    n = np.array([a[1] + b[3], b[1] + a[3]])
-    L = 0.0
-    if (n > 0).all():
-        c = np.maximum(own / n, 1e-6)
-        L += float(np.log(c[0] / c[1]))
-    k = a[6] + b[6]
-    if arm_weight > 0 and k > 0:
-        e = np.maximum(np.array([a[4] + b[5], b[4] + a[5]]) / k, 1e-6)
-        L += arm_weight * float(np.log(e[0] / e[1]))
-    return L
+    contour, arm, _ = _lr_parts(hyps)
+    return contour + (arm_weight * arm if arm_weight > 0 else 0.0)
 
 
 def _best(hyps: list[list], arm_weight: float = 1.0, combine: str = "sum") -> list:
@@ -273,6 +280,7 @@ class Tracker:
         self.body_height = float("nan")
         self.width_scale = float("nan")
         self.body_evidence: dict = {}   # what the body height rests on (summary.json)
+        self.lr_decisions: list[dict] = []  # each left/right decision's evidence (summary.json)
         self.direction = 0
         self.pipeline: FramePipeline | None = None
         self._follower = None
@@ -328,7 +336,7 @@ class Tracker:
                     if len(h[1]) % self.st.lr_every == 0:  # neighbouring frames agree
                         h[2] += self._lr_score(obs, h[0])
                 if self._decided(hyps):
-                    state, results, _ = _best(hyps, self.st.lr_arm_weight, self.st.lr_combine)
+                    state, results, _ = self._choose(hyps)
                     self._retrack_backward(results, state, fps)
                     self._full_counts(state)
                     hyps = None
@@ -368,7 +376,7 @@ class Tracker:
                 follower.lose()  # re-find her from scratch, at her remembered pace
             yield r
         if hyps is not None:  # the video ended while deciding
-            state, results, _ = _best(hyps, self.st.lr_arm_weight, self.st.lr_combine)
+            state, results, _ = self._choose(hyps)
             self._retrack_backward(results, state, fps)
             yield from results
 
@@ -449,6 +457,21 @@ class Tracker:
             score = sum(self._lr_score(b, state) for b in buffer[-1:])
             hyps.append([state, results, score])
         return hyps
+
+    def _choose(self, hyps: list[list]) -> list:
+        """The winning L/R hypothesis; its evidence is kept for summary.json
+        ``lr_decisions``: how many frames both ran, each source's log-ratio of the
+        winner's cost to the loser's (negative), and whether the margin was clear."""
+        best = _best(hyps, self.st.lr_arm_weight, self.st.lr_combine)
+        contour, arm, frames = _lr_parts(hyps)
+        sign = 1.0 if best is hyps[0] else -1.0
+        total = _log_ratio(hyps, self.st.lr_arm_weight)
+        self.lr_decisions.append({
+            "first_frame": int(hyps[0][1][0].index), "frames": len(hyps[0][1]),
+            "evidence_frames": frames, "contour_log_ratio": sign * contour,
+            "arm_log_ratio": sign * arm, "log_ratio": sign * total,
+            "clear": bool(abs(total) > -np.log(self.st.decide_margin))})
+        return best
 
     def _decided(self, hyps: list[list]) -> bool:
         """Whether the L/R hypotheses have run long enough for one to be chosen.
