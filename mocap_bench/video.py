@@ -82,6 +82,7 @@ class _Decoder:
     def __init__(self, cap: cv2.VideoCapture, ahead: int = 0):
         self.cap = cap
         self._eof = False
+        self.last_ms = float("nan")
         self._q: queue.Queue | None = None
         if ahead > 0:
             self._stop = threading.Event()
@@ -89,27 +90,31 @@ class _Decoder:
             self._t = threading.Thread(target=self._run, daemon=True)
             self._t.start()
 
+    def _grab(self) -> tuple[np.ndarray | None, float]:
+        """Decode one frame; with it, its presentation time (ms) as the container says."""
+        ok, f = self.cap.read()
+        if not ok:
+            return None, float("nan")
+        return f, float(self.cap.get(cv2.CAP_PROP_POS_MSEC))
+
     def _run(self) -> None:
         while not self._stop.is_set():
-            ok, f = self.cap.read()
+            item = self._grab()
             while not self._stop.is_set():
                 try:
-                    self._q.put(f if ok else None, timeout=0.1)
+                    self._q.put(item, timeout=0.1)
                     break
                 except queue.Full:
                     continue
-            if not ok:
+            if item[0] is None:
                 return
 
     def read(self) -> np.ndarray | None:
-        """The next frame, or None at the end (and at every call after it)."""
+        """The next frame, or None at the end (and at every call after it); its
+        timestamp (ms) is then :attr:`last_ms`."""
         if self._eof:
             return None
-        if self._q is None:
-            ok, f = self.cap.read()
-            f = f if ok else None
-        else:
-            f = self._q.get()
+        f, self.last_ms = self._grab() if self._q is None else self._q.get()
         self._eof = f is None
         return f
 
@@ -140,6 +145,7 @@ class FrameSource:
         self._dec = _Decoder(cap, 8 if threads > 1 else 0)
         self.head: list[np.ndarray | None] = []
         self.head_scale = 1.0
+        self.times: list[float] = []  # seconds from the first frame, per decoded frame
 
     def read_head(self, n: int, reduce: Callable[[np.ndarray], np.ndarray],
                   scale: float) -> list[np.ndarray]:
@@ -151,8 +157,27 @@ class FrameSource:
             f = self._dec.read()
             if f is None:
                 break
+            self._stamp()
             self.head.append(reduce(f))
         return list(self.head)
+
+    def _stamp(self) -> None:
+        """Record the frame just decoded's time: the container's timestamp from the
+        first frame's (a phone's variable frame rate), or one frame period after the
+        previous one where the container has none or it does not increase."""
+        t = self._dec.last_ms / 1000.0
+        fps = self.info.fps if self.info.fps > 0 else 25.0
+        if not self.times:
+            self._t0 = t if np.isfinite(t) else 0.0
+            self.times.append(0.0)
+            return
+        t = t - self._t0
+        prev = self.times[-1]
+        self.times.append(t if np.isfinite(t) and t > prev else prev + 1.0 / fps)
+
+    def time_s(self, index: int) -> float:
+        """Seconds from the first frame to frame ``index`` (decoded already)."""
+        return self.times[index]
 
     def restart(self) -> None:
         """Forget the head and decode again from the first frame (a second pass)."""
@@ -160,6 +185,7 @@ class FrameSource:
         cap, self.info = open_video(self.path)
         self._dec = _Decoder(cap, 8 if self.threads > 1 else 0)
         self.head, self.head_scale = [], 1.0
+        self.times = []
 
     def frames(self) -> Iterator[tuple[int, np.ndarray, float]]:
         """Yield ``(index, BGR frame, frame_scale)`` for every frame, in order, once."""
@@ -175,6 +201,7 @@ class FrameSource:
                 if f is None:
                     break
                 got_any = True
+                self._stamp()
                 yield i, f, 1.0
                 i += 1
             if not got_any:

@@ -101,6 +101,29 @@ def test_velocities_of_a_known_signal():
     assert np.abs(v[5:-5, 0] - true[5:-5]).max() < 2.0
 
 
+def test_velocities_over_timestamps_of_a_variable_frame_rate():
+    """A signal sampled at 50 fps for a second, then at 25: over its timestamps the
+    derivative is the signal's own; over the index and the average rate it is 1.33 and
+    0.67 times too large in the two parts (what a phone's variable rate did before)."""
+    t = np.r_[np.arange(50) / 50.0, 1.0 + np.arange(1, 26) / 25.0]
+    a = np.tile(30 * np.sin(2 * np.pi * 0.5 * t)[:, None], (1, 10))
+    a[60, 3] = np.nan                       # a gap: shorter differences beside it
+    true = 30 * np.pi * np.cos(np.pi * t)
+    v = velocities(a, 1.0, time_s=t)       # fps is not used with timestamps
+    inner = np.r_[3:47, 53:72]
+    assert np.abs(v[inner, 0] - true[inner]).max() < 1.0
+    assert np.isnan(v[60, 3]) and np.isfinite(v[59, 3]) and np.isfinite(v[61, 3])
+    assert np.abs(v[[58, 62], 3] - true[[58, 62]]).max() < 3.0
+    avg = len(t) / (t[-1] - t[0])
+    naive = velocities(a, avg)
+    assert np.median(naive[3:47, 0] / true[3:47]) == pytest.approx(avg / 50.0, rel=0.02)
+    assert np.median(naive[53:72, 0] / true[53:72]) == pytest.approx(avg / 25.0, rel=0.02)
+    # at a constant rate the timestamps give what fps does
+    t2 = np.arange(60) / 25.0
+    b = np.tile(np.cos(t2)[:, None], (1, 10))
+    assert np.allclose(velocities(b, 25.0, time_s=t2), velocities(b, 25.0), atol=1e-9)
+
+
 @pytest.mark.parametrize("content,suffix", [
     (b"\x00\x01garbage" * 50, ".c3d"),
     (b"HIERARCHY\nROOT Hips\n{\n OFFSET 0 0", ".bvh"),

@@ -369,3 +369,69 @@ def test_a_shaking_camera_is_said_to_move(tmp_path, assets):
              and "tracking frame" not in x]
     assert r.returncode == 2 and "Traceback" not in r.stderr and not (tmp_path / "t6").exists()
     assert len(lines) == 1 and "the camera moves" in lines[0], r.stderr
+
+
+def _write_vfr(src: str, dst, keep: list[int], fps: float) -> list[float]:
+    """Re-encode frames ``keep`` of ``src`` into ``dst`` (MPEG-4 in .mp4) with each
+    frame's own timestamp ``index / fps`` -- a phone's variable frame rate, frames
+    dropped where it was busy.  Returns the timestamps (s)."""
+    import fractions
+
+    av = pytest.importorskip("av")
+    kept = set(keep)
+    frames = [f for i, f in iter_frames(src) if i in kept]
+    out = av.open(str(dst), "w")
+    tb = fractions.Fraction(1, 1000)
+    st = out.add_stream("mpeg4", rate=int(round(fps)))
+    st.width, st.height, st.pix_fmt = frames[0].shape[1], frames[0].shape[0], "yuv420p"
+    st.codec_context.time_base = st.time_base = tb
+    st.codec_context.bit_rate = 4_000_000
+    for i, f in zip(keep, frames):
+        vf = av.VideoFrame.from_ndarray(f, format="bgr24")
+        vf.pts, vf.time_base = int(round(1000 * i / fps)), tb
+        for p in st.encode(vf):
+            out.mux(p)
+    for p in st.encode():
+        out.mux(p)
+    out.close()
+    return [i / fps for i in keep]
+
+
+@pytest.mark.slow
+def test_variable_frame_rate_trusts_the_timestamps(tmp_path, assets):
+    """A walk rendered at 50 fps of which every 2nd frame is kept in its first half and
+    every 3rd in its second (25 then 16.7 frames/s, as a phone drops its rate in the
+    shade): posture.csv's time_s is each frame's timestamp, not its index over the
+    average rate, and the velocities are derivatives over those times -- checked against
+    the walker's own angular velocity at the same instants, and against the same angles
+    differentiated over index / average rate."""
+    from mocap_bench.io.tables import read_posture_csv, velocities
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+
+    synthesize(assets / "deepmimic/0walk_forward.txt", tmp_path / "seq",
+               SynthSettings(seed=47, fps=50.0))
+    gt = read_posture_csv(tmp_path / "seq/gt_posture.csv")
+    n = len(gt.frame)
+    keep = list(range(0, n // 2, 2)) + list(range(n // 2 + (n // 2) % 2, n, 3))
+    times = _write_vfr(str(tmp_path / "seq/video.mp4"), tmp_path / "vfr.mp4", keep, 50.0)
+    track_video(tmp_path / "vfr.mp4", tmp_path / "t", progress=False)
+    t = read_posture_csv(tmp_path / "t/posture.csv")
+    assert len(t.frame) == len(keep)
+    assert np.allclose(t.time_s, np.array(times) - times[0], atol=1e-3)
+    s = json.loads((tmp_path / "t/summary.json").read_text())
+    assert s["passes"] and s["frames"] == len(keep)
+    ok = np.isfinite(t.velocities).all(axis=1) & np.isfinite(t.angles).all(axis=1)
+    ok[:3] = ok[-3:] = False
+    # posture.csv's velocities are the angles' derivative over those timestamps (the
+    # derivative itself: tests/test_motion_io.py), not over index / the average rate
+    legs = [2, 3, 7, 8]          # hips and knees
+    over_t = velocities(t.angles, s["video_fps"], time_s=t.time_s)
+    naive = velocities(t.angles, s["video_fps"])
+    assert np.allclose(t.velocities[ok], over_t[ok], atol=0.02)
+    half = np.array(keep) < n // 2
+    for part, rate in ((ok & half, 25.0), (ok & ~half, 50.0 / 3)):
+        ratio = np.median(naive[part][:, legs] / over_t[part][:, legs])
+        assert ratio == pytest.approx(s["video_fps"] / rate, rel=0.05)
+    lr = np.abs(t.angles[ok][:, legs] - gt.angles[np.array(keep)[ok]][:, legs]).mean()
+    assert lr < 6.0

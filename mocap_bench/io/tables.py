@@ -151,23 +151,36 @@ def savgol_derivative(y: np.ndarray, window: int = 5) -> np.ndarray:
     return out
 
 
-def velocities(angles: np.ndarray, fps: float, window: int = 5) -> np.ndarray:
+def velocities(angles: np.ndarray, fps: float, window: int = 5,
+               time_s: np.ndarray | None = None) -> np.ndarray:
     """Angular velocity (deg/s) as a smoothed central derivative.
 
     A Savitzky-Golay first derivative (quadratic, ``window`` frames) over runs of known
     values; frames next to a gap fall back to shorter differences, unknown stays NaN.
+    With ``time_s`` (N,), the frames' own timestamps (a variable frame rate), the
+    derivative per frame is divided by the same derivative of the time (the chain rule
+    d angle / dt = (d angle / d frame) / (dt / d frame)) instead of multiplied by ``fps``;
+    at a constant rate the two agree.
     """
     a = np.asarray(angles, dtype=float)
+    t = None if time_s is None else np.asarray(time_s, dtype=float)
     out = np.full_like(a, np.nan)
+
+    def d(v: np.ndarray) -> np.ndarray:
+        return savgol_derivative(v, window) if len(v) >= window else np.gradient(v)
+
     for j in range(a.shape[1]):
         idx = np.flatnonzero(np.isfinite(a[:, j]))
         if idx.size < 2:
             continue
         for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
-            if len(r) >= window:
-                out[r, j] = savgol_derivative(a[r, j], window) * fps
-            elif len(r) >= 2:
-                out[r, j] = np.gradient(a[r, j]) * fps
+            if len(r) < 2:
+                continue
+            if t is None:
+                out[r, j] = d(a[r, j]) * fps
+            else:
+                dt = d(t[r])
+                out[r, j] = np.where(dt > 0, d(a[r, j]) / np.where(dt > 0, dt, 1.0), np.nan)
     return out
 
 

@@ -189,7 +189,7 @@ class _Reversed:
 
 def _lost(o: Observation, fps: float, event: str = "") -> FrameResult:
     """A frame without an estimate (its observation kept for loggers)."""
-    r = FrameResult.unknown(o.index, o.index / fps, event=event)
+    r = FrameResult.unknown(o.index, o.time_s, event=event)
     r.obs = o
     return r
 
@@ -817,7 +817,7 @@ class Tracker:
         post = s.posture.copy()
         pred = np.r_[post[:2], pred_angles]
         return FrameResult(
-            o.index, o.index / fps, status, post, float(s.phase),
+            o.index, o.time_s, status, post, float(s.phase),
             forward_keypoints(post[None], s.shape, s.direction)[0], pred,
             {k: v for k, v in s.filters.items()}, grid, offs, err, s.shape.height,
             s.direction, "", None if o.feats is None else o.feats.origin.copy(), o.scale,

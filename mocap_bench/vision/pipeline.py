@@ -41,6 +41,7 @@ class Observation:
     mask: np.ndarray | None = None    # full working-scale foreground (all blobs)
     frame_scale: float = 1.0          # video -> ``frame`` pixels (< 1: a set-up copy)
     occluded: bool = False            # something merged with the walker (the follower's view)
+    time_s: float = float("nan")      # seconds from the first frame (the video's timestamps)
 
     def blob_video(self) -> tuple[float, float, float, float] | None:
         """The walker's bbox (x0, y0, x1, y1) in video pixels."""
@@ -212,8 +213,10 @@ class FramePipeline:
                             person=person)
 
     def observe(self, index: int, frame: np.ndarray, follower: BlobFollower,
-                margin: float = 0.15, frame_scale: float = 1.0) -> Observation:
-        """Evidence of one frame (``frame_scale``: video -> ``frame`` pixels).
+                margin: float = 0.15, frame_scale: float = 1.0,
+                time_s: float | None = None) -> Observation:
+        """Evidence of one frame (``frame_scale``: video -> ``frame`` pixels; ``time_s``:
+        its timestamp, by default the source's record of it).
 
         While the walker is followed, the silhouette and blobs are computed only in a
         window around its predicted position (DESIGN.md §6: work on a crop around the
@@ -257,8 +260,11 @@ class FramePipeline:
         if self.keep_mask:
             full = np.zeros((H, W), np.uint8)
             full[ry0:ry1, rx0:rx1] = mask
+        if time_s is None:
+            time_s = (self.source.time_s(index) if index < len(self.source.times)
+                      else index / self.info.fps)
         return Observation(index, frame, feats, blob, self.scale, full, frame_scale,
-                           bool(follower.occluded))
+                           bool(follower.occluded), float(time_s))
 
     def frames(self, start: int = 0, stop: int | None = None, margin: float = 0.15
                ) -> Iterator[Observation]:
