@@ -151,8 +151,9 @@ def serve_labeller(lab: Labelling, out: str | Path, host: str = "127.0.0.1", por
         copy_b = server.gui.add_button("copy from previous frame")
     with server.gui.add_folder("Joint"):
         pick = server.gui.add_dropdown("joint", options=list(KEYPOINT_NAMES), initial_value="l_ankle")
-        px = server.gui.add_number("x", initial_value=0.0, step=0.1, disabled=True)
-        py = server.gui.add_number("y", initial_value=0.0, step=0.1, disabled=True)
+        # the selected joint's position, video pixels; typing a value places it there
+        px = server.gui.add_number("x", initial_value=0.0, step=0.1)
+        py = server.gui.add_number("y", initial_value=0.0, step=0.1)
     save_b = server.gui.add_button("Save")
     status = server.gui.add_text("status", initial_value="", disabled=True)
 
@@ -174,8 +175,12 @@ def serve_labeller(lab: Labelling, out: str | Path, host: str = "127.0.0.1", por
             bones = server.scene.add_line_segments("/bones", points=seg, colors=col, line_width=3.0)
         else:
             bones.points = seg
-        px.value = round(float(k[KP[pick.value], 0]), 1)
-        py.value = round(float(k[KP[pick.value], 1]), 1)
+        state["drawing"] = True   # the fields follow the joint: no move (typed())
+        try:
+            px.value = round(float(k[KP[pick.value], 0]), 1)
+            py.value = round(float(k[KP[pick.value], 1]), 1)
+        finally:
+            state["drawing"] = False
         shown.value = f
         n_t = sum(1 for v in lab.touched.values() if v)
         status.value = (f"{state['i'] + 1} of {len(lab.frames)}; {lab.corrections} joints moved "
@@ -210,6 +215,21 @@ def serve_labeller(lab: Labelling, out: str | Path, host: str = "127.0.0.1", por
         p = ray_to_pixel(ev.ray_origin, ev.ray_direction)
         if p is not None and 0 <= p[0] < W and 0 <= p[1] < H:
             place(p)
+
+    def typed(_) -> None:
+        """A value typed into x or y: the selected joint goes there (drawing the frame
+        sets the same fields; a value equal to the joint's position is no move)."""
+        with lock:
+            if state.get("drawing"):
+                return
+            k = lab.kps[frame()][KP[pick.value]]
+            xy = (float(px.value), float(py.value))
+            if abs(xy[0] - round(float(k[0]), 1)) < 0.05 and abs(xy[1] - round(float(k[1]), 1)) < 0.05:
+                return
+            place(xy)
+
+    px.on_update(typed)
+    py.on_update(typed)
 
     @pick.on_update
     def _(_) -> None:

@@ -133,8 +133,8 @@ def test_bad_folders_and_other_videos_are_refused(walk, tmp_path, assets):
 @pytest.mark.skipif(CHROMIUM is None, reason="needs Debian's chromium (.ci/run installs it)")
 def test_labeller_in_headless_chromium(walk, tmp_path):
     """Select a joint, click the middle of the view (the camera looks at her pelvis), then
-    right of her, drag the joint right and down, Save: the CSVs hold the move and
-    meta.json counts it."""
+    right of her, drag the joint right and down; pick another and type its x and y;
+    Save: the CSVs hold both moves and meta.json counts them."""
     from playwright.sync_api import sync_playwright
 
     out = tmp_path / "lab"
@@ -176,18 +176,30 @@ def test_labeller_in_headless_chromium(walk, tmp_path):
             assert until(pg, lambda: xy()[0] > placed[0] + 5 and xy()[1] > placed[1] + 4, 20), xy()
             pg.wait_for_timeout(1500)                      # the drag's last updates
             dragged = np.array(xy())
+            # typed entry: pick r_knee, type x and y (Enter): it goes exactly there
+            pg.get_by_role("combobox", name="joint").click()
+            pg.get_by_role("option", name="r_knee", exact=True).click()
+            knee = tuple(k0[0, KP["r_knee"]])
+            assert until(pg, lambda: np.allclose(xy(), knee, atol=0.11), 20)
+            typed = (round(knee[0] + 7.3, 1), round(knee[1] - 4.2, 1))
+            for name, v in zip("xy", typed):
+                box = pg.get_by_label(name, exact=True)
+                box.fill(f"{v:.1f}")
+                box.press("Enter")
+                assert until(pg, lambda: abs(float(box.input_value()) - v) < 0.06, 20)
             pg.get_by_role("button", name="Save", exact=True).click()
-            assert until(pg, lambda: json.loads((out / "meta.json").read_text())["corrections"] == 1, 20)
+            assert until(pg, lambda: json.loads((out / "meta.json").read_text())["corrections"] == 2, 20)
             pg.screenshot(path=str(tmp_path / "label.png"))
             b.close()
         f1, k1 = read_joints_csv(out / "gt_joints2d.csv")
         assert f1.tolist() == f0.tolist()
         np.testing.assert_allclose(k1[0, KP["l_wrist"]], dragged, atol=0.11)
+        np.testing.assert_allclose(k1[0, KP["r_knee"]], typed, atol=0.06)
         moved = np.zeros(k0.shape[:2], bool)
-        moved[0, KP["l_wrist"]] = True
+        moved[0, [KP["l_wrist"], KP["r_knee"]]] = True
         np.testing.assert_allclose(k1[~moved], k0[~moved])        # nothing else moved
         meta = json.loads((out / "meta.json").read_text())
-        assert meta["touched"] == {str(int(f0[0])): ["l_wrist"]}
+        assert meta["touched"] == {str(int(f0[0])): ["l_wrist", "r_knee"]}
         t = read_posture_csv(out / "gt_posture.csv")
         want = keypoints_to_posture(k1[:1], meta["direction"])[0, 2:]
         np.testing.assert_allclose(t.angles[0], want, atol=0.01)
@@ -209,3 +221,34 @@ def test_learn_takes_a_labelling_folder(walk, tmp_path, assets):
     r = _cli("learn", assets / "deepmimic/0walk_forward.txt", out, "--out", model)
     assert r.returncode == 0, r.stderr
     assert MotionModel.load(model).T > 0
+
+
+def test_the_example_labelling_of_the_real_clip(assets):
+    """assets/labels/sports2d_demo: every 5th frame of 59..184, its record honest --
+    the joints meta.json says were moved are exactly those that differ from the
+    pre-filling track (all but two by more than the 12 px used as "visibly wrong"), the
+    others are the track's; the posture table is the keypoints' angles (DESIGN.md §2)."""
+    from mocap_bench.labels import is_labelling, plan_frames
+    from mocap_bench.pose import KEYPOINT_NAMES
+    from mocap_bench.video import open_video
+
+    out = assets / "labels/sports2d_demo"
+    cap, info = open_video(assets / "sports2d_demo.mp4")
+    cap.release()
+    assert is_labelling(out)
+    lab = load_labelling(out, info)
+    meta = json.loads((out / "meta.json").read_text())
+    assert lab.frames == plan_frames(59, 185, 5) == meta["frames"]
+    assert meta["corrections"] == sum(len(v) for v in meta["touched"].values()) == lab.corrections
+    f, k = read_joints_csv(out / "gt_joints2d.csv")
+    tf, tk = read_joints_csv(out / "track/joints2d.csv")
+    tk = tk[np.searchsorted(tf, f)]
+    moved = np.hypot(*(k - tk).transpose(2, 0, 1))
+    for i, fr in enumerate(f):
+        touched = set(meta["touched"].get(str(int(fr)), []))
+        for j, n in enumerate(KEYPOINT_NAMES):
+            assert (moved[i, j] > 5.0) if n in touched else (moved[i, j] < 0.01), (fr, n)
+    t = read_posture_csv(out / "gt_posture.csv")
+    assert set(t.status) == {"gt"}
+    np.testing.assert_allclose(t.angles, keypoints_to_posture(k, meta["direction"])[:, 2:],
+                               atol=0.01)
