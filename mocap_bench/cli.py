@@ -103,6 +103,13 @@ def cmd_track(a: argparse.Namespace) -> int:
             s.stop()
     from .vision.pipeline import camera_moves, camera_moves_text
 
+    for edge, frac in summary.get("cut_by_frame", {}).items():
+        if frac > 0.5:
+            part = "head" if edge == "top" else "feet"
+            print(f"mocap-bench track: warning: her {part} left the frame's {edge} edge in "
+                  f"{100 * frac:.0f} % of the frames tracked; the body height and the "
+                  f"{'legs' if edge == 'bottom' else 'trunk'} there rest on the model",
+                  file=sys.stderr)
     if camera_moves(summary["camera_shift_px"], summary["video_size"][1]):
         print(f"mocap-bench track: warning: {camera_moves_text(summary['camera_shift_px'])}; "
               "the angles assume a still camera", file=sys.stderr)

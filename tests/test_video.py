@@ -215,16 +215,18 @@ def test_a_walker_coming_toward_the_camera_is_told_it_is_not_a_side_view(tmp_pat
     assert not (tmp_path / "t").exists()
 
 
-def _two_walkers(tmp_path, assets, scale: float = 0.6):
+def _two_walkers(tmp_path, assets, scale: float = 0.6, b_direction: str = "left",
+                 b_lead: int = 0):
     """Walker A (tall, walking right) and walker B (another motion and body, walking
-    left, pasted at ``scale`` farther back: A hides B where they cross)."""
+    ``b_direction``, pasted at ``scale`` farther back: A hides B where they cross); B
+    ``b_lead`` frames further into its walk than A (ahead of A in the same direction)."""
     from mocap_bench.synth.sequence import SynthSettings, synthesize
 
     a, b = tmp_path / "a", tmp_path / "b"
     synthesize(assets / "deepmimic/0walk_forward.txt", a,
                SynthSettings(seed=61, direction="right", height_frac=0.6))
     synthesize(assets / "treadmill_events.c3d", b,
-               SynthSettings(seed=62, direction="left", height_frac=0.6))
+               SynthSettings(seed=62, direction=b_direction, height_frac=0.6))
     bga = cv2.imread(str(a / "background.png")).astype(int)
     bgb = cv2.imread(str(b / "background.png")).astype(int)
     fa = [f for _, f in iter_frames(a / "video.mp4")]
@@ -235,6 +237,7 @@ def _two_walkers(tmp_path, assets, scale: float = 0.6):
     vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (W, H))
     small_h, small_w = int(round(H * scale)), int(round(W * scale))
     ys, xs = H - small_h - int(0.12 * H), (W - small_w) // 2
+    fb = fb[b_lead:] + [fb[-1]] * b_lead   # B's last frame: she has left
     for i in range(n):
         out = fa[i].copy()
         mb = (np.abs(fb[i].astype(int) - bgb).max(axis=2) > 30).astype(np.uint8)
@@ -250,7 +253,8 @@ def _two_walkers(tmp_path, assets, scale: float = 0.6):
     from mocap_bench.io.tables import read_posture_csv
 
     gb = read_posture_csv(b / "gt_posture.csv")
-    b_xy = gb.xy[:n] * np.array([small_w / W, small_h / H]) + np.array([xs, ys])
+    bxy = np.concatenate([gb.xy[b_lead:], np.full((b_lead, 2), np.nan)])
+    b_xy = bxy[:n] * np.array([small_w / W, small_h / H]) + np.array([xs, ys])
     return video, a, b, b_xy
 
 
@@ -435,3 +439,160 @@ def test_variable_frame_rate_trusts_the_timestamps(tmp_path, assets):
         assert ratio == pytest.approx(s["video_fps"] / rate, rel=0.05)
     lr = np.abs(t.angles[ok][:, legs] - gt.angles[np.array(keep)[ok]][:, legs]).mean()
     assert lr < 6.0
+
+
+def _rotate_mp4(path, degrees: int = 90) -> None:
+    """Set an mp4's display rotation as a phone does: the track header's matrix (ISO
+    14496-12 ``tkhd``), 90 degrees clockwise (the stored frames are shown turned)."""
+    import struct
+
+    b = bytearray(path.read_bytes())
+    i = b.find(b"tkhd")
+    assert i > 0
+    # version/flags, then times, id, reserved, duration (20 bytes, 32 in version 1),
+    # reserved (8), layer, alternate group, volume, reserved (8): the 3x3 matrix
+    off = i + 8 + (32 if b[i + 4] == 1 else 20) + 16
+    one, minus = 0x10000, 0xFFFF0000
+    m = {90: (0, one, 0, minus, 0, 0, 0, 0, 0x40000000),
+         270: (0, minus, 0, one, 0, 0, 0, 0, 0x40000000)}[degrees]
+    b[off:off + 36] = struct.pack(">9I", *m)
+    path.write_bytes(bytes(b))
+
+
+@pytest.mark.slow
+def test_a_rotated_portrait_phone_video_tracks_upright(tmp_path, assets):
+    """A portrait phone video stored sideways with rotation metadata (the frames turned
+    90 degrees, the mp4's display matrix turning them back): it is read upright
+    (OpenCV applies the rotation), sized as shown, and tracks like the same walk stored
+    upright."""
+    from mocap_bench.evaluate import evaluate_files
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+
+    seq = tmp_path / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq, SynthSettings(seed=48, size=(360, 480)))
+    stored = tmp_path / "phone.mp4"
+    vw = cv2.VideoWriter(str(stored), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (480, 360))
+    for _, f in iter_frames(seq / "video.mp4"):
+        vw.write(cv2.rotate(f, cv2.ROTATE_90_COUNTERCLOCKWISE))   # how the sensor stores it
+    vw.release()
+    _rotate_mp4(stored, 90)
+    first = next(iter_frames(stored))[1]
+    assert first.shape[:2] == (480, 360)                           # upright, portrait
+    s = track_video(stored, tmp_path / "t", progress=False)
+    assert s["video_size"] == [360, 480]
+    r = evaluate_files(seq / "gt_posture.csv", tmp_path / "t/posture.csv")
+    s0 = track_video(seq / "video.mp4", tmp_path / "t0", progress=False)
+    r0 = evaluate_files(seq / "gt_posture.csv", tmp_path / "t0/posture.csv")
+    assert s["direction"] == s0["direction"] == json.loads((seq / "meta.json").read_text())["direction"]
+    assert r.coverage > 0.9 and r.swap_rate < 0.05 and r.legs < 5.0   # measured 3.76
+    assert abs(r.legs - r0.legs) < 1.0                                 # upright: 4.07
+    assert abs(s["body_height_px"] - s0["body_height_px"]) < 0.03 * s0["body_height_px"]
+
+
+@pytest.mark.slow
+def test_a_walker_cut_by_the_top_or_bottom_of_the_frame(tmp_path, assets):
+    """The same walk with the frame's top cut through her head: one line saying so (was
+    "nobody was tracked"), nothing written; cut through her shins: tracked, with a
+    warning and summary.json cut_by_frame; uncut: cut_by_frame 0."""
+    import subprocess
+    import sys
+
+    from mocap_bench.io.tables import read_posture_csv
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    seq = tmp_path / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq, SynthSettings(seed=49))
+    meta = json.loads((seq / "meta.json").read_text())
+    gt = read_posture_csv(seq / "gt_posture.csv")
+    H = meta["body_height_px"]
+    feet = float(np.nanmedian(gt.xy[:, 1])) + 0.53 * H      # her soles, roughly
+    frames = [f for _, f in iter_frames(seq / "video.mp4")]
+    cuts = {"top": (int(feet - 0.93 * H), None), "bottom": (0, int(feet - 0.12 * H)),
+            "none": (0, None)}
+    out = {}
+    for name, (y0, y1) in cuts.items():
+        v = tmp_path / f"{name}.mp4"
+        part = [np.ascontiguousarray(f[y0:y1]) for f in frames]
+        vw = cv2.VideoWriter(str(v), cv2.VideoWriter_fourcc(*"mp4v"), 25.0,
+                             (part[0].shape[1], part[0].shape[0]))
+        for f in part:
+            vw.write(f)
+        vw.release()
+        out[name] = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "track", str(v),
+                                    "--out", str(tmp_path / f"t_{name}")],
+                                   capture_output=True, text=True)
+    r = out["top"]
+    lines = [x for x in r.stderr.replace("\r", "\n").splitlines() if x.strip()
+             and "tracking frame" not in x]
+    assert r.returncode == 2 and "Traceback" not in r.stderr and not (tmp_path / "t_top").exists()
+    assert len(lines) == 1 and "cut off by the frame's top edge" in lines[0], lines
+    r = out["bottom"]
+    assert r.returncode == 0 and "feet left the frame's bottom edge" in r.stderr
+    s = json.loads((tmp_path / "t_bottom/summary.json").read_text())
+    assert s["cut_by_frame"]["bottom"] > 0.8 and s["cut_by_frame"]["top"] == 0
+    r = out["none"]
+    assert r.returncode == 0 and "warning" not in r.stderr
+    s = json.loads((tmp_path / "t_none/summary.json").read_text())
+    assert s["cut_by_frame"] == {"top": 0.0, "bottom": 0.0}
+
+
+@pytest.mark.slow
+def test_walks_in_out_and_in_again(tmp_path, assets):
+    """She crosses right to left, leaves, and comes back left to right: two passes in
+    summary.json, each in its own direction, each tracked (legs against her own
+    angles).  She comes back in where she went out, the first pass ending as a turn-back
+    within 0.3 s."""
+    from mocap_bench.io.tables import read_posture_csv
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+
+    clips, gts = [], []
+    for k, d in enumerate(("left", "right")):
+        seq = tmp_path / f"c{k}"
+        synthesize(assets / "deepmimic/0walk_forward.txt", seq, SynthSettings(seed=500, direction=d))
+        clips.append([f for _, f in iter_frames(seq / "video.mp4")])
+        gts.append(read_posture_csv(seq / "gt_posture.csv"))
+    v = tmp_path / "both.mp4"
+    H, W = clips[0][0].shape[:2]
+    vw = cv2.VideoWriter(str(v), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (W, H))
+    for f in clips[0] + clips[1]:
+        vw.write(f)
+    vw.release()
+    s = track_video(v, tmp_path / "t", progress=False)
+    assert [p["direction"] for p in s["passes"]] == [-1, 1]
+    n0 = len(clips[0])
+    # where she left is where she comes back: the turn-back test ends the first pass
+    # within 0.3 s of her return
+    assert n0 - 5 < s["passes"][0]["last"] < n0 + 8 < s["passes"][1]["first"] + 8
+    t = read_posture_csv(tmp_path / "t/posture.csv")
+    legs = [2, 3, 7, 8]
+    for k, (a, b) in enumerate(((0, n0), (n0, len(t.frame)))):
+        est = t.angles[a:b]
+        ok = np.isfinite(est).all(axis=1)
+        assert ok.mean() > 0.8, k
+        err = np.abs(est[ok][:, legs] - gts[k].angles[ok][:, legs]).mean()
+        assert err < 5.0, (k, err)
+
+
+@pytest.mark.slow
+def test_two_walkers_in_the_same_direction(tmp_path, assets):
+    """Both walk right, the small one farther back at its own pace (A passes B): the
+    default track stays on A, ``--person 2`` on B, neither jumps to the other."""
+    from mocap_bench.io.tables import read_posture_csv
+    from mocap_bench.tracking.run import track_video
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    video, a, b, b_xy = _two_walkers(tmp_path, assets, b_direction="right", b_lead=20)
+    ha = json.loads((a / "meta.json").read_text())["body_height_px"]
+    a_xy = read_posture_csv(a / "gt_posture.csv").xy
+    for person, want, h in ((1, a_xy, ha), (2, b_xy, 0.6 * ha)):
+        out = tmp_path / f"t{person}"
+        s = track_video(video, out, progress=False, settings=TrackerSettings(person=person))
+        p = read_posture_csv(out / "posture.csv")
+        n = min(len(want), len(p.xy))
+        there = np.isfinite(want[:n, 0])               # B has left at the end
+        ok = np.isfinite(p.xy[:n, 0]) & there
+        err = np.abs(p.xy[:n, 0][ok] - want[:n, 0][ok])
+        assert ok.sum() > 0.6 * there.sum() and err.max() < 0.15 * h, (person, ok.sum(), err.max(), h)
+        assert s["direction"] == 1

@@ -99,6 +99,10 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
         if pipe is not None and camera_moves(pipe.camera_shift_px, pipe.info.height):
             raise MocapError(f"{video}: {camera_moves_text(pipe.camera_shift_px)} and "
                              "nobody was tracked: mocap-bench needs a still camera")
+        if f is not None and f.cut_top >= 5:
+            raise MocapError(f"{video}: someone walks across with the top of the body cut "
+                             "off by the frame's top edge and nobody was tracked: mocap-bench "
+                             "needs the whole body in view (tilt the camera or step back)")
         if f is not None and f.person > max(1, f.most_walkers):
             raise MocapError(f"{video}: --person {f.person}, but at most {f.most_walkers} "
                              "walker(s) were in view at once")
@@ -116,6 +120,11 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
         "video_size": [tracker.pipeline.info.width, tracker.pipeline.info.height],
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
+    f = tracker.follower
+    if f is not None and f.followed:
+        # the fraction of the followed frames in which her blob touched the frame's top or
+        # bottom edge: her head or feet out of view (the body height is then too small)
+        summary["cut_by_frame"] = {k: v / f.followed for k, v in f.edge_frames.items()}
     if height_m:
         summary["height_m"] = height_m
     if interrupted:

@@ -270,6 +270,13 @@ class BlobFollower:
         self.person = max(1, int(person))
         self.most_walkers = 0  # the most walkers seen eligible at once (for the error)
         self.backward = 0      # consecutive frames her own blob moved the other way
+        # frames in which a tall candidate walked steadily sideways with its top on the
+        # frame's top edge (her head cut off: not eligible, and said when nobody is
+        # tracked); and of the frames she was followed, those her blob touched the top
+        # or the bottom edge (summary.json ``cut_by_frame``)
+        self.cut_top = 0
+        self.followed = 0
+        self.edge_frames = {"top": 0, "bottom": 0}
 
     # -- helpers --------------------------------------------------------------------------
     def _person_like(self, b: Blob) -> bool:
@@ -287,6 +294,11 @@ class BlobFollower:
         n = (self.confirm - 1) * self.step + 1
         bs = t.blobs[-n:][::self.step]
         if len(t.blobs) < n or t.misses:
+            return 0.0
+        if all(b.y0 <= 2 and b.h >= self.min_h and b.x0 > 2 and b.x1 < self.W - 3 for b in bs):
+            dx = np.diff([b.cx for b in bs])
+            if np.all(np.sign(dx) == np.sign(dx.sum())) and abs(dx.mean()) >= 0.012 * bs[-1].h:
+                self.cut_top += 1   # walking across with the top of her cut off
             return 0.0
         if not all(self._person_like(b) and self._inside(b) for b in bs):
             return 0.0
@@ -332,7 +344,12 @@ class BlobFollower:
         """Feed one frame's blobs; return the walker's blob (None while choosing or lost)."""
         self.frame += 1
         if self.walker is not None:
-            return self._follow(blobs)
+            b = self._follow(blobs)
+            if b is not None:
+                self.followed += 1
+                self.edge_frames["top"] += int(b.y0 <= 1)
+                self.edge_frames["bottom"] += int(b.y1 >= self.H - 2)
+            return b
         self.occluded = False
         self._associate(blobs)
         best = self._choose()
