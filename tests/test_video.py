@@ -300,11 +300,13 @@ def test_two_walkers_the_tallest_by_default_the_other_with_person(tmp_path, asse
 
 
 @pytest.mark.slow
-def test_a_walker_who_turns_back_is_a_new_pass_at_once(tmp_path, assets):
+@pytest.mark.parametrize("pause", [0, 25])
+def test_a_walker_who_turns_back_is_a_new_pass_at_once(tmp_path, assets, pause):
     """She walks right to the far side and straight back (one seed rendered both ways:
-    the same scene and walker, the second walk starting where the first ends): the
-    first pass ends within a few frames of the turn and the second, in its own
-    direction, starts soon after -- not a walker coasting on the other way for a second."""
+    the same scene and walker, the second walk starting where the first ends), at once
+    or after standing still for ``pause`` frames: the first pass ends within a few
+    frames of the turn and the second, in its own direction, starts soon after -- not a
+    walker coasting on the other way for a second."""
     from mocap_bench.io.tables import read_posture_csv
     from mocap_bench.synth.sequence import SynthSettings, synthesize
     from mocap_bench.tracking.run import track_video
@@ -320,15 +322,17 @@ def test_a_walker_who_turns_back_is_a_new_pass_at_once(tmp_path, assets):
     H, W = a[0].shape[:2]
     video = tmp_path / "turn.mp4"
     vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (W, H))
-    for f in a + b:
+    for f in a + [a[-1]] * pause + b:
         vw.write(f)
     vw.release()
     s = track_video(video, tmp_path / "t", progress=False)
     turn = len(a)
     assert [p["direction"] for p in s["passes"]] == [1, -1]
-    assert turn - 2 <= s["passes"][0]["last"] <= turn + 8
-    assert s["passes"][1]["first"] <= turn + 15
+    assert turn - 2 <= s["passes"][0]["last"] <= turn + pause + 8
+    assert s["passes"][1]["first"] <= turn + pause + 15
     t = read_posture_csv(tmp_path / "t/posture.csv")
+    keep = np.r_[0:turn, turn + pause:len(t.frame)]   # the walking frames
+    t.angles = t.angles[keep]
     gt = np.vstack([ga.angles, gb.angles])
     legs = [2, 3, 4, 7, 8, 9]
     for lo, hi in ((0, turn), (turn, len(gt))):

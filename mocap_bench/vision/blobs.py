@@ -270,6 +270,7 @@ class BlobFollower:
         self.person = max(1, int(person))
         self.most_walkers = 0  # the most walkers seen eligible at once (for the error)
         self.backward = 0      # consecutive frames her own blob moved the other way
+        self.lost_cx: float | None = None  # where a lost walker was last seen alone
         # frames in which a tall candidate walked steadily sideways with its top on the
         # frame's top edge (her head cut off: not eligible, and said when nobody is
         # tracked); and of the frames she was followed, those her blob touched the top
@@ -322,9 +323,12 @@ class BlobFollower:
             return 0.0  # ... and at a steady height (jumping or crouching is not walking)
         if self.memory is not None and self.frame - self.lost_frame > self.memory_frames:
             self.memory = None  # long gone: whoever walks next is the walker
-        if self.memory is not None:  # re-finding a lost walker: same way, similar pace
+        if self.memory is not None:  # re-finding a lost walker: same way, similar pace ...
             vx, h = self.memory
-            if np.sign(dx.mean()) != np.sign(vx) or not (0.5 < dx.mean() / vx < 2.0):
+            # ... or the other way from where she was lost (she stood and turned round)
+            turned = self.lost_cx is not None and abs(t.blobs[0].cx - self.lost_cx) < 0.5 * h
+            ratio = dx.mean() / vx if vx else 0.0
+            if not (0.5 < ratio < 2.0 or (turned and -2.0 < ratio < -0.5)):
                 return 0.0
             if not (0.7 < hs.mean() / h < 1.4):
                 return 0.0
@@ -479,6 +483,7 @@ class BlobFollower:
             self.memory = (self.vx, self.height)
             self.lost_frame = self.frame
             self.exited = self.out_of_frame
+            self.lost_cx = self.anchor.cx if self.anchor is not None else None
         self.walker = None
         self.tracks = []
         self.last_seen = None
