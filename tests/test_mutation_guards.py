@@ -260,3 +260,44 @@ def test_eq7_children_follow_the_motion_constraint(assets, conditional):
     resid = knee - mu
     assert abs(resid.mean()) < 0.1 * sd + 0.05
     assert abs(resid.std() / sd - 1.0) < 0.1
+
+
+def test_velocities_runs_columns_windows_and_bad_timestamps():
+    """The pieces of velocities() each against a direct computation: integer angles are
+    angles; a column with no value leaves the next columns alone; a one-frame run
+    before a longer run leaves that run alone; a run of exactly ``window`` frames gets
+    the Savitzky-Golay slope (a quadratic's exact derivative), a shorter one central
+    differences; another window is that window's Savitzky-Golay (scipy's, on a cubic);
+    a stretch whose timestamps do not increase has no velocity."""
+    from scipy.signal import savgol_filter
+
+    t = np.arange(12) / 8.0                # binary fractions: sums of equal times are 0
+    q = 3.0 * t ** 2                       # exact derivative 6 t (a quadratic: SG exact)
+    a = np.full((12, 10), np.nan)
+    a[:, 1] = q
+    a[0, 2], a[2:12, 2] = 5.0, q[2:12]     # a lone frame, a gap, then a run of 10
+    a[3:8, 3] = q[3:8]                     # a run of exactly 5 frames
+    a[3:6, 4] = q[3:6]                     # a run of 3: central differences
+    a[:, 5] = t ** 3                       # a cubic: the window shows
+    v = velocities(a, 8.0)
+    assert np.isnan(v[:, 0]).all()
+    np.testing.assert_allclose(v[:, 1], 6 * t, atol=1e-9)
+    assert np.isnan(v[0, 2]) and np.isnan(v[1, 2])
+    np.testing.assert_allclose(v[2:, 2], 6 * t[2:], atol=1e-9)
+    np.testing.assert_allclose(v[3:8, 3], 6 * t[3:8], atol=1e-9)
+    np.testing.assert_allclose(v[3:6, 4], np.gradient(q[3:6]) * 8.0, atol=1e-9)
+    vi = velocities(np.tile(np.arange(0, 60, 5)[:, None], (1, 10)), 10.0)  # int degrees
+    assert vi.dtype == float and np.allclose(vi, 50.0)
+    for w in (5, 7):
+        np.testing.assert_allclose(velocities(a, 8.0, window=w)[:, 5],
+                                   savgol_filter(t ** 3, w, 2, deriv=1, delta=1 / 8.0),
+                                   atol=1e-9)
+    w7 = velocities(a, 8.0, window=7)
+    np.testing.assert_allclose(w7[3:8, 3], np.gradient(q[3:8]) * 8.0, atol=1e-9)
+    # timestamps: a stretch where the clock stands still has no velocity (not inf, not
+    # the per-frame slope), the rest is over the times
+    ts = t.copy()
+    ts[6:] = ts[5]                          # frozen from frame 5 on
+    vt = velocities(a, 8.0, time_s=ts)
+    assert np.isnan(vt[7:, 1]).all() and np.isfinite(vt[:3, 1]).all()
+    np.testing.assert_allclose(vt[:3, 1], 6 * t[:3], atol=1e-9)
