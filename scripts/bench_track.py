@@ -2,7 +2,7 @@
 """Tracking speed and memory at the paper's settings (300/100 particles, 384x288, one
 core, no logging), at two video lengths.
 
-    python scripts/bench_track.py [--crossings 2 8]
+    python scripts/bench_track.py [--crossings 2 8] [--set KEY=VALUE ...]
 
 Renders a held-out walk (``0walk_forward``) across a 384x288 frame, alternately left and
 right (same person, same scene), and concatenates K passes into one video; each cut makes
@@ -42,10 +42,13 @@ CHILD = """
 import json, resource, sys, time
 import cv2
 threads = int(sys.argv[3]) if len(sys.argv) > 3 else 1
+changes = json.loads(sys.argv[4]) if len(sys.argv) > 4 else []
 cv2.setNumThreads(threads)  # one core: no thread pool to wake
 from mocap_bench.tracking.run import track_video
+from mocap_bench.tracking.tracker import TrackerSettings
+st = TrackerSettings().with_changes(changes)
 t = time.perf_counter()
-s = track_video(sys.argv[1], sys.argv[2], progress=False, threads=threads)
+s = track_video(sys.argv[1], sys.argv[2], progress=False, threads=threads, settings=st)
 dt = time.perf_counter() - t
 from mocap_bench.io.tables import read_posture_csv
 st = read_posture_csv(sys.argv[2] + "/posture.csv").status
@@ -82,7 +85,7 @@ def _median_run(cmd: list[str], env: dict, repeats: int) -> dict | None:
     return r
 
 
-def bench_video(video: Path, threads: int, repeats: int, env: dict) -> int:
+def bench_video(video: Path, threads: int, repeats: int, env: dict, changes: list[str]) -> int:
     """Decode-only and the tracker on one file; the last line compares them."""
     from mocap_bench.video import open_video
 
@@ -96,7 +99,7 @@ def bench_video(video: Path, threads: int, repeats: int, env: dict) -> int:
           f"{dec['fps']:.1f} frames/s (median of {dec['all_fps']})")
     with tempfile.TemporaryDirectory() as td:
         r = _median_run(["taskset", "-c", cores, sys.executable, "-c", CHILD, str(video),
-                         str(Path(td) / "track"), str(threads)], env, repeats)
+                         str(Path(td) / "track"), str(threads), json.dumps(changes)], env, repeats)
     if r is None:
         return 1
     print(f"track ({threads} thread(s) on core(s) {cores}): {r['frames']} frames "
@@ -114,6 +117,8 @@ def main() -> int:
     ap.add_argument("--video", type=Path, default=None,
                     help="benchmark this video instead: decode-only against the tracker")
     ap.add_argument("--threads", type=int, default=1, help="tracker threads (with --video)")
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="TrackerSettings changes for the tracked runs (e.g. layers=1)")
     a = ap.parse_args()
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
                OPENCV_FOR_THREADS_NUM="1", PYTHONPATH=str(ROOT))
@@ -123,7 +128,7 @@ def main() -> int:
                   file=sys.stderr)
             return 2
         try:
-            return bench_video(a.video, a.threads, a.repeats, env)
+            return bench_video(a.video, a.threads, a.repeats, env, a.set)
         except MocapError as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
@@ -146,8 +151,8 @@ def main() -> int:
             runs = []
             for rep in range(a.repeats):
                 out = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", CHILD, str(video),
-                                      str(td / f"track{K}_{rep}")], capture_output=True, text=True,
-                                     env=env)
+                                      str(td / f"track{K}_{rep}"), "1", json.dumps(a.set)],
+                                     capture_output=True, text=True, env=env)
                 if out.returncode != 0:
                     print(out.stderr, file=sys.stderr)
                     return 1

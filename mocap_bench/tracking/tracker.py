@@ -112,7 +112,11 @@ class TrackerSettings:
     search_x: int = 4          # global search half-width, working pixels
     search_y: int = 2
     beta: float = 0.35         # weights = PEF^beta: tempers eq. 8's sharp peak
-    layers: int = 2            # annealing layers per leg (1 = plain CONDENSATION)
+    # annealing layers per leg (1 = plain CONDENSATION, the paper's): a second layer
+    # (resample, shrink, weigh again) changed nothing measurable on the tuning walks
+    # (221-223 + 231-233: legs 2.13 -> 2.12 deg; 221-223 quick, every look: 2.71 -> 2.72)
+    # and cost 9 % of the bench's time (77.3 -> 84.3 frames/s without it)
+    layers: int = 1
     arm_layers: int = 1        # the arms' evidence is weak; a second layer buys little
     phase_gain: float = 0.25
     step_check: bool = True    # mirror the legs when the same foot is ahead twice (steps.py)
