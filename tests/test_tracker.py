@@ -367,6 +367,12 @@ def test_explore_lets_the_image_win_only_when_it_is_better(assets):
     flat = lambda pp: np.zeros(len(pp))                     # noqa: E731  the far arm: flat PEF
     p3, w3 = tr._explore(parts, logw, flat(parts), [2, 3], flat)
     assert np.array_equal(p3, parts) and np.array_equal(w3, logw)
+    # by default only the elbow is explored: the candidates keep tracked shoulders
+    assert tr.st.explore_elbow_only and np.all(p2[:, 0] == 10.0)
+    both = Tracker(MotionModel.load(assets / "model_default.npz"),
+                   TrackerSettings(seed=1, arm_explore=0.1, explore_elbow_only=False))
+    p4, _ = both._explore(parts, logw, far(parts), [2 + 0, 2 + 1], far)
+    assert (p4[:, 0] != 10.0).sum() == 5                    # shoulders drawn too
 
 
 @pytest.mark.slow

@@ -125,12 +125,20 @@ class TrackerSettings:
     arm_limits: tuple = ((-60.0, 70.0), (0.0, 130.0))
     collapse_ess: float = 0.1  # ESS / N below which the arm's weights have collapsed ...
     max_spread: float = 3.0    # ... and eq. 6's std grows by 1.5x per frame, up to this
-    # fraction of extra arm particles drawn over the whole range (0 = off, the default:
-    # on tuning walks with held bent arms 0.1 cut the arms' error 22.9 -> 11.2 deg, but on
-    # the real clip it raised it 8.9 -> 14.8 deg against MediaPipe, and the legs' 9.5 -> 10.9)
-    arm_explore: float = 0.0
+    # arm exploration (issue 12: arms held bent): this fraction of extra candidates for
+    # the near arm's elbow, drawn over its whole range on tracked shoulders, enter when
+    # they beat the tracked set by explore_margin.  On tuning walks (221-223 quick, every
+    # look) the arms class went near arm 17.5 -> 6.3 deg, legs 5.6 -> 2.2, swaps 16.7 -> 0
+    # %; the other classes' legs +0.03-0.2 deg; on the real clip against MediaPipe arms
+    # 8.2 -> 9.5 deg (the near elbow more bent, +5 deg), against the labels' corrected
+    # frames the near elbow 9.0-9.9 -> 8.9 deg.  Exploring the shoulder too (as before)
+    # let the near arm jump onto the far arm's forward swing on the real clip (frames
+    # 75-87, shoulder 10.5 deg against MediaPipe), and the far arm (flat PEF behind the
+    # trunk) 14.8 deg: both off.
+    arm_explore: float = 0.1
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
-    explore_far: bool = True     # explore the far arm too (its PEF is flat behind the trunk)
+    explore_far: bool = False    # explore the far arm too (its PEF is flat behind the trunk)
+    explore_elbow_only: bool = True  # the shoulder stays a tracked particle's
     estimate_width: bool = True  # scale the model's radii to the silhouette's trunk width
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     pef: PefParams = field(default_factory=PefParams)
@@ -776,6 +784,8 @@ class Tracker:
         k = max(1, int(round(self.st.arm_explore * n)))
         iv = self.intervals[[c - 2 for c in cols]]
         cand = iv[:, 0] + (iv[:, 1] - iv[:, 0]) * self.rng.random((k, len(cols)))
+        if self.st.explore_elbow_only:   # cols: (shoulder, elbow)
+            cand[:, 0] = parts[self.rng.integers(0, n, k), 0]
         lc = weigh(cand)
         if lc.max() <= ll.max() + self.st.beta * self.st.explore_margin:
             return parts, logw
