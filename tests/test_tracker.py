@@ -415,3 +415,18 @@ def test_settings_changes_from_key_value_pairs():
     for bad in (["nope=1"], ["arm_explore="], ["foo.g=1"], ["backward_frames=abc"]):
         with pytest.raises(ValueError, match=bad[0].split("=")[0]):
             TrackerSettings().with_changes(bad)
+
+
+def test_settings_hold_their_seed_and_particles_unless_passed():
+    """``--set seed=1`` (settings) is what runs unless a seed is passed explicitly
+    (before, track_video's own defaults overwrote the settings' seed and particle counts
+    silently)."""
+    from mocap_bench.tracking.run import tracker_settings
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    st = TrackerSettings().with_changes(["seed=7", "arm_particles=40"])
+    assert tracker_settings(st).seed == 7 and tracker_settings(st).arm_particles == 40
+    assert tracker_settings(st, seed=2).seed == 2
+    assert tracker_settings(st, 30, 20, None).arm_particles == 30
+    assert tracker_settings(None) == TrackerSettings()
+

@@ -27,15 +27,21 @@ def clock(seconds: float) -> str:
     return f"{h}:{m:02d}:{s % 60:02d}" if h else f"{m}:{s % 60:02d}"
 
 
-def tracker_settings(settings: TrackerSettings | None, arm_particles: int,
-                     leg_particles: int, seed: int) -> TrackerSettings:
-    """The settings a track runs with, as summary.json ``settings`` records them."""
-    return replace(settings or TrackerSettings(), arm_particles=arm_particles,
-                   leg_particles=leg_particles, seed=seed)
+def tracker_settings(settings: TrackerSettings | None, arm_particles: int | None = None,
+                     leg_particles: int | None = None, seed: int | None = None
+                     ) -> TrackerSettings:
+    """The settings a track runs with, as summary.json ``settings`` records them: the
+    given ones (or the defaults) with the particle counts and seed that are not None
+    (a ``--set seed=1`` in the settings holds unless a seed is passed too)."""
+    st = settings or TrackerSettings()
+    given = {k: v for k, v in (("arm_particles", arm_particles),
+                               ("leg_particles", leg_particles), ("seed", seed)) if v is not None}
+    return replace(st, **given)
 
 
-def track_video(video, out, model=None, background=None, arm_particles: int = 300,
-                leg_particles: int = 100, seed: int = 0, settings: TrackerSettings | None = None,
+def track_video(video, out, model=None, background=None, arm_particles: int | None = None,
+                leg_particles: int | None = None, seed: int | None = None,
+                settings: TrackerSettings | None = None,
                 sinks: list | None = None, progress: bool = True,
                 height_m: float | None = None, threads: int = 1) -> dict:
     """Track ``video`` into the folder ``out``; returns the summary dictionary.
@@ -44,10 +50,10 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
     and ``close()``), e.g. a rerun recording.  ``threads`` > 1 decodes the video on a
     second thread, overlapped with the tracking.
     """
-    if arm_particles < 1 or leg_particles < 1:
+    st = tracker_settings(settings, arm_particles, leg_particles, seed)
+    if st.arm_particles < 1 or st.leg_particles < 1:
         raise MocapError("particle counts must be positive")
     m = MotionModel.load(model or asset(DEFAULT_MODEL))
-    st = tracker_settings(settings, arm_particles, leg_particles, seed)
     tracker = Tracker(m, st)
     created = _prepare_out(Path(out))
     t0 = time.perf_counter()
@@ -113,7 +119,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int = 30
         "body_height_evidence": tracker.body_evidence,
         "lr_decisions": tracker.lr_decisions,
         "reinitializations": tracker.reinitializations,
-        "seed": seed, "settings": st.to_dict(), "video": str(video),
+        "seed": st.seed, "settings": st.to_dict(), "video": str(video),
         "video_fps": tracker.pipeline.info.fps, "model": str(model or DEFAULT_MODEL),
         "working_scale": tracker.pipeline.scale,
         "camera_shift_px": tracker.pipeline.camera_shift_px,
