@@ -146,6 +146,7 @@ class FrameSource:
         self.head: list[np.ndarray | None] = []
         self.head_scale = 1.0
         self.times: list[float] = []  # seconds from the first frame, per decoded frame
+        self._t0 = 0.0                # the first frame's container timestamp (s)
 
     def read_head(self, n: int, reduce: Callable[[np.ndarray], np.ndarray],
                   scale: float) -> list[np.ndarray]:
@@ -154,12 +155,18 @@ class FrameSource:
             raise RuntimeError("read_head is called once, before frames()")
         self.head_scale = scale
         while len(self.head) < n:
-            f = self._dec.read()
+            f = self._next()
             if f is None:
                 break
-            self._stamp()
             self.head.append(reduce(f))
         return list(self.head)
+
+    def _next(self) -> np.ndarray | None:
+        """The next decoded frame (None at the end), its time recorded."""
+        f = self._dec.read()
+        if f is not None:
+            self._stamp()
+        return f
 
     def _stamp(self) -> None:
         """Record the frame just decoded's time: the container's timestamp from the
@@ -185,7 +192,7 @@ class FrameSource:
         cap, self.info = open_video(self.path)
         self._dec = _Decoder(cap, 8 if self.threads > 1 else 0)
         self.head, self.head_scale = [], 1.0
-        self.times = []
+        self.times, self._t0 = [], 0.0
 
     def frames(self) -> Iterator[tuple[int, np.ndarray, float]]:
         """Yield ``(index, BGR frame, frame_scale)`` for every frame, in order, once."""
@@ -197,11 +204,10 @@ class FrameSource:
                 yield i, f, self.head_scale
             i = len(self.head)
             while True:
-                f = self._dec.read()
+                f = self._next()
                 if f is None:
                     break
                 got_any = True
-                self._stamp()
                 yield i, f, 1.0
                 i += 1
             if not got_any:

@@ -72,12 +72,12 @@ class TrackWriter:
         frames = np.array([r[0] for r in self.rows])
         post = np.stack([r[3] for r in self.rows])
         times = np.array([r[1] for r in self.rows], float)
-        # over the frames' own timestamps (a phone's variable frame rate); where the rows
-        # are not consecutive frames (a backward pass's writer, a test) over fps
-        vfr = bool(np.all(np.diff(frames) == 1) and np.all(np.isfinite(times)))
+        # over the frames' own timestamps (a phone's variable frame rate); over fps only
+        # where a row has no time
+        timed = bool(np.all(np.isfinite(times)))
         table = PostureTable(frames, times, [r[2] for r in self.rows],
                              post[:, :2], np.array([r[4] for r in self.rows]), post[:, 2:],
-                             velocities(post[:, 2:], self.fps, time_s=times if vfr else None))
+                             velocities(post[:, 2:], self.fps, time_s=times if timed else None))
         kps = np.stack([r[5] for r in self.rows])
         summary = dict(summary)
         # each pass in its own walking direction (DESIGN.md §3 passes); frames of a pass

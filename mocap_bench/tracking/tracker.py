@@ -224,31 +224,34 @@ def _hypothesis_costs(hyps: list[list], arm_weight: float = 1.0) -> np.ndarray:
     with A's depth order and A's near arm), and the other way round, so that the
     comparison does not rest on which of the two happened to fit its legs better.
     """
-    (a, b) = (h[2] for h in hyps)
-    own = np.array([a[0] + b[2], b[0] + a[2]])
-    n = np.array([a[1] + b[3], b[1] + a[3]])
+    own, n, arm, k = _lr_sums(hyps)
     cost = np.where(n > 0, own / np.maximum(n, 1e-9), 1.0)
-    k = a[6] + b[6]
     if arm_weight > 0 and k > 0:
-        cost = cost + arm_weight * np.array([a[4] + b[5], b[4] + a[5]]) / k
+        cost = cost + arm_weight * arm / k
     return cost
+
+
+def _lr_sums(hyps: list[list]) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Each hypothesis's evidence summed with the mirror of the other's (see
+    :func:`_hypothesis_costs`): contour costs (2,), contour points (2,), near-arm errors
+    (2,), and the frames the arm errors were counted on (both hypotheses)."""
+    (a, b) = (h[2] for h in hyps)
+    return (np.array([a[0] + b[2], b[0] + a[2]]), np.array([a[1] + b[3], b[1] + a[3]]),
+            np.array([a[4] + b[5], b[4] + a[5]]), float(a[6] + b[6]))
 
 
 def _lr_parts(hyps: list[list]) -> tuple[float, float, float]:
     """The two sources of the L/R evidence as log-ratios ``log(c_A / c_B)`` (negative: A
     is better): the occluding contours', the near arm's, and the frames counted."""
-    (a, b) = (h[2] for h in hyps)
-    own = np.array([a[0] + b[2], b[0] + a[2]])
-    n = np.array([a[1] + b[3], b[1] + a[3]])
+    own, n, err, k = _lr_sums(hyps)
     contour = arm = 0.0
     if (n > 0).all():
         c = np.maximum(own / n, 1e-6)
         contour = float(np.log(c[0] / c[1]))
-    k = a[6] + b[6]
     if k > 0:
-        e = np.maximum(np.array([a[4] + b[5], b[4] + a[5]]) / k, 1e-6)
+        e = np.maximum(err / k, 1e-6)
         arm = float(np.log(e[0] / e[1]))
-    return contour, arm, float(k) / 2
+    return contour, arm, k / 2
 
 
 def _log_ratio(hyps: list[list], arm_weight: float = 1.0) -> float:
@@ -482,8 +485,16 @@ class Tracker:
             "first_frame": int(hyps[0][1][0].index), "frames": len(hyps[0][1]),
             "evidence_frames": frames, "contour_log_ratio": sign * contour,
             "arm_log_ratio": sign * arm, "log_ratio": sign * total,
-            "clear": bool(abs(total) > -np.log(self.st.decide_margin))})
+            "clear": self._clear(hyps)})
         return best
+
+    def _clear(self, hyps: list[list]) -> bool:
+        """Whether one hypothesis leads by ``decide_margin`` (by the log-ratio, or by
+        the summed costs with ``lr_combine="sum"``)."""
+        if self.st.lr_combine == "log":
+            return abs(_log_ratio(hyps, self.st.lr_arm_weight)) > -np.log(self.st.decide_margin)
+        a, b = sorted(_hypothesis_costs(hyps, self.st.lr_arm_weight))
+        return bool(a < self.st.decide_margin * b)
 
     def _decided(self, hyps: list[list]) -> bool:
         """Whether the L/R hypotheses have run long enough for one to be chosen.
@@ -499,10 +510,7 @@ class Tracker:
             return True
         if n < self.st.decide_early * self._k:
             return False
-        if self.st.lr_combine == "log":
-            return abs(_log_ratio(hyps, self.st.lr_arm_weight)) > -np.log(self.st.decide_margin)
-        a, b = sorted(_hypothesis_costs(hyps, self.st.lr_arm_weight))
-        return a < self.st.decide_margin * b
+        return self._clear(hyps)
 
     def _lr_score(self, o: Observation, s: _State) -> np.ndarray:
         """Evidence about a hypothesis's depth order: (cost, points) on the occluding

@@ -213,10 +213,9 @@ class FramePipeline:
                             person=person)
 
     def observe(self, index: int, frame: np.ndarray, follower: BlobFollower,
-                margin: float = 0.15, frame_scale: float = 1.0,
-                time_s: float | None = None) -> Observation:
-        """Evidence of one frame (``frame_scale``: video -> ``frame`` pixels; ``time_s``:
-        its timestamp, by default the source's record of it).
+                margin: float = 0.15, frame_scale: float = 1.0) -> Observation:
+        """Evidence of one frame (``frame_scale``: video -> ``frame`` pixels; its time is
+        the source's record of its timestamp).
 
         While the walker is followed, the silhouette and blobs are computed only in a
         window around its predicted position (DESIGN.md §6: work on a crop around the
@@ -260,9 +259,8 @@ class FramePipeline:
         if self.keep_mask:
             full = np.zeros((H, W), np.uint8)
             full[ry0:ry1, rx0:rx1] = mask
-        if time_s is None:
-            time_s = (self.source.time_s(index) if index < len(self.source.times)
-                      else index / self.info.fps)
+        time_s = (self.source.time_s(index) if index < len(self.source.times)
+                  else index / self.info.fps)
         return Observation(index, frame, feats, blob, self.scale, full, frame_scale,
                            bool(follower.occluded), float(time_s))
 
