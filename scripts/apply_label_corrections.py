@@ -22,12 +22,31 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 from conftest import chromium, serve_and_wait, until  # noqa: E402
+import numpy as np  # noqa: E402
+
 from mocap_bench.io.tables import read_joints_csv  # noqa: E402
+from mocap_bench.labels import is_labelling  # noqa: E402
 from mocap_bench.pose import KP  # noqa: E402
 
 
 def main() -> int:
-    video, out, corr = sys.argv[1], Path(sys.argv[2]), json.loads(Path(sys.argv[3]).read_text())
+    if len(sys.argv) != 4:
+        print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
+        return 2
+    video, out = sys.argv[1], Path(sys.argv[2])
+    if not is_labelling(out):
+        print(f"apply_label_corrections: error: {out}: not a labelling folder", file=sys.stderr)
+        return 2
+    try:
+        corr = json.loads(Path(sys.argv[3]).read_text())
+        assert isinstance(corr, dict)
+        for moves in corr.values():
+            for joint, (x, y) in moves.items():
+                assert joint in KP and np.isfinite([x, y]).all()
+    except (OSError, ValueError, TypeError, AssertionError, AttributeError):
+        print(f"apply_label_corrections: error: {sys.argv[3]}: not a JSON object "
+              "{frame: {joint: [x, y]}} of keypoint names", file=sys.stderr)
+        return 2
     from playwright.sync_api import sync_playwright
 
     frames = json.loads((out / "meta.json").read_text())["frames"]

@@ -120,6 +120,12 @@ def main() -> int:
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="TrackerSettings changes for the tracked runs (e.g. layers=1)")
     a = ap.parse_args()
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    try:
+        TrackerSettings().with_changes(a.set)   # a bad --set is one line, before any work
+    except ValueError as e:
+        ap.error(f"--set {e}")
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
                OPENCV_FOR_THREADS_NUM="1", PYTHONPATH=str(ROOT))
     if a.video is not None:
