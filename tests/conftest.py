@@ -45,13 +45,14 @@ def _fresh_caches():
     yield
 
 
-def tracked_walk(d: Path, seed: int, frames: int) -> Path:
-    """A short DeepMimic walk rendered into ``d/seq`` and tracked into ``d/track``."""
+def tracked_walk(d: Path, seed: int, frames: int, **synth) -> Path:
+    """A short DeepMimic walk rendered into ``d/seq`` and tracked into ``d/track``
+    (``synth``: more :class:`SynthSettings` fields)."""
     from mocap_bench.synth.sequence import SynthSettings, synthesize
     from mocap_bench.tracking.run import track_video
 
     synthesize(ASSETS / "deepmimic/0walk_forward.txt", d / "seq",
-               SynthSettings(seed=seed, max_frames=frames))
+               SynthSettings(seed=seed, max_frames=frames, **synth))
     track_video(d / "seq" / "video.mp4", d / "track", progress=False)
     return d
 

@@ -208,11 +208,16 @@ def test_labeller_in_headless_chromium(walk, tmp_path):
         p.wait(timeout=20)
 
 
-def test_learn_takes_a_labelling_folder(walk, tmp_path, assets):
-    """A labelling folder is a motion source: its filled frames (every frame of the span)."""
+def test_learn_takes_a_labelling_folder(tmp_path, assets):
+    """A labelling folder is a motion source: its filled frames (every frame of the span).
+
+    On a walker smaller in the frame than the other tests' (she is in view ~2.7 gait
+    cycles, not ~2): learning needs one whole cycle after the phase alignment, which a
+    2-cycle span has or not by where its cycle starts."""
     from mocap_bench.motion.io import load_motion
     from mocap_bench.motion.model import MotionModel
 
+    walk = tracked_walk(tmp_path / "w", seed=17, frames=150, height_frac=0.42)
     out = tmp_path / "lab"
     open_labelling(walk / "seq/video.mp4", out, walk / "track", every=3)
     m = load_motion(out)

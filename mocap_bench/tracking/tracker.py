@@ -104,6 +104,11 @@ class TrackerSettings:
     # from a phase located on a few silhouettes and lag the image until it has converged
     backward_frames: int = 30
     backward_particles: float = 0.25  # of the full particle counts, in that pass
+    # that pass runs at her pace over those frames as the forward pass saw it, not at the
+    # state's last rate (tuning walk 229_768_right_occ: that rate was 7 % fast, the first
+    # 30 frames ran a quarter cycle ahead, cadence +12.5 % -> +3.4 %, legs 7.5 -> 5.1 deg;
+    # the other 47 tuning walks within 0.1 deg)
+    backward_rate: bool = True
     swap_margin: float = 0.85  # the mirror must cost less than this fraction to win
     stop_frames: int = 4
     fail_error: float = 0.7    # body error (eq. 8's a E_b + (1 - a) E_r) of a failed fit
@@ -418,7 +423,12 @@ class Tracker:
             idx = systematic_resample(normalize(f.logw), self.rng, k) if k != len(f.logw) else None
             filters[limb] = f if idx is None else LimbState(limb, f.names, f.particles[idx],
                                                             np.zeros(k), float(k), f.estimate)
-        s = _State(state.shape, state.direction, r0.phase, -state.dphi, r0.posture.copy(),
+        # her pace over these frames as the forward pass saw it (the step phase, so that
+        # a half-cycle L/R repair is no step): the state's rate is that of its last frame
+        ph = np.unwrap(np.array([r.phase for r in results[:n]]) % (self.model.T / 2),
+                       period=self.model.T / 2)
+        dphi = float(ph[-1] - ph[0]) / (n - 1) if self.st.backward_rate else state.dphi
+        s = _State(state.shape, state.direction, r0.phase, -dphi, r0.posture.copy(),
                    filters)
         live = self._follower
         try:
