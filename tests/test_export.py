@@ -152,3 +152,29 @@ def test_glb_forward_kinematics_give_the_angles_back(exported):
             assert abs((thigh - shank) - t.angles[k, ANGLE_IDX[f"{s}_knee"]]) < 2.0, (k, s)
         checked += 1
     assert checked >= 5
+
+
+def test_export_writes_what_it_is_asked_and_the_bvh_root_on_the_avatar_axes(exported, tmp_path):
+    """glb only, bvh only, neither (one clear error); the returned counts; the BVH root
+    channels in centimetres: X lateral, Y up, Z forward (the avatar's axes; the writer
+    takes them as (forward, up, lateral))."""
+    from mocap_bench.avatar import motion_from_posture
+    from mocap_bench.errors import MocapError
+
+    src = exported / "track" / "posture.csv"
+    m = motion_from_posture(src)
+    t = read_posture_csv(src)
+    r = export(src, glb=tmp_path / "a.glb")
+    assert (tmp_path / "a.glb").is_file() and not list(tmp_path.glob("*.bvh"))
+    assert r == {"frames": len(t.frame), "fps": t.fps, "known": int(np.isfinite(t.angles).all(1).sum())}
+    assert r["known"] == len(t.frame) - 3
+    export(src, bvh=tmp_path / "b.bvh")
+    assert (tmp_path / "b.bvh").is_file() and not (tmp_path / "b.glb").exists()
+    with pytest.raises(MocapError, match="nothing to export"):
+        export(src)
+    b = Bvh((tmp_path / "b.bvh").read_text())
+    for k in (0, len(t.frame) // 3, len(t.frame) - 1):
+        got = [b.frame_joint_channel(k, "Hips", c) for c in ("Xposition", "Yposition", "Zposition")]
+        want = 100.0 * m.root[k]
+        assert np.allclose(got, want, atol=0.01), (k, got, want)
+    assert np.ptp([b.frame_joint_channel(k, "Hips", "Zposition") for k in range(b.nframes)]) > 50

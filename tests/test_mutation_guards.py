@@ -301,3 +301,514 @@ def test_velocities_runs_columns_windows_and_bad_timestamps():
     vt = velocities(a, 8.0, time_s=ts)
     assert np.isnan(vt[7:, 1]).all() and np.isfinite(vt[:3, 1]).all()
     np.testing.assert_allclose(vt[:3, 1], 6 * t[:3], atol=1e-9)
+
+
+def test_exposure_gain_and_compensation_against_the_median_ratio():
+    """A scene made brighter by a known factor: the gain is the median grey-level ratio
+    over the every-4th-pixel grid (dark background pixels and a walker left out), and
+    compensation divides it back out -- only beyond the tolerance."""
+    from mocap_bench.vision.silhouette import compensate_exposure, exposure_gain
+
+    rng = np.random.default_rng(11)
+    bg = rng.integers(30, 150, (64, 80, 3)).astype(np.uint8)
+    bg[:8] = 3                                    # dark rows: no ratio is read there
+    frame = np.clip(bg.astype(np.float32) * 1.25, 0, 255).astype(np.uint8)
+    frame[:8] = 200                               # would pull the ratio up if read
+    frame[20:40, 30:40] = 5                       # a dark walker: a minority of the grid
+    g = exposure_gain(frame, bg)
+    f = frame[::4, ::4].astype(np.float32).sum(-1).ravel()
+    b = bg[::4, ::4].astype(np.float32).sum(-1).ravel()
+    ok = b > 48.0
+    assert abs(g - np.median(f[ok] / b[ok])) < 1e-6 and abs(g - 1.25) < 0.01
+    assert abs(exposure_gain(frame, bg, step=1) - 1.25) < 0.01   # the grid's step is used
+    # grey frames: the same ratio
+    assert abs(exposure_gain(frame[..., 1], bg[..., 1]) - 1.25) < 0.02
+    # too few bright background pixels to say: no gain
+    assert exposure_gain(frame, np.full_like(bg, 10)) == 1.0
+    back = compensate_exposure(frame, bg)
+    assert back.dtype == np.uint8 and back.shape == frame.shape
+    sel = np.s_[8:20]
+    assert np.abs(back[sel].astype(int) - bg[sel].astype(int)).max() <= 2
+    assert np.array_equal(back[20:40, 30:40], np.full((20, 10, 3), 4))   # 5 / 1.25
+    # within the tolerance: the frame itself, untouched
+    near = np.clip(bg.astype(np.float32) * 1.02, 0, 255).astype(np.uint8)
+    assert compensate_exposure(near, bg) is near
+    assert compensate_exposure(near, bg, tol=0.01) is not near
+    assert compensate_exposure(np.zeros_like(bg), bg) is not None   # gain 0: left as is
+
+
+def test_difference_sigma_hysteresis_and_holes():
+    """The pieces of the foreground mask against direct computations."""
+    from mocap_bench.vision.silhouette import _fill_holes, _hysteresis, _robust_sigma, difference
+
+    a = np.zeros((4, 5, 3), np.uint8)
+    b = a.copy()
+    b[1, 2] = (10, 40, 20)
+    b[2, 3] = (0, 0, 7)
+    d = difference(b, a)
+    assert d.dtype == np.uint8 and d[1, 2] == 40 and d[2, 3] == 7 and d.sum() == 47
+    assert np.array_equal(difference(a, b), d)                        # absolute
+    assert np.array_equal(difference(b[..., 0], a[..., 0]), b[..., 0])  # grey frames
+    # robust sigma: 1.4826 x the median difference
+    rng = np.random.default_rng(2)
+    dd = rng.integers(0, 21, (50, 50)).astype(np.uint8)
+    med = np.searchsorted(np.cumsum(np.bincount(dd.ravel(), minlength=256)), 0.5 * dd.size)
+    assert abs(_robust_sigma(dd) - 1.4826 * med) < 1e-6 and 8 <= med <= 12
+    # hysteresis: weak regions touching a strong pixel (8-connected, diagonals too) stay
+    strong = np.zeros((9, 9), bool)
+    weak = np.zeros((9, 9), bool)
+    weak[1:4, 1:4] = True
+    strong[2, 2] = True
+    weak[6:9, 6:9] = True                      # weak only: dropped
+    weak[4, 4] = True                          # joins the first block diagonally
+    out = _hysteresis(strong, weak | strong)
+    assert out[1:5, 1:5].sum() == 10 and not out[6:9, 6:9].any() and out.dtype == bool
+    assert out.sum() == 10
+    assert _hysteresis(strong, np.zeros_like(weak)) is strong     # no weak region at all
+    # holes: enclosed background filled, background touching any border kept
+    m = np.zeros((10, 12), np.uint8)
+    m[2:8, 2:8] = 1
+    m[4:6, 4:6] = 0                            # a hole
+    m[0:3, 10] = 1
+    m[0:3, 11] = 0                             # a notch open to the right border
+    out = _fill_holes(m)
+    assert out[4:6, 4:6].all() and out.sum() == m.sum() + 4 and out[0, 11] == 0
+    assert m[4, 4] == 0                        # the input is not changed
+    ring = np.ones((6, 6), np.uint8)
+    ring[1:-1, 1:-1] = 0
+    assert _fill_holes(ring).all()
+    for edge in (np.s_[0, 1:-1], np.s_[-1, 1:-1], np.s_[1:-1, 0], np.s_[1:-1, -1]):
+        r = ring.copy()
+        r[edge] = 0                            # open on that side: no hole any more
+        assert np.array_equal(_fill_holes(r), r)
+
+
+def test_foreground_thresholds_shadows_and_noise():
+    """The mask's rules on a flat and a textured background: a difference above the
+    threshold is foreground, below it is not; a dimmed patch is shadow on a textured
+    floor (its texture survives) and on a coloured flat one, not on a grey flat one
+    (nothing tells it from dark clothes); the per-pixel noise raises the threshold only
+    where it is large."""
+    from mocap_bench.vision.silhouette import SilhouetteParams, foreground_mask
+
+    P = SilhouetteParams(open_px=0, close_px=0, fill_holes=False, k_weak=0.0)
+    bg = np.full((40, 60, 3), 120, np.uint8)
+    f = bg.copy()
+    f[10:20, 10:20] += 13           # just above min_thr (12)
+    f[10:20, 30:40] += 11           # just below
+    m = foreground_mask(f, bg, P)
+    assert m.dtype == np.uint8 and m[10:20, 10:20].all() and not m[10:20, 30:40].any()
+    assert m.sum() == 100
+    # the pixel's own noise: 4 x 4 = 16 grey levels there, so +13 no longer counts
+    noise = np.zeros((40, 60), np.float32)
+    noise[10:20, 10:15] = 4.0
+    m = foreground_mask(f, bg, P, noise)
+    assert not m[10:20, 10:15].any() and m[10:20, 15:20].all()
+    # a flat grey floor, dimmed to 0.6: dark clothes or a shadow -- kept (no evidence)
+    d = bg.copy()
+    d[5:35, 5:25] = 72
+    assert foreground_mask(d, bg, P)[8:32, 8:22].all()
+    # a flat coloured floor dimmed with its chromaticity: a shadow
+    cbg = np.zeros_like(bg)
+    cbg[:] = (60, 120, 180)
+    cd = cbg.copy()
+    cd[5:35, 5:25] = (36, 72, 108)
+    assert not foreground_mask(cd, cbg, P)[8:32, 8:22].any()
+    # ... but a change of colour at that brightness is not
+    cd[5:35, 5:25] = (108, 72, 36)
+    assert foreground_mask(cd, cbg, P)[8:32, 8:22].all()
+    # brighter than the floor is never a shadow; darker than shadow_lo neither
+    cd[5:35, 5:25] = (15, 30, 45)
+    assert foreground_mask(cd, cbg, P)[8:32, 8:22].all()
+    # a textured grey floor: dimmed texture is shadow, new texture of that brightness not
+    rng = np.random.default_rng(4)
+    tex = np.repeat(rng.integers(60, 200, (40, 60, 1)), 3, axis=2).astype(np.uint8)
+    sh = tex.copy()
+    sh[5:35, 5:25] = (0.6 * tex[5:35, 5:25]).astype(np.uint8)
+    assert foreground_mask(sh, tex, P)[8:32, 8:22].mean() < 0.05
+    other = tex.copy()
+    other[5:35, 5:25] = (0.6 * np.repeat(rng.integers(60, 200, (30, 20, 1)), 3, axis=2)
+                         ).astype(np.uint8)
+    assert foreground_mask(other, tex, P)[8:32, 8:22].mean() > 0.6
+
+
+def test_track_writer_two_passes_weights_times_and_metres(tmp_path, assets):
+    """A walk right, two frames unknown while she turns, then left, from frame 100 of a
+    video with irregular frame times: each pass in its direction, frame numbers and
+    times as given (events at the video's frames, at instants between the rows' own
+    times), the spread weighted by the particles' weights, x/y and phase written, the
+    gait in metres with a height, summary.json on disk the returned one."""
+    import json
+
+    from mocap_bench.body import BodyShape, forward_keypoints
+    from mocap_bench.io.tables import read_events_csv, read_sd_csv
+    from mocap_bench.io.track_writer import TrackWriter, limb_spread
+    from mocap_bench.motion.io import load_motion
+    from mocap_bench.pose import ANGLE_IDX, LIMBS
+    from mocap_bench.tracking.results import FrameResult, LimbState
+
+    m = load_motion(assets / "deepmimic/humanoid3d_walk.txt")
+    fps, n, turn = 25.0, 90, (44, 45)
+    src = (np.arange(n) * m.fps / fps) % (len(m.angles) - 1)
+    ang = np.stack([np.interp(src, np.arange(len(m.angles)), m.angles[:, j]) for j in range(10)], 1)
+    shape = BodyShape.from_height(300.0)
+    d = np.where(np.arange(n) < turn[0], 1, -1)
+    x = np.where(d > 0, 100.0 + 4.0 * np.arange(n), 100.0 + 4.0 * (88 - np.arange(n)))
+    post = np.c_[x, np.full(n, 250.0), ang]
+    kps = np.stack([forward_keypoints(post[i:i + 1], shape, int(d[i]))[0] for i in range(n)])
+    jitter = np.r_[0.0, np.cumsum(np.where(np.arange(1, n) % 3 == 0, 0.048, 0.036))]
+    times = 7.0 + jitter                       # not i / fps: the container's clock
+    rng = np.random.default_rng(3)
+    w = TrackWriter(tmp_path / "t", fps, height_m=1.70)
+    for i in range(n):
+        if i in turn:
+            w.add(FrameResult.unknown(100 + i, float(times[i])))
+            continue
+        limbs = {}
+        for limb, names in LIMBS.items():
+            p = ang[i, [ANGLE_IDX[k] for k in names]] + rng.standard_normal((200, len(names)))
+            p[:100] += 6.0                      # half the particles far off ...
+            logw = np.r_[np.full(100, -50.0), np.zeros(100)]   # ... with no weight
+            limbs[limb] = LimbState(limb, names, p, logw, 100.0, p[100:].mean(0))
+        w.add(FrameResult(100 + i, float(times[i]), "tracking", post[i], 3.0 + i, kps[i],
+                          limbs=limbs, direction=int(d[i])))
+    s = w.close({"body_height_px": 300.0, "fps": fps, "direction": 0})
+    assert s["passes"] == [{"first": 100, "last": 143, "direction": 1},
+                           {"first": 146, "last": 189, "direction": -1}]
+    assert s["direction"] == 1
+    assert json.loads((tmp_path / "t" / "summary.json").read_text()) == json.loads(json.dumps(s, default=float))
+    t = read_posture_csv(tmp_path / "t" / "posture.csv")
+    assert t.frame.tolist() == list(range(100, 190))
+    assert np.allclose(t.time_s, times, atol=1e-4)
+    ok = ~np.isin(np.arange(n), turn)
+    assert np.allclose(t.xy[ok], post[ok, :2], atol=0.01) and np.isnan(t.xy[~ok]).all()
+    assert np.allclose(t.phase[ok], 3.0 + np.arange(n)[ok], atol=1e-3)
+    # velocities over the rows' own times, not over 1 / fps
+    inner = np.r_[5:40]
+    fd = np.gradient(ang[:44], times[:44], axis=0)
+    assert np.nanmedian(np.abs(t.velocities[inner] - fd[inner])) < 0.1 * np.nanmedian(np.abs(fd[inner]))
+    sf, sd, es = read_sd_csv(tmp_path / "t" / "posture_sd.csv")
+    assert np.nanmax(sd[ok]) < 2.0 and np.nanmedian(sd[ok]) > 0.6    # the weighted half's ~1
+    assert np.allclose(es[ok], 100.0)
+    r0 = FrameResult(0, 0.0, "tracking", post[0], 0.0, kps[0], limbs={})
+    assert np.isnan(limb_spread(r0)[0]).all() and np.isnan(limb_spread(r0)[1]).all()
+    ev = read_events_csv(tmp_path / "t" / "gait_events.csv")
+    assert s["gait_events"] == len(ev) >= 6
+    assert all(100 <= e.frame < 190 and e.frame - 100 not in turn for e in ev)
+    for e in ev:   # an event's time lies within a frame of its row's time
+        assert abs(e.time_s - times[e.frame - 100]) <= 0.05, e
+    g = s["gait"]
+    assert abs(g["step_length_m"]["mean"] - 1.70 * g["step_length_h"]["mean"]) < 1e-9
+    assert abs(g["speed_m_per_s"] - 1.70 * g["speed_h_per_s"]) < 1e-9
+    # speed from the pelvis over both passes: 4 px a frame of ~40 ms over a 300-px body
+    assert 0.25 < g["speed_h_per_s"] < 0.4
+    # without a body height: no gait at all
+    w2 = TrackWriter(tmp_path / "u", fps)
+    for i in range(10):
+        w2.add(FrameResult(i, i / fps, "tracking", post[i], 0.0, kps[i], direction=1))
+    assert w2.close({"fps": fps})["gait"] == {}
+    with pytest.raises(ValueError, match="no frames"):
+        TrackWriter(tmp_path / "v", fps).close({})
+
+
+def _rrd_rows(path):
+    """entity path -> list of (frame or None, {column: value}) rows of an .rrd file."""
+    from rerun.chunk import RrdReader
+
+    out = {}
+    for c in RrdReader(path).stream():
+        rb = c.to_record_batch()
+        names = rb.schema.names
+        cols = {n: rb.column(n).to_pylist() for n in names if ":" in n}
+        frames = rb.column("frame").to_pylist() if "frame" in names else [None] * rb.num_rows
+        for k, f in enumerate(frames):
+            out.setdefault(c.entity_path, []).append((f, {n: v[k] for n, v in cols.items()}))
+    return out
+
+
+def test_rerun_sink_logs_what_it_was_given(frame, tmp_path, assets):
+    """A FrameResult stream of a walk (one real frame's evidence behind every result)
+    logged to an .rrd and read back: every entity holds the values it was given -- the
+    frame in its colours and at video size, model and truth keypoints, angles, the
+    prediction, status codes, events, particles coloured by weight, ESS, the cones'
+    outlines faded by spread, the PEF maps, the gait events on the heels -- and the file
+    appears only when closed."""
+    import cv2
+
+    from mocap_bench.body import SEGMENTS, foot_sole, forward_keypoints
+    from mocap_bench.draw import limb_confidence, segment_limb
+    from mocap_bench.io.rerun_log import LIMB_ENDS, STATUS_CODE, RerunSink, _turbo
+    from mocap_bench.io.tables import PostureTable, write_joints_csv, write_posture_csv
+    from mocap_bench.io.track_writer import limb_spread
+    from mocap_bench.motion.gait import events_from_keypoints
+    from mocap_bench.motion.io import load_motion
+    from mocap_bench.pose import ANGLE_IDX, ANGLE_NAMES, KP, LIMBS
+    from mocap_bench.tracking.results import FrameResult, LimbState
+    from mocap_bench.vision.pef import frame_contexts, log_pef
+
+    o, post0, shape, d = frame
+    m = load_motion(assets / "deepmimic/humanoid3d_walk.txt")
+    fps, n = 25.0, 40
+    src = (np.arange(n) * m.fps / fps) % (len(m.angles) - 1)
+    ang = np.stack([np.interp(src, np.arange(len(m.angles)), m.angles[:, j]) for j in range(10)], 1)
+    post = np.c_[post0[0] + 3.0 * d * np.arange(n), np.full(n, post0[1]), ang]
+    kps = forward_keypoints(post, shape, d)
+    gtd = tmp_path / "gt"
+    gtd.mkdir()
+    gt_ang = ang + 0.5
+    write_posture_csv(gtd / "gt_posture.csv", PostureTable(
+        np.arange(n), np.arange(n) / fps, ["gt"] * n, post[:, :2], np.full(n, np.nan), gt_ang,
+        np.full_like(gt_ang, np.nan)))
+    write_joints_csv(gtd / "gt_joints2d.csv", np.arange(n), kps + 1.0)
+
+    class Half:   # a set-up frame held at half the video's size
+        frame = cv2.resize(o.frame, None, fx=0.5, fy=0.5)
+        frame_scale = 0.5
+        feats = None
+
+    frame_bgr = o.frame.copy()
+    rng = np.random.default_rng(8)
+    results = []
+    for i in range(n):
+        if i == 5:
+            results.append(FrameResult.unknown(i, i / fps, event="failure (error)"))
+            results[-1].obs = o
+            continue
+        limbs = {}
+        for limb, names in LIMBS.items():
+            p = ang[i, [ANGLE_IDX[k] for k in names]] + (2.0 + i % 3) * rng.standard_normal((30, len(names)))
+            limbs[limb] = LimbState(limb, names, p, rng.normal(0, 1, 30), 7.5 + i, p.mean(0))
+        r = FrameResult(i, i / fps, "init" if i < 3 else "tracking", post[i], 0.0, kps[i],
+                        predicted=post[i] + np.r_[0, 0, np.full(10, 2.0)], limbs=limbs,
+                        xy_logpef=-np.arange(15.0).reshape(3, 5) ** 1.5 + i, direction=d,
+                        event="reinitialized" if i == 9 else "", obs=Half() if i == 1 else o,
+                        shape=shape)
+        results.append(r)
+    path = tmp_path / "r.rrd"
+    sink = RerunSink(path, gt_dir=gtd, jpeg_quality=90)
+    for r in results:
+        sink.add(r)
+    assert not path.exists()               # only the .part until closed
+    sink.close()
+    assert path.is_file() and not list(tmp_path.glob(".*.part"))
+    e = _rrd_rows(path)
+    # the frame: every result's, RGB in the file (decoded back to the BGR it came from)
+    vf = e["/video/frame"]
+    assert [f for f, _ in vf] == list(range(n))
+    for f, row in (vf[0], vf[1]):
+        img = cv2.imdecode(np.asarray(row["EncodedImage:blob"][0], np.uint8), cv2.IMREAD_COLOR)
+        assert img.shape == frame_bgr.shape
+        assert np.abs(img.astype(int) - frame_bgr.astype(int)).mean() < (4 if f == 0 else 8)
+    assert vf[0][1]["EncodedImage:media_type"] == ["image/jpeg"]
+    # status codes and events
+    st = dict((f, r["Scalars:scalars"][0]) for f, r in e["/status"])
+    assert st[0] == STATUS_CODE["init"] == 1.0 and st[5] == STATUS_CODE["lost"] == 0.0
+    assert st[20] == STATUS_CODE["tracking"] == 2.0 and len(st) == n
+    ev = {f: r for f, r in e["/events"]}
+    assert ev[5]["TextLog:text"] == ["frame 5: failure (error)"] and ev[5]["TextLog:level"] == ["WARN"]
+    assert ev[9]["TextLog:text"] == ["frame 9: reinitialized"]
+    # keypoints: the model (class 0) and the truth (class 1) as given
+    mod = dict(e["/video/model"])
+    assert sorted(mod) == [i for i in range(n) if i != 5]
+    assert np.allclose(mod[12]["Points2D:positions"], kps[12], atol=1e-3)
+    assert mod[12]["Points2D:class_ids"] == [0] and mod[12]["Points2D:keypoint_ids"] == list(range(17))
+    assert mod[12]["Points2D:radii"] == [2.0] and mod[12]["Points2D:show_labels"] == [False]
+    gtk = dict(e["/video/gt"])
+    assert len(gtk) == n and np.allclose(gtk[5]["Points2D:positions"], kps[5] + 1.0, atol=0.011)
+    assert gtk[5]["Points2D:class_ids"] == [1] and gtk[5]["Points2D:radii"] == [1.5]
+    # angles: estimate, prediction and truth per joint
+    for j, name in enumerate(ANGLE_NAMES):
+        est = dict((f, r["Scalars:scalars"][0]) for f, r in e[f"/angles/{name}/estimate"])
+        pr = dict((f, r["Scalars:scalars"][0]) for f, r in e[f"/angles/{name}/predicted"])
+        g = dict((f, r["Scalars:scalars"][0]) for f, r in e[f"/angles/{name}/gt"])
+        assert sorted(est) == sorted(mod) and 5 not in pr and len(g) == n
+        assert abs(est[30] - ang[30, j]) < 1e-4 and abs(pr[30] - ang[30, j] - 2.0) < 1e-4
+        assert abs(g[5] - gt_ang[5, j]) < 2e-3   # the csv keeps 3 decimals
+    # particles: each limb's end points, coloured by weight over the largest; ESS
+    for limb, ends in LIMB_ENDS.items():
+        r = results[17]
+        st_ = r.limbs[limb]
+        cols = [2 + ANGLE_NAMES.index(k) for k in st_.names]
+        P = np.tile(r.posture, (30, 1))
+        P[:, cols] = st_.particles
+        k = forward_keypoints(P, shape, d)
+        want = np.concatenate([k[:, KP[x]] for x in ends])
+        row = dict(e[f"/video/particles/{limb}"])[17]
+        assert np.allclose(row["Points2D:positions"], want, atol=1e-3)
+        w = np.exp(st_.logw - st_.logw.max())
+        rgb = _turbo(np.tile(w / w.max(), len(ends))).astype(np.uint32)
+        packed = (rgb[:, 0] << 24) | (rgb[:, 1] << 16) | (rgb[:, 2] << 8) | 255
+        assert row["Points2D:colors"] == packed.tolist() and np.allclose(row["Points2D:radii"], [0.8])
+        ess = dict((f, r_["Scalars:scalars"][0]) for f, r_ in e[f"/filters/ess/{limb}"])
+        assert ess[17] == 7.5 + 17 and 5 not in ess
+    # the turbo map itself: blue-ish at 0, red-ish at 1, as RGB
+    t0, t1 = _turbo(np.array([0.0, 1.0]))
+    assert t0[2] > t0[0] and t1[0] > t1[2]
+    # outlines: one strip per cone and the head circle, alpha by the limb's spread
+    out = dict(e["/video/outline"])[17]
+    assert len(out["LineStrips2D:strips"]) == len(SEGMENTS) + 1
+    conf = limb_confidence(limb_spread(results[17])[0])
+    alpha = [int(round(255 * conf.get(segment_limb(s[0]), 1.0))) for s in SEGMENTS] + [255]
+    assert [c & 255 for c in out["LineStrips2D:colors"]] == alpha and len(set(alpha)) > 1
+    assert all(c >> 8 == (255 << 16 | 200 << 8) for c in out["LineStrips2D:colors"])
+    head = np.array(out["LineStrips2D:strips"][-1])
+    assert np.allclose(np.linalg.norm(head - head.mean(0), axis=1).max(), shape.head_radius, rtol=0.05)
+    # evidence and PEF maps on the crop
+    sil = {f: r for f, r in e["/evidence/silhouette"] if f is not None}
+    assert len(sil) == n - 2                    # not the lost frame, not the held one
+    fmt = sil[17]["SegmentationImage:format"][0]
+    assert (fmt["height"], fmt["width"]) == o.feats.sil.shape
+    assert np.array_equal(np.asarray(sil[17]["SegmentationImage:buffer"][0], np.uint8),
+                          o.feats.sil.astype(np.uint8).ravel())
+    edges = dict(e["/evidence/edges"])[17]
+    assert np.array_equal(np.asarray(edges["Image:buffer"][0], np.uint8),
+                          (o.feats.edges * 255).astype(np.uint8).ravel())
+    # the static annotation contexts: the skeleton's names and edges, two classes
+    from mocap_bench.pose import KEYPOINT_NAMES, SKELETON_EDGES
+
+    sc = [r for f, r in e["/evidence/silhouette"] if f is None][0]["AnnotationContext:context"][0]
+    assert [(c["class_id"], c["class_description"]["info"]["label"]) for c in sc] == [
+        (0, "background"), (1, "walker")]
+    vc = [r for f, r in e["/video"] if f is None][0]["AnnotationContext:context"][0]
+    assert [(c["class_id"], c["class_description"]["info"]["label"]) for c in vc] == [
+        (0, "model"), (1, "ground truth")]
+    for c in vc:
+        cd = c["class_description"]
+        assert [(a["id"], a["label"]) for a in cd["keypoint_annotations"]] == list(enumerate(KEYPOINT_NAMES))
+        assert [(k["keypoint0"], k["keypoint1"]) for k in cd["keypoint_connections"]] == [
+            (KP[a], KP[b]) for a, b in SKELETON_EDGES]
+    assert vc[0]["class_description"]["info"]["color"] >> 8 == (255 << 16 | 120 << 8)
+    assert vc[1]["class_description"]["info"]["color"] >> 8 == (200 << 16 | 200 << 8 | 200)
+    gx = dict(e["/pef/global_xy"])[17]
+    buf = np.frombuffer(bytes(gx["DepthImage:buffer"][0]), np.float32).reshape(3, 5)
+    assert np.allclose(buf, np.exp(-np.arange(15.0).reshape(3, 5) ** 1.5), atol=1e-6)
+    lk = dict(e["/pef/l_leg_hip_knee"])[17]
+    lmap = np.frombuffer(bytes(lk["DepthImage:buffer"][0]), np.float32).reshape(16, 16)
+    g = np.arange(-15.0, 15.0 + 1e-9, 2.0)
+    ctx = frame_contexts(o.feats, post[17], shape, d, ("l_leg",))["l_leg"]
+    P = np.tile(post[17], (3, 1))
+    for q, (a, b) in enumerate(((0, 0), (3, 11), (15, 2))):
+        P[q, 2 + ANGLE_IDX["l_hip"]] += g[a]
+        P[q, 2 + ANGLE_IDX["l_knee"]] += g[b]
+    lp = log_pef(o.feats, ctx, P, shape, d)
+    assert lmap.max() == 1.0
+    assert np.allclose([lmap[0, 0], lmap[3, 11], lmap[15, 2]], np.exp(lp - lp[0]) * lmap[0, 0], rtol=1e-3)
+    assert "/pef/r_leg_hip_knee" in e
+    # gait events: the track's own detector, at their frames, strikes on the heels
+    kp_all = np.where(np.isin(np.arange(n), [5])[:, None, None], np.nan, kps)
+    want = events_from_keypoints(kp_all, np.full(n, d), fps)
+    texts = [r["TextLog:text"][0] for f, r in e["/events"] if r["TextLog:level"] == ["INFO"]]
+    assert len(want) >= 2 and texts == [
+        f"frame {w.frame}: {'left' if w.side == 'l' else 'right'} {w.event.replace('_', ' ')}"
+        for w in want]
+    strikes = [w for w in want if w.event == "foot_strike"]
+    fsk = e["/video/foot_strike"]
+    assert [f for f, _ in fsk] == [w.frame for w in strikes]
+    for (f, row), w in zip(fsk, strikes):
+        heel = foot_sole(kps[w.frame][None], shape, d, w.side)[0][0]
+        assert np.allclose(row["Points2D:positions"][0], heel, atol=1e-3)
+        assert row["Points2D:labels"] == [f"{w.side} strike"]
+
+
+def test_rerun_blueprint_shows_every_logged_angle_and_entity(frame, tmp_path):
+    """Every view of the default layout looks at something the recording logs, each of
+    the ten angles is in a time-series view, and the status view's legend is the codes
+    the status is logged with."""
+    import fnmatch
+
+    import rerun.blueprint as rrb
+
+    from mocap_bench.io.rerun_log import STATUS_CODE, RerunSink, blueprint
+    from mocap_bench.pose import ANGLE_NAMES
+    from mocap_bench.tracking.results import FrameResult
+
+    o, post, shape, d = frame
+    from mocap_bench.body import forward_keypoints
+
+    from mocap_bench.pose import ANGLE_IDX, LIMBS
+    from mocap_bench.tracking.results import LimbState
+
+    limbs = {}
+    for limb, names in LIMBS.items():
+        p = np.tile(post[[2 + ANGLE_IDX[k] for k in names]], (5, 1))
+        limbs[limb] = LimbState(limb, names, p, np.zeros(5), 5.0, p[0])
+    sink = RerunSink(tmp_path / "b.rrd")
+    r = FrameResult(3, 0.12, "tracking", post, 0.0, forward_keypoints(post[None], shape, d)[0],
+                    predicted=post, limbs=limbs, xy_logpef=np.zeros((3, 3)), direction=d, obs=o,
+                    shape=shape, event="reinitialized")
+    sink.add(r)
+    sink.close()
+    logged = {p.lstrip("/") for p in _rrd_rows(tmp_path / "b.rrd")}
+    views = []
+
+    def walk(x):
+        if isinstance(x, (rrb.Horizontal, rrb.Vertical)):
+            for k in x.contents:
+                walk(k)
+        else:
+            views.append(x)
+
+    walk(blueprint().root_container)
+    assert len(views) >= 10
+    for v in views:
+        assert any(p == v.origin or p.startswith(v.origin + "/") for p in logged), v.origin
+    shown = set()
+    for v in views:
+        if isinstance(v, rrb.TimeSeriesView) and v.origin == "angles":
+            pats = v.contents if isinstance(v.contents, (list, tuple)) else [v.contents]
+            for n in ANGLE_NAMES:
+                if any(fnmatch.fnmatch(f"angles/{n}/estimate", str(pt)) for pt in pats):
+                    shown.add(n)
+    assert shown == set(ANGLE_NAMES)
+    (status,) = [v for v in views if v.origin == "status"]
+    for k, code in STATUS_CODE.items():
+        assert f"{int(code)} {k}" in status.name
+
+
+def test_record_from_folder_logs_the_folder_and_its_video(tmp_path):
+    """A recording made from a track folder (no tracking): every row's frame, the model
+    where joints2d.csv has keypoints, the angles as written; the folder or its
+    posture.csv alike; without joints2d.csv nothing is drawn."""
+    import cv2
+
+    from mocap_bench.io.rerun_log import record_from_folder
+    from mocap_bench.io.tables import PostureTable, write_joints_csv, write_posture_csv
+
+    n = 12
+    vid = tmp_path / "v.avi"
+    wr = cv2.VideoWriter(str(vid), cv2.VideoWriter_fourcc(*"MJPG"), 25.0, (64, 48))
+    for i in range(n):
+        wr.write(np.full((48, 64, 3), (20 * i) % 255, np.uint8))
+    wr.release()
+    d = tmp_path / "track"
+    d.mkdir()
+    ang = np.linspace(-20, 40, n)[:, None] + np.arange(10)[None]
+    ang[4] = np.nan
+    xy = np.c_[np.arange(n) * 2.0 + 10, np.full(n, 30.0)]
+    xy[4] = np.nan
+    st = ["tracking"] * n
+    st[4] = "lost"
+    write_posture_csv(d / "posture.csv", PostureTable(np.arange(n), np.arange(n) / 25.0, st, xy,
+                                                      np.arange(n) * 3.0, ang, np.zeros_like(ang)))
+    kps = np.tile(np.arange(34, dtype=float).reshape(17, 2), (n, 1, 1)) + np.arange(n)[:, None, None]
+    kps[4] = np.nan
+    write_joints_csv(d / "joints2d.csv", np.arange(n), kps)
+    assert record_from_folder(d, tmp_path / "a.rrd", video=vid) == n
+    e = _rrd_rows(tmp_path / "a.rrd")
+    assert [f for f, _ in e["/video/frame"]] == list(range(n))
+    mod = dict(e["/video/model"])
+    assert sorted(mod) == [i for i in range(n) if i != 4]
+    assert np.allclose(mod[7]["Points2D:positions"], kps[7], atol=0.01)
+    est = dict((f, r["Scalars:scalars"][0]) for f, r in e["/angles/l_knee/estimate"])
+    assert sorted(est) == sorted(mod) and abs(est[9] - ang[9, 3]) < 2e-3
+    status = dict((f, r["Scalars:scalars"][0]) for f, r in e["/status"])
+    assert status[4] == 0.0 and status[5] == 2.0
+    # posture.csv itself, no video: no frames logged, the model still drawn
+    assert record_from_folder(d / "posture.csv", tmp_path / "b.rrd") == n
+    e = _rrd_rows(tmp_path / "b.rrd")
+    assert "/video/frame" not in e and len(e["/video/model"]) == n - 1
+    (d / "joints2d.csv").unlink()
+    record_from_folder(d, tmp_path / "c.rrd")
+    e = _rrd_rows(tmp_path / "c.rrd")
+    assert "/video/model" not in e and len(e["/status"]) == n
+    assert {r["Scalars:scalars"][0] for _, r in e["/status"]} == {0.0}

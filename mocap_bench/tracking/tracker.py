@@ -54,7 +54,7 @@ from ..body import BodyShape, foot_sole, forward_keypoints, near_side
 from ..errors import MocapError
 from ..motion.events import ankle_forward
 from ..motion.model import MotionModel
-from ..pose import ANGLE_IDX, KP, LIMBS, mirror_angles
+from ..pose import ANGLE_IDX, LIMBS, mirror_angles
 from ..vision.bodysize import width_scale
 from ..vision.features import working_to_video
 from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,

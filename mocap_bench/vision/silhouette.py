@@ -206,7 +206,7 @@ def _fill_holes(m: np.ndarray) -> np.ndarray:
     """Fill background regions of a 0/1 mask that do not touch the border."""
     inv = (1 - m).astype(np.uint8)
     n, lab = cv2.connectedComponents(inv, connectivity=4)
-    if n <= 2:
+    if n <= 1:   # no background at all (one region can still be a hole: a ring)
         return m
     border = np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])
     hole = np.ones(n, bool)
