@@ -178,3 +178,76 @@ def test_export_writes_what_it_is_asked_and_the_bvh_root_on_the_avatar_axes(expo
         want = 100.0 * m.root[k]
         assert np.allclose(got, want, atol=0.01), (k, got, want)
     assert np.ptp([b.frame_joint_channel(k, "Hips", "Zposition") for k in range(b.nframes)]) > 50
+
+
+def test_glb_buffers_materials_meshes_and_keyframes_hold_the_motion(exported):
+    """The .glb read back with pygltflib and a reader of our own (gltf_read): every
+    accessor's min/max is its data's and its view 4-byte aligned inside the buffer; the
+    left limbs blue, the right red, the trunk grey; each cone mesh as long as its segment
+    and as wide as its radii, the head a sphere; the node tree and offsets the avatar's;
+    the keyframe times the motion's, the pelvis translation its root, every joint's
+    rotation a turn about x by its signed angle (quat_x, checked against the formula)."""
+    from mocap_bench.avatar import avatar_segments, joint_rotation_deg, motion_from_posture
+    from mocap_bench.io.gltf import COLOURS, cone_mesh, quat_x
+    from mocap_bench.io.gltf_read import accessor, quat_matrix, world_triangles
+
+    m = motion_from_posture(exported / "track" / "posture.csv")
+    g = pygltflib.GLTF2().load(str(exported / "walk.glb"))
+    blob = g.binary_blob()
+    assert g.asset.version == "2.0" and g.buffers[0].byteLength == len(blob)
+    for i, a in enumerate(g.accessors):
+        v = g.bufferViews[a.bufferView]
+        assert v.byteOffset % 4 == 0 and v.byteOffset + v.byteLength <= len(blob)
+        data = accessor(g, blob, i)
+        assert a.count == len(data)
+        assert np.allclose(a.min, data.min(0)) and np.allclose(a.max, data.max(0))
+    mats = [tuple(mt.pbrMetallicRoughness.baseColorFactor) for mt in g.materials]
+    assert mats == [COLOURS["l"], COLOURS["r"], COLOURS["c"]]
+    assert COLOURS["l"][2] > COLOURS["l"][0] and COLOURS["r"][0] > COLOURS["r"][2]  # blue, red
+    segs = avatar_segments(m.shape)
+    names = [n.name for n in g.nodes]
+    assert names == [s.name for s in segs] and g.scenes[g.scene].nodes == [names.index("pelvis")]
+    side_mat = {"l": 0, "r": 1, "c": 2}
+    for i, s in enumerate(segs):
+        n = g.nodes[i]
+        assert np.allclose(n.translation, s.offset)
+        kids = [segs[c].name for c in (n.children or [])]
+        assert kids == [t.name for t in segs if t.parent == s.name]
+        if s.name == "pelvis":
+            assert n.mesh is None
+            continue
+        prim = g.meshes[n.mesh].primitives[0]
+        assert prim.material == side_mat[s.side]
+        v = accessor(g, blob, prim.attributes.POSITION).astype(float) - np.array(s.start)
+        if s.name == "head":
+            assert np.allclose(np.linalg.norm(v, axis=1), s.r0, rtol=0.02)
+            continue
+        ax = np.array(s.axis, float) / np.linalg.norm(s.axis)
+        along = v @ ax
+        radial = np.linalg.norm(v - along[:, None] * ax, axis=1)
+        assert abs(along.min()) < 1e-5 and abs(along.max() - s.length) < 1e-5
+        assert abs(radial[np.abs(along) < 1e-6].max() - s.r0) < 1e-5
+        assert abs(radial[np.abs(along - s.length) < 1e-6].max() - s.r1) < 1e-5
+    anim = g.animations[0]
+    assert anim.name == "walk"
+    t = accessor(g, blob, anim.samplers[0].input)[:, 0]
+    assert np.allclose(t, m.times)
+    by_node = {(c.target.node, c.target.path): anim.samplers[c.sampler] for c in anim.channels}
+    assert np.allclose(accessor(g, blob, by_node[(names.index("pelvis"), "translation")].output), m.root, atol=1e-6)
+    driven = [s for s in segs if s.angle is not None]
+    assert len(anim.channels) == 1 + len(driven) == 11
+    k = len(t) // 3
+    for s in driven:
+        q = accessor(g, blob, by_node[(names.index(s.name), "rotation")].output)
+        assert np.allclose(q, quat_x(joint_rotation_deg(m, s)), atol=1e-6)
+        a = np.radians(joint_rotation_deg(m, s)[k])
+        Rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+        assert np.allclose(quat_matrix(q[k].astype(float)), Rx, atol=1e-5)
+    # the reader's world meshes: the thighs hang from the pelvis, ±hip width at keyframe k
+    tri = {name: v for v, f, mat, name in world_triangles(g, blob, k)}
+    assert set(tri) == {s.name for s in segs if s.name != "pelvis"}
+    assert tri["l_thigh"][:, 0].mean() > 0 > tri["r_thigh"][:, 0].mean()
+    v, f = cone_mesh(0.5, 0.1, 0.05, axis=(0.0, 0.0, 2.0), sections=8)
+    assert v.dtype == np.float32 and f.dtype == np.uint32 and f.ndim == 1 and len(f) % 3 == 0
+    assert np.allclose([v[:, 2].min(), v[:, 2].max()], [0.0, 0.5], atol=1e-6)
+    assert len(np.unique(np.round(v[np.abs(v[:, 2]) < 1e-6, :2], 6), axis=0)) >= 8

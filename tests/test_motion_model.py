@@ -224,3 +224,67 @@ def test_balanced_sources_weigh_the_same():
     shift_bal = np.mean(balanced.mean[:, legs] - alone.mean[:, legs])
     assert abs(shift_plain - 10.0 / (cycles + 1)) < 1.0
     assert abs(shift_bal - 5.0) < 1.0
+
+
+def test_learned_constraints_against_a_known_linear_relation():
+    """A walk whose knee is exactly 0.5 x hip + 30 plus noise of 2 degrees at every
+    phase: the per-phase regression finds slope 0.5 and residual 2; the binned
+    conditional's mean at each centre is 0.5 c + 30; the intervals are the recorded
+    range plus the margin, shared by both sides and clipped to the joint limits; the
+    periods and cycle counts are the sources'; at_phase and phase_regression interpolate
+    circularly between phases."""
+    from mocap_bench.motion.model import PAIRS, _binned_conditional
+    from mocap_bench.pose import angle_limits
+
+    rng = np.random.default_rng(4)
+    fps, period, secs = 100.0, 1.0, 30.0
+    t = np.arange(int(secs * fps)) / fps
+    a = template((t / period) % 1.0)
+    for s in "lr":   # a hip that varies stride to stride, the knee following it exactly
+        h = ANGLE_IDX[f"{s}_hip"]
+        a[:, h] += 5.0 * np.sin(2 * np.pi * t / 7.3)
+        a[:, ANGLE_IDX[f"{s}_knee"]] = 0.5 * a[:, h] + 30.0 + 2.0 * rng.standard_normal(len(t))
+    a[:, ANGLE_IDX["r_elbow"]] = np.clip(a[:, ANGLE_IDX["r_elbow"]], None, 24.0)
+    short = walk(1.2, 0.3, seconds=4.0)
+    both = learn_model([MotionSequence(a, fps, "linear"), short], margin=5.0)
+    assert both.sources == ["linear", "synthetic"]
+    assert np.allclose(both.periods, [1.0, 1.2], atol=0.01)
+    assert both.n_cycles.tolist()[0] in (28, 29) and both.n_cycles[1] in (2, 3)
+    m = learn_model([MotionSequence(a, fps, "linear")])   # one source: no between-source spread
+    k = [i for i, p in enumerate(PAIRS) if p == ("hip", "knee")][0]
+    for side in (0, 1):
+        beta, res = m.phase_regression(k, side, np.arange(m.T))
+        assert abs(np.median(beta) - 0.5) < 0.1 and abs(np.median(res) - 2.0) < 0.5
+        # between phases: the straight line between the neighbours, circularly
+        b2, r2 = m.phase_regression(k, side, np.array([m.T - 0.25, 10.5]))
+        assert np.isclose(b2[0], 0.25 * m.phase_beta[k, side, -1] + 0.75 * m.phase_beta[k, side, 0])
+        assert np.isclose(r2[1], 0.5 * (m.phase_resid[k, side, 10] + m.phase_resid[k, side, 11]))
+    u, s = m.at_phase(np.array([m.T - 0.25, 3.0, m.T + 3.0]))
+    assert np.allclose(u[0], 0.25 * m.mean[-1] + 0.75 * m.mean[0])
+    assert np.allclose(s[0], 0.25 * m.std[-1] + 0.75 * m.std[0])
+    assert np.allclose(u[1], m.mean[3]) and np.allclose(u[2], m.mean[3])
+    # the conditional p(knee | hip): the line at each centre (the noise averages out)
+    c = m.conditionals["hip->knee"]
+    mid = (c.count >= 100)
+    line = a[:, [ANGLE_IDX["l_hip"], ANGLE_IDX["r_hip"]]]
+    assert mid.sum() >= 5 and c.centres.min() <= line.min() + 5 and c.centres.max() >= line.max() - 5
+    cm = c.mean[mid]
+    assert np.median(np.abs(cm - (0.5 * c.centres[mid] + 30.0))) < 3.0
+    # intervals: each side's range plus the margin, the wider of the two sides, limits
+    lim = angle_limits()
+    raw = np.concatenate([a, short.angles])
+    for j in range(5):
+        lo = min(raw[:, j].min(), raw[:, j + 5].min()) - 5.0
+        hi = max(raw[:, j].max(), raw[:, j + 5].max()) + 5.0
+        want = [max(lo, lim[j, 0], lim[j + 5, 0]), min(hi, lim[j, 1], lim[j + 5, 1])]
+        assert np.allclose(both.intervals[j], want, atol=1e-6)
+        assert np.allclose(both.intervals[j + 5], want, atol=1e-6)
+    # the binned conditional by hand: a sparse bin widens its kernel to min_count samples
+    x = np.r_[np.zeros(30), np.full(3, 20.0)]
+    y = np.r_[np.full(30, 5.0), np.full(3, 9.0)]
+    bc = _binned_conditional(x, y, 5.0, 10, 1.0)
+    assert bc.centres.tolist() == [0.0, 5.0, 10.0, 15.0, 20.0]
+    assert bc.count.tolist() == [30, 0, 0, 0, 3] and bc.mean[0] == 5.0 and bc.std[0] == 1.0
+    assert 5.0 < bc.mean[-1] < 9.0 and bc.std[-1] > 1.0      # widened: mixes both groups
+    with pytest.raises(MocapError, match="too few samples"):
+        _binned_conditional(np.arange(5.0), np.arange(5.0), 5.0, 10, 1.0)

@@ -511,6 +511,39 @@ def test_track_writer_two_passes_weights_times_and_metres(tmp_path, assets):
         TrackWriter(tmp_path / "v", fps).close({})
 
 
+@pytest.fixture
+def drawn():
+    """One frame drawn directly from the cone model (no video: milliseconds, so the
+    recording tests stay cheap in the mutation runs): an Observation-like object with
+    the frame and its features, the posture, the body and the direction."""
+    import cv2
+
+    from mocap_bench.body import BodyShape, project
+    from mocap_bench.vision.features import extract_features
+
+    shape = BodyShape.from_height(180.0)
+    d = 1
+    post = np.r_[160.0, 110.0, 15.0, 20.0, 20.0, 10.0, 5.0, -15.0, 25.0, -10.0, 30.0, -5.0]
+    img = np.full((260, 320, 3), (90, 140, 60), np.uint8)
+    mask = np.zeros((260, 320), np.uint8)
+    pr = project(post[None], shape, d)
+    for q in pr.quads[0]:
+        cv2.fillConvexPoly(mask, np.round(q).astype(np.int32), 1)
+    c = np.round(pr.head_center[0]).astype(int)
+    cv2.circle(mask, (int(c[0]), int(c[1])), int(round(pr.head_radius)), 1, -1)
+    img[mask > 0] = (40, 40, 200)
+    ys, xs = np.nonzero(mask)
+    box = (int(xs.min()) - 8, int(ys.min()) - 8, int(xs.max()) + 9, int(ys.max()) + 9)
+    feats = extract_features(img, mask[box[1]:box[3], box[0]:box[2]], box, 1.0)
+
+    class Obs:
+        frame = img
+        frame_scale = 1.0
+
+    Obs.feats = feats
+    return Obs(), post, shape, d
+
+
 def _rrd_rows(path):
     """entity path -> list of (frame or None, {column: value}) rows of an .rrd file."""
     from rerun.chunk import RrdReader
@@ -526,7 +559,7 @@ def _rrd_rows(path):
     return out
 
 
-def test_rerun_sink_logs_what_it_was_given(frame, tmp_path, assets):
+def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
     """A FrameResult stream of a walk (one real frame's evidence behind every result)
     logged to an .rrd and read back: every entity holds the values it was given -- the
     frame in its colours and at video size, model and truth keypoints, angles, the
@@ -546,7 +579,7 @@ def test_rerun_sink_logs_what_it_was_given(frame, tmp_path, assets):
     from mocap_bench.tracking.results import FrameResult, LimbState
     from mocap_bench.vision.pef import frame_contexts, log_pef
 
-    o, post0, shape, d = frame
+    o, post0, shape, d = drawn
     m = load_motion(assets / "deepmimic/humanoid3d_walk.txt")
     fps, n = 25.0, 40
     src = (np.arange(n) * m.fps / fps) % (len(m.angles) - 1)
@@ -710,7 +743,7 @@ def test_rerun_sink_logs_what_it_was_given(frame, tmp_path, assets):
         assert row["Points2D:labels"] == [f"{w.side} strike"]
 
 
-def test_rerun_blueprint_shows_every_logged_angle_and_entity(frame, tmp_path):
+def test_rerun_blueprint_shows_every_logged_angle_and_entity(drawn, tmp_path):
     """Every view of the default layout looks at something the recording logs, each of
     the ten angles is in a time-series view, and the status view's legend is the codes
     the status is logged with."""
@@ -722,10 +755,10 @@ def test_rerun_blueprint_shows_every_logged_angle_and_entity(frame, tmp_path):
     from mocap_bench.pose import ANGLE_NAMES
     from mocap_bench.tracking.results import FrameResult
 
-    o, post, shape, d = frame
     from mocap_bench.body import forward_keypoints
-
     from mocap_bench.pose import ANGLE_IDX, LIMBS
+
+    o, post, shape, d = drawn
     from mocap_bench.tracking.results import LimbState
 
     limbs = {}
@@ -812,3 +845,296 @@ def test_record_from_folder_logs_the_folder_and_its_video(tmp_path):
     e = _rrd_rows(tmp_path / "c.rrd")
     assert "/video/model" not in e and len(e["/status"]) == n
     assert {r["Scalars:scalars"][0] for _, r in e["/status"]} == {0.0}
+
+
+def _rx(deg: float) -> np.ndarray:
+    a = np.radians(deg)
+    return np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+
+
+def test_avatar_hierarchy_poses_like_the_tracker_body(assets):
+    """The avatar's segment tree posed by its joint rotations (its own forward
+    kinematics, composed here) puts every joint where the tracker's 2D body
+    (body.forward_keypoints) puts it, in the sagittal plane and in metres -- the left
+    limbs at +x, the right at -x; the foot cone from heel to toe as body.foot_cone; the
+    radii the body's."""
+    from mocap_bench.avatar import AvatarMotion, avatar_segments, joint_rotation_deg
+    from mocap_bench.body import SEGMENTS, BodyShape, cone_ends, forward_keypoints
+    from mocap_bench.pose import ANGLE_NAMES, KP
+
+    shape = BodyShape.from_height(1.70, width=1.15)
+    rng = np.random.default_rng(6)
+    segs = avatar_segments(shape)
+    by = {s.name: s for s in segs}
+    assert [s.name for s in segs][:3] == ["pelvis", "trunk", "head"] and len(segs) == 13
+    for name, s in by.items():
+        if s.parent is not None:
+            assert segs.index(by[s.parent]) < segs.index(s)       # parents first
+    for k in range(3):
+        ang = rng.uniform(-30, 40, 10)
+        ang[[ANGLE_NAMES.index("l_knee"), ANGLE_NAMES.index("r_knee")]] = rng.uniform(0, 60, 2)
+        m = AvatarMotion(np.zeros(1), ang[None], np.zeros((1, 3)), shape, 25.0, np.ones(1, bool))
+        R, P = {}, {}
+        for s in segs:
+            rot = _rx(float(joint_rotation_deg(m, s)[0]))
+            if s.parent is None:
+                R[s.name], P[s.name] = rot, np.zeros(3)
+            else:
+                R[s.name] = R[s.parent] @ rot
+                P[s.name] = P[s.parent] + R[s.parent] @ np.array(s.offset, float)
+        kp = forward_keypoints(np.r_[0.0, 0.0, ang][None], shape, 1)[0]
+
+        def sag(v):   # avatar (x lateral, y up, z forward) -> the 2D body's (forward, down)
+            return np.array([v[2], -v[1]])
+
+        for side, x in (("l", 1.0), ("r", -1.0)):
+            assert np.allclose(sag(P[f"{side}_shank"]), kp[KP[f"{side}_knee"]], atol=1e-9)
+            assert np.allclose(sag(P[f"{side}_foot"]), kp[KP[f"{side}_ankle"]], atol=1e-9)
+            assert np.allclose(sag(P[f"{side}_upper_arm"]), kp[KP[f"{side}_shoulder"]], atol=1e-9)
+            assert np.allclose(sag(P[f"{side}_forearm"]), kp[KP[f"{side}_elbow"]], atol=1e-9)
+            fa = by[f"{side}_forearm"]
+            wrist = P[fa.name] + R[fa.name] @ (fa.length * np.array(fa.axis))
+            assert np.allclose(sag(wrist), kp[KP[f"{side}_wrist"]], atol=1e-9)
+            ft = by[f"{side}_foot"]
+            heel = P[ft.name] + R[ft.name] @ np.array(ft.start)
+            toe = heel + R[ft.name] @ (ft.length * np.array(ft.axis))
+            seg_idx = [i for i, sg in enumerate(SEGMENTS) if sg[0] == f"{side}_foot"]
+            a, b = cone_ends(kp[None], shape, 1, seg_idx)
+            assert np.allclose(sag(heel), a[0, 0], atol=1e-9) and np.allclose(sag(toe), b[0, 0], atol=1e-9)
+            for nm in ("thigh", "shank", "foot", "upper_arm", "forearm"):
+                s = by[f"{side}_{nm}"]
+                assert (s.r0, s.r1) == tuple(shape.radii[nm]) and s.side == side
+            assert np.sign(P[f"{side}_thigh"][0]) == x and np.sign(P[f"{side}_upper_arm"][0]) == x
+            assert abs(P[f"{side}_thigh"][0]) == 0.095 * shape.height
+            assert abs(P[f"{side}_upper_arm"][0]) == 0.13 * shape.height
+        hd = by["head"]
+        assert np.allclose(sag(P["head"]), kp[KP["head"]], atol=1e-9) and hd.r0 == shape.head_radius
+        assert by["trunk"].length == shape.trunk and by["trunk"].axis == (0, 1, 0)
+        assert (by["trunk"].r0, by["trunk"].r1) == tuple(shape.radii["trunk"])
+
+
+def test_avatar_motion_from_posture_reads_the_summary(tmp_path):
+    """posture.csv to avatar motion: pixels to metres by summary.json's body height, the
+    walking direction and width from it (or, without one, from the path walked); gaps
+    held from the nearest known frame; times from the frame rate; a folder or the
+    file; no complete frame is one clear error."""
+    import json
+
+    from mocap_bench.avatar import AVATAR_HEIGHT, grounded_pelvis_height, motion_from_posture
+    from mocap_bench.body import BodyShape
+    from mocap_bench.errors import MocapError
+    from mocap_bench.io.tables import PostureTable, write_posture_csv
+
+    n = 10
+    ang = np.tile(np.linspace(0, 9, 10), (n, 1)) + np.arange(n)[:, None]
+    ang[3] = np.nan
+    xy = np.c_[500.0 - 6.0 * np.arange(n), 200.0 + (np.arange(n) % 2)]
+    xy[7] = np.nan                               # x, y unknown: not a known frame
+    st = ["tracking"] * n
+    d = tmp_path / "t"
+    d.mkdir()
+    write_posture_csv(d / "posture.csv", PostureTable(np.arange(n), np.arange(n) / 25.0, st, xy,
+                                                      np.zeros(n), ang, np.zeros_like(ang)))
+    (d / "summary.json").write_text(json.dumps({"body_height_px": 340.0, "direction": -1,
+                                                "body_width_scale": 1.3}))
+    m = motion_from_posture(d)
+    assert m.direction == -1 and m.fps == 25.0 and np.allclose(m.times, np.arange(n) / 25.0)
+    assert m.known.tolist() == [i not in (3, 7) for i in range(n)]
+    assert np.allclose(m.shape.radii["trunk"], BodyShape.from_height(AVATAR_HEIGHT, width=1.3).radii["trunk"])
+    k = AVATAR_HEIGHT / 340.0
+    held = xy[[0, 1, 2, 2, 4, 5, 6, 6, 8, 9], 0]   # frames 3 and 7 from the one before
+    want_z = -1 * (held - 500.0) * k
+    assert np.allclose(m.root[:, 2], want_z) and np.all(m.root[:, 0] == 0.0)
+    assert m.root[-1, 2] > 0.2                 # walking left in the image is forward
+    assert np.allclose(m.angles[3], ang[2])    # held from the nearest known frame
+    assert np.allclose(m.root[:, 1], grounded_pelvis_height(m.angles, m.shape))
+    m2 = motion_from_posture(d / "posture.csv", summary=d / "summary.json")
+    assert np.allclose(m2.root, m.root)
+    # another summary: its own height and direction
+    (tmp_path / "s.json").write_text(json.dumps({"body_height_px": 170.0, "direction": 1}))
+    m3 = motion_from_posture(d, summary=tmp_path / "s.json")
+    assert m3.direction == 1 and np.allclose(m3.root[:, 2], -2.0 * m.root[:, 2])
+    # a broken summary, or none: the direction from the path walked, a rough height
+    (d / "summary.json").write_text("{not json")
+    m4 = motion_from_posture(d)
+    assert m4.direction == -1 and m4.root[-1, 2] > 0
+    assert np.allclose(m4.shape.radii["trunk"], BodyShape.from_height(AVATAR_HEIGHT).radii["trunk"])
+    (d / "summary.json").unlink()
+    m5 = motion_from_posture(d)
+    rough = 3.0 * (1.0 + 60.0)                  # |dy| median 1 px
+    assert m5.direction == -1
+    assert np.allclose(m5.root[:, 2], m.root[:, 2] / k * (AVATAR_HEIGHT / rough))
+    write_posture_csv(d / "posture.csv", PostureTable(np.arange(3), np.arange(3) / 25.0, ["lost"] * 3,
+                                                      np.full((3, 2), np.nan), np.zeros(3),
+                                                      np.full((3, 10), np.nan), np.full((3, 10), np.nan)))
+    with pytest.raises(MocapError, match="no frame with a complete posture"):
+        motion_from_posture(d)
+
+
+def test_evaluate_files_on_shared_frames_with_coverage_swaps_and_keypoints(tmp_path):
+    """eval from the files: only the frame numbers both have, coverage from the first
+    estimated frame, a frame whose legs are the wrong way round counted as swapped,
+    keypoints matched by frame number, the table and the dict carrying the same
+    figures; frames in common none, or no complete estimate: one clear error."""
+    from mocap_bench.errors import MocapError
+    from mocap_bench.evaluate import evaluate_files
+    from mocap_bench.io.tables import PostureTable, write_joints_csv, write_posture_csv
+    from mocap_bench.pose import ANGLE_NAMES, mirror_angles
+
+    rng = np.random.default_rng(9)
+    gframes = np.arange(0, 30)
+    eframes = np.arange(5, 40)                 # frames 5-29 in common
+    gt = rng.normal(0, 15, (30, 10))
+    est = np.full((35, 10), np.nan)
+    common = np.arange(5, 30)
+    est[common - 5] = gt[common] + rng.normal(0, 2, (25, 10))
+    est[[0, 1]] = np.nan                       # the estimate starts at frame 7
+    est[10 - 5] = np.nan                       # one lost frame inside
+    est[20 - 5] = mirror_angles(gt[20][None])[0] + 0.1   # legs the wrong way round
+    gt[20, [ANGLE_NAMES.index("l_hip"), ANGLE_NAMES.index("r_hip")]] = (30.0, -20.0)
+    est[20 - 5, [ANGLE_NAMES.index("l_hip"), ANGLE_NAMES.index("r_hip")]] = (-20.0, 30.0)
+
+    def table(frames, a):
+        n = len(frames)
+        return PostureTable(frames, frames / 25.0, ["tracking"] * n, np.zeros((n, 2)),
+                            np.zeros(n), a, np.zeros_like(a))
+
+    write_posture_csv(tmp_path / "gt.csv", table(gframes, gt))
+    write_posture_csv(tmp_path / "est.csv", table(eframes, est))
+    gk = rng.uniform(0, 50, (30, 17, 2))
+    gk[:, :, 1] = np.linspace(10, 190, 17)[None]
+    ek = np.full((35, 17, 2), np.nan)
+    ek[common - 5] = gk[common] + np.array([6.0, 8.0])   # 10 px off
+    write_joints_csv(tmp_path / "gj.csv", gframes, gk)
+    write_joints_csv(tmp_path / "ej.csv", eframes[::2], ek[::2])   # every other frame only
+    r = evaluate_files(tmp_path / "gt.csv", tmp_path / "est.csv", tmp_path / "gj.csv",
+                       tmp_path / "ej.csv")
+    G = read_posture_csv(tmp_path / "gt.csv").angles[common]
+    E = read_posture_csv(tmp_path / "est.csv").angles[common - 5]
+    ok = np.all(np.isfinite(E), axis=1)
+    err = np.abs(E[ok] - G[ok])
+    assert r.per_joint["l_knee"] == pytest.approx(err[:, ANGLE_NAMES.index("l_knee")].mean())
+    assert r.legs == pytest.approx(err[:, [2, 3, 4, 7, 8, 9]].mean())
+    assert r.arms == pytest.approx(err[:, [0, 1, 5, 6]].mean()) and r.overall == pytest.approx(err.mean())
+    assert r.frames == 23 and r.coverage == pytest.approx(22 / 23)   # frames 7-29, 10 lost
+    assert r.swap_rate == pytest.approx(1 / ok.sum())
+    # keypoints on the frames with both (every other): 10 px over a 200-px body
+    assert r.kp_error_pct == pytest.approx(100 * 10.0 / (180.0 / 0.9), rel=1e-3)
+    lines = dict(ln.rsplit(None, 1) for ln in r.table().splitlines()[1:11])
+    assert {k.strip(): float(v) for k, v in lines.items()} == pytest.approx(
+        {k: round(v, 2) for k, v in r.per_joint.items()}, abs=0.006)
+    tab = r.table()
+    assert f"coverage {100 * r.coverage:.1f} % of 23 frames" in tab
+    assert f"left/right swap rate {100 * r.swap_rate:.1f} %" in tab
+    assert f"2D keypoint error {r.kp_error_pct:.2f} % of body height" in tab
+    assert r.table().splitlines()[0].split() == ["joint", "MAE", "(deg)"]
+    d = r.to_dict()
+    assert d == {"per_joint": r.per_joint, "legs": r.legs, "arms": r.arms, "overall": r.overall,
+                 "coverage": r.coverage, "frames": 23, "swap_rate": r.swap_rate,
+                 "kp_error_pct": r.kp_error_pct}
+    assert "keypoint" not in evaluate_files(tmp_path / "gt.csv", tmp_path / "est.csv").table()
+    write_posture_csv(tmp_path / "far.csv", table(np.arange(100, 110), gt[:10]))
+    with pytest.raises(MocapError, match="share no frame"):
+        evaluate_files(tmp_path / "gt.csv", tmp_path / "far.csv")
+    write_posture_csv(tmp_path / "none.csv", table(gframes, np.full((30, 10), np.nan)))
+    with pytest.raises(MocapError, match="no frame with all ten"):
+        evaluate_files(tmp_path / "gt.csv", tmp_path / "none.csv")
+
+
+def test_kinematics_matrices_are_the_design_sums():
+    """body._fk_matrices against DESIGN.md §2 written out: per side the absolute segment
+    angles [upper arm, forearm, thigh, shank, foot] = [sh, sh + el, hip, hip - kn,
+    an + hip - kn + 90 - FOOT_TILT_DEG], and each distal keypoint the sum of the
+    segments above it."""
+    from mocap_bench.body import FOOT_TILT_DEG, _fk_matrices
+    from mocap_bench.pose import ANGLE_NAMES, KEYPOINT_NAMES, KP
+
+    mix, off, chain = _fk_matrices()
+    assert mix.shape == (10, 10) and off.shape == (10,) and chain.shape == (10, len(KEYPOINT_NAMES))
+    rng = np.random.default_rng(1)
+    a = rng.uniform(-40, 60, 10)
+    seg = np.degrees(a @ mix + off)          # degrees in, radians out
+    A = dict(zip(ANGLE_NAMES, a))
+    for k, s in enumerate("lr"):
+        sh, el, hip, kn, an = (A[f"{s}_{j}"] for j in ("shoulder", "elbow", "hip", "knee", "ankle"))
+        want = [sh, sh + el, hip, hip - kn, an + hip - kn + 90.0 - FOOT_TILT_DEG]
+        assert np.allclose(seg[5 * k:5 * k + 5], want), s
+        rows = {n: set(np.flatnonzero(chain[:, KP[f"{s}_{n}"]]) - 5 * k)
+                for n in ("elbow", "wrist", "knee", "ankle", "toe")}
+        assert rows == {"elbow": {0}, "wrist": {0, 1}, "knee": {2}, "ankle": {2, 3},
+                        "toe": {2, 3, 4}}
+    assert set(np.flatnonzero(chain.sum(0))) == {KP[f"{s}_{n}"] for s in "lr"
+                                                 for n in ("elbow", "wrist", "knee", "ankle", "toe")}
+    assert np.all(chain[chain != 0] == 1)
+
+
+@pytest.mark.parametrize("style", ["cmu", "snake", "mixamo", "lafan", "poser"])
+def test_bvh_text_hierarchy_offsets_and_channels(style):
+    """bvh_text read by the ``bvh`` package (PyPI): the joint tree and each offset from
+    the body's sizes (hip and shoulder half-widths 0.095 H and 0.13 H, left at +x), in
+    the unit asked; the root's X, Y, Z the (lateral, up, forward) of the walk; each
+    joint's X rotation the contract angle with its sign (-hip, +knee, -ankle,
+    -shoulder, -elbow), NaN written as 0; the frame time 1 / fps."""
+    from bvh import Bvh
+
+    from mocap_bench.body import FOOT_REST_AXIS, BodyShape
+    from mocap_bench.io.bvh import STYLES, bvh_text
+    from mocap_bench.pose import ANGLE_NAMES
+
+    shape = BodyShape.from_height(1.8)
+    rng = np.random.default_rng(2)
+    n = 4
+    ang = rng.uniform(-30, 50, (n, 10))
+    ang[2, ANGLE_NAMES.index("r_elbow")] = np.nan
+    root = rng.uniform(-1, 1, (n, 3))            # (forward, up, lateral) metres
+    u = 10.0 if style == "snake" else 100.0
+    b = Bvh(bvh_text(ang, root, 30.0, shape, style=style, units=u))
+    st = STYLES[style]
+
+    def nm(key, side=""):
+        return st["prefix"] + st[key].format(S="Left" if side == "l" else "Right", s=side,
+                                              side="left" if side == "l" else "right")
+
+    assert b.nframes == n and abs(b.frame_time - 1 / 30.0) < 1e-6
+    H = shape.height
+    want = {nm("hips"): (None, (0, 0, 0))}
+    for s, x in (("l", 1.0), ("r", -1.0)):
+        want[nm("upleg", s)] = (nm("hips"), (x * 0.095 * H, 0, 0))
+        want[nm("leg", s)] = (nm("upleg", s), (0, -shape.thigh, 0))
+        want[nm("foot", s)] = (nm("leg", s), (0, -shape.shank, 0))
+        want[nm("toe", s)] = (nm("foot", s), tuple(shape.foot * np.array(FOOT_REST_AXIS)))
+        want[nm("arm", s)] = (nm("neck"), (x * 0.13 * H, -shape.shoulder_drop, 0))
+        want[nm("forearm", s)] = (nm("arm", s), (0, -shape.upper_arm, 0))
+        want[nm("hand", s)] = (nm("forearm", s), (0, -shape.forearm, 0))
+    want[nm("spine")] = (nm("hips"), (0, 0.5 * shape.trunk, 0))
+    want[nm("neck")] = (nm("spine"), (0, 0.5 * shape.trunk, 0))
+    want[nm("head")] = (nm("neck"), (0, shape.neck + shape.head_radius, 0))
+    assert sorted(b.get_joints_names()) == sorted(want)
+    for j, (parent, off) in want.items():
+        assert np.allclose(b.joint_offset(j), np.array(off) * u, atol=1e-3), j
+        if parent is not None:
+            assert b.joint_parent(j).name == parent, j
+    assert b.joint_channels(nm("hips")) == ["Xposition", "Yposition", "Zposition",
+                                            "Zrotation", "Xrotation", "Yrotation"]
+    assert b.joint_channels(nm("leg", "l")) == ["Zrotation", "Xrotation", "Yrotation"]
+    sign = {"hip": -1, "knee": 1, "ankle": -1, "shoulder": -1, "elbow": -1}
+    key = {"hip": "upleg", "knee": "leg", "ankle": "foot", "shoulder": "arm", "elbow": "forearm"}
+    for k in range(n):
+        got = [b.frame_joint_channel(k, nm("hips"), c) for c in ("Xposition", "Yposition", "Zposition")]
+        assert np.allclose(got, root[k, [2, 1, 0]] * u, atol=1e-3)
+        for i, a in enumerate(ANGLE_NAMES):
+            s, j = a[0], a[2:]
+            x = b.frame_joint_channel(k, nm(key[j], s), "Xrotation")
+            want_x = 0.0 if np.isnan(ang[k, i]) else sign[j] * ang[k, i]
+            assert abs(x - want_x) < 1e-3, (k, a)
+            assert b.frame_joint_channel(k, nm(key[j], s), "Zrotation") == 0.0
+        for fixed in (nm("toe", "l"), nm("spine"), nm("head"), nm("hand", "r")):
+            assert b.frame_joint_channel(k, fixed, "Xrotation") == 0.0
+    # the end sites: the toe's 2 % of the height forward, the head's a head radius up,
+    # the hands 5 % down
+    text = bvh_text(ang, root, 30.0, shape, style=style, units=u)
+    ends = [ln.split()[1:] for ln in text.splitlines() if ln.strip().startswith("OFFSET")]
+    assert ["0.0000", "0.0000", f"{0.02 * H * u:.4f}"] in ends
+    assert ["0.0000", f"{shape.head_radius * u:.4f}", "0.0000"] in ends
+    assert ["0.0000", f"{-0.05 * H * u:.4f}", "0.0000"] in ends
+    assert text.count("End Site") == 5 and text.splitlines()[0] == "HIERARCHY"
