@@ -80,16 +80,34 @@ import json  # noqa: E402
 import pytest  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def frame(tmp_path_factory, assets):
-    """One rendered frame's features, the true posture and body (a short synthetic walk)."""
+def _rendered_walk(request, assets) -> "Path":
+    """A short synthetic walk (seed 23, 30 frames), rendered once and kept in pytest's
+    cache: the renderer is not under test here, and a mutation run would otherwise
+    render it again for every mutant (seconds each).  The cache key is the renderer's
+    and the body model's source, so a change to either renders it again."""
+    import hashlib
+    from pathlib import Path
+
     from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    pkg = Path(__file__).resolve().parents[1] / "mocap_bench"
+    h = hashlib.sha1()
+    for f in sorted((pkg / "synth").glob("*.py")) + [pkg / "body.py", pkg / "pose.py"]:
+        h.update(f.read_bytes())
+    d = Path(request.config.cache.mkdir(f"guards-walk-{h.hexdigest()[:12]}")) / "seq"
+    if not (d / "meta.json").is_file():
+        synthesize(assets / "deepmimic/0walk_forward.txt", d,
+                   SynthSettings(seed=23, direction="right", max_frames=30))
+    return d
+
+
+@pytest.fixture(scope="module")
+def frame(request, assets):
+    """One rendered frame's features, the true posture and body (a short synthetic walk)."""
     from mocap_bench.synth.truth import true_shape
     from mocap_bench.vision.pipeline import FramePipeline
 
-    d = tmp_path_factory.mktemp("guards") / "seq"
-    synthesize(assets / "deepmimic/0walk_forward.txt", d,
-               SynthSettings(seed=23, direction="right", max_frames=30))
+    d = _rendered_walk(request, assets)
     gt = read_posture_csv(d / "gt_posture.csv").posture
     o = [o for o in FramePipeline(d / "video.mp4").frames(0, 30) if o.feats is not None][-1]
     direction = json.loads((d / "meta.json").read_text())["direction"]
