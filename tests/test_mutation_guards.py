@@ -80,7 +80,7 @@ import json  # noqa: E402
 import pytest  # noqa: E402
 
 
-def _rendered_walk(request, assets) -> "Path":
+def _rendered_walk(request, assets):
     """A short synthetic walk (seed 23, 30 frames), rendered once and kept in pytest's
     cache: the renderer is not under test here, and a mutation run would otherwise
     render it again for every mutant (seconds each).  The cache key is the renderer's
@@ -1156,3 +1156,141 @@ def test_bvh_text_hierarchy_offsets_and_channels(style):
     assert ["0.0000", f"{shape.head_radius * u:.4f}", "0.0000"] in ends
     assert ["0.0000", f"{-0.05 * H * u:.4f}", "0.0000"] in ends
     assert text.count("End Site") == 5 and text.splitlines()[0] == "HIERARCHY"
+
+
+def _cone_masks(post, shape, d, hw, origin, keep):
+    """0/1 rasters (h, w), in crop pixels, of each of the model's cones whose segment
+    name ``keep`` accepts, and of the head disc."""
+    import cv2
+
+    from mocap_bench.body import SEGMENTS, project
+
+    pr = project(post[None], shape, d)
+    out = []
+    for (name, *_), q in zip(SEGMENTS, pr.quads[0]):
+        if keep(name):
+            m = np.zeros(hw, np.uint8)
+            cv2.fillConvexPoly(m, np.round((q - origin) * 8).astype(np.int32), 1, shift=3)
+            out.append(m > 0)
+    m = np.zeros(hw, np.uint8)
+    c = pr.head_center[0] - origin
+    cv2.circle(m, tuple(int(v) for v in np.round(c * 8)), int(round(pr.head_radius * 8)), 1, -1, shift=3)
+    return out + [m > 0]
+
+
+def test_pef_errors_against_a_raster_of_the_model(drawn):
+    """eq. 8's two errors on a frame drawn from the model: at the drawn posture both are
+    near 0; moved, the region error of the whole-body context (its residual is the whole
+    silhouette S) is, from rasters of its cones C_i, (sum |C_i \\ S| + |S| - min(sum
+    |C_i & S|, |S|)) / (sum |C_i| + |S|) within the sampling's few per cent (the PEF
+    samples points), and the boundary error grows to most of its range once the
+    outline is a few tau from the edges; a limb context's PEF prefers the drawn limb;
+    the a-weights and s^2 of eq. 8 are the parameters'."""
+    from mocap_bench.pose import ANGLE_IDX
+    from mocap_bench.vision.pef import (PefParams, body_context, limb_context, limb_errors,
+                                        log_pef)
+
+    o, post, shape, d = drawn
+    f = o.feats
+    p = PefParams()
+    ctx = body_context(f, d, p)
+    assert ctx.R == pytest.approx(float(f.sil.sum()))
+    P = np.tile(post, (5, 1))
+    P[1, 0] += 10.0
+    P[2, 1] += 12.0
+    P[3, 2 + ANGLE_IDX["l_hip"]] += 35.0
+    P[4, 0] += 30.0
+    eb, er = limb_errors(f, ctx, P, shape, d, p)
+    pad = 120   # cones moved out of the crop count as outside the silhouette too
+    S = np.pad(f.sil > 0, pad)
+    near = "r" if d > 0 else "l"
+    keep = lambda n: n == "trunk" or n.startswith(near) or n.endswith(("thigh", "shank", "foot"))  # noqa: E731
+    for k in range(len(P)):
+        C = _cone_masks(P[k], shape, d, S.shape, f.origin - pad, keep)
+        A = sum(c.sum() for c in C)
+        outside = sum((c & ~S).sum() for c in C)
+        covered = sum((c & S).sum() for c in C)
+        want = (outside + S.sum() - min(covered, S.sum())) / (A + S.sum())
+        assert abs(er[k] - want) < 0.04, (k, er[k], want)
+    # (at the drawn posture a third of the outline lies inside the silhouette, where one
+    # cone crosses another and the flat fill has no edge: E_b 0.33 there)
+    assert er[0] < 0.02 and eb[0] < 0.4
+    assert eb[4] > 0.8 and min(eb[1:]) > eb[0] + 0.2
+    lp = log_pef(f, ctx, P, shape, d, p)
+    assert np.allclose(lp, -(p.a_body * eb + (1 - p.a_body) * er) / p.s2)
+    assert ctx.a == p.a_body
+    for limb, a in (("l_leg", p.a_leg), ("l_arm", p.a_arm)):
+        lc = limb_context(f, post, shape, d, limb, p)
+        assert lc.a == a
+        Q = np.tile(post, (3, 1))
+        j = ANGLE_IDX["l_knee" if limb == "l_leg" else "l_elbow"]
+        Q[1, 2 + j] += 25.0
+        Q[2, 2 + j] -= 20.0
+        lq = log_pef(f, lc, Q, shape, d, p)
+        assert np.argmax(lq) == 0 and lq[0] > -0.3 / p.s2, (limb, lq)
+    # a wider tau forgives more; no orientation term scores distance alone
+    wide = PefParams(tau_frac=0.1)
+    ebw, _ = limb_errors(f, body_context(f, d, wide), P[1:2], shape, d, wide)
+    assert ebw[0] < eb[1]
+    flat = PefParams(orient=0.0)
+    ebf, erf = limb_errors(f, body_context(f, d, flat), P, shape, d, flat)
+    assert np.allclose(erf, er) and ebf[0] <= eb[0] + 1e-6
+
+
+def test_frame_contexts_residuals_occlusion_and_rasters(drawn):
+    """Each limb's context on a frame drawn from the model at the posture: the residual
+    is the silhouette the other parts' cones leave (inside the limb's own cones, its
+    area R within reach), the occlusion mask the union of the parts drawn in front of
+    it (body.depth_order: none in front of the near arm, the trunk and near limbs in
+    front of the far ones); the bit raster holds each segment's own raster."""
+    from mocap_bench.body import depth_order, forward_keypoints, near_side
+    from mocap_bench.pose import KP, LIMBS
+    from mocap_bench.vision.pef import LIMB_SEGMENTS, _raster, frame_contexts, to_working
+
+    o, post, shape, d = drawn
+    f = o.feats
+    kps = forward_keypoints(to_working(post[None], f), shape, d)[0]
+    order = depth_order(d)
+    bits = _raster(f.shape, kps, shape, d, order, bits=True)
+    assert bits.dtype == np.uint16
+    for i, s in enumerate(order):
+        one = _raster(f.shape, kps, shape, d, [s])
+        assert one.dtype == np.uint8 and one.max() == 1
+        assert np.array_equal((bits & (1 << i)) != 0, one > 0), s
+    union = _raster(f.shape, kps, shape, d, order)
+    S = f.sil > 0
+    assert np.mean(union[S] > 0) > 0.97 and np.mean(S[union > 0]) > 0.9
+    ctxs = frame_contexts(f, post, shape, d)
+    near, far = near_side(d), "l" if near_side(d) == "r" else "r"
+    assert set(ctxs) == set(LIMB_SEGMENTS)
+    for limb, c in ctxs.items():
+        own = _raster(f.shape, kps, shape, d, LIMB_SEGMENTS[limb]) > 0
+        rest = _raster(f.shape, kps, shape, d, [s for s in order if s not in LIMB_SEGMENTS[limb]]) > 0
+        res = c.imaps[1:-1, 1:-1, 1]
+        assert np.array_equal(res > 0, S & ~rest), limb
+        assert np.array_equal(c.imaps[1:-1, 1:-1, 0] > 0, S)
+        if res.sum() > 100:   # a limb that shows (the far arm is a sliver of rounding)
+            assert np.mean(own[res > 0]) > 0.85   # (the drawing rounds corners to pixels)
+        # R: the residual within the limb's reach (1.1 x its length) of its root joint
+        root = kps[KP[LIMBS[limb][0]]]
+        reach = 1.1 * (shape.upper_arm + shape.forearm if limb.endswith("arm")
+                       else shape.thigh + shape.shank + shape.foot)
+        yy, xx = np.mgrid[:f.shape[0], :f.shape[1]]
+        win = (np.abs(xx - root[0]) <= reach + 1) & (np.abs(yy - root[1]) <= reach + 1)
+        assert res[win].sum() - 30 <= c.R <= res[win].sum(), limb
+        first_front = max(order.index(s) for s in LIMB_SEGMENTS[limb]) + 1
+        front = _raster(f.shape, kps, shape, d, order[first_front:]) > 0 if first_front < len(order) \
+            else np.zeros(f.shape, bool)
+        if c.omap is None:
+            assert not front.any(), limb
+        else:
+            assert np.array_equal(c.omap[1:-1, 1:-1, 0] > 0, front), limb
+        assert c.limb == limb and c.template.seg is not None
+    assert ctxs[f"{near}_leg"].R > 300 and ctxs[f"{far}_leg"].R > 100
+    assert ctxs[f"{near}_arm"].omap is None
+    assert ctxs[f"{far}_arm"].omap is not None and ctxs[f"{far}_leg"].omap is not None
+    # one limb asked: the same context as among all
+    from mocap_bench.vision.pef import limb_context
+
+    one = limb_context(f, post, shape, d, f"{far}_leg")
+    assert np.array_equal(one.imaps, ctxs[f"{far}_leg"].imaps) and one.R == ctxs[f"{far}_leg"].R
