@@ -529,27 +529,33 @@ def test_track_writer_two_passes_weights_times_and_metres(tmp_path, assets):
         TrackWriter(tmp_path / "v", fps).close({})
 
 
-@pytest.fixture
-def drawn():
-    """One frame drawn directly from the cone model (no video: milliseconds, so the
-    recording tests stay cheap in the mutation runs): an Observation-like object with
-    the frame and its features, the posture, the body and the direction."""
+def _draw(post, shape, d, shaded=False):
+    """A frame drawn from the cone model at ``post`` (no video: milliseconds, so the
+    tests that use it stay cheap in the mutation runs) and its features, as an
+    Observation-like object.  ``shaded``: each part painted in depth order
+    (body.depth_order), the nearer ones lighter -- the internal edges a real walker's
+    near limbs make over the far ones; else one flat colour."""
     import cv2
 
-    from mocap_bench.body import BodyShape, project
+    from mocap_bench.body import SEGMENTS, depth_order, project
     from mocap_bench.vision.features import extract_features
 
-    shape = BodyShape.from_height(180.0)
-    d = 1
-    post = np.r_[160.0, 110.0, 15.0, 20.0, 20.0, 10.0, 5.0, -15.0, 25.0, -10.0, 30.0, -5.0]
     img = np.full((260, 320, 3), (90, 140, 60), np.uint8)
     mask = np.zeros((260, 320), np.uint8)
     pr = project(post[None], shape, d)
-    for q in pr.quads[0]:
-        cv2.fillConvexPoly(mask, np.round(q).astype(np.int32), 1)
-    c = np.round(pr.head_center[0]).astype(int)
-    cv2.circle(mask, (int(c[0]), int(c[1])), int(round(pr.head_radius)), 1, -1)
-    img[mask > 0] = (40, 40, 200)
+    names = [sg[0] for sg in SEGMENTS]
+    order = depth_order(d)
+    for k, name in enumerate(order):
+        if name == "head":
+            c = np.round(pr.head_center[0]).astype(int)
+            part = np.zeros_like(mask)
+            cv2.circle(part, (int(c[0]), int(c[1])), int(round(pr.head_radius)), 1, -1)
+        else:
+            part = np.zeros_like(mask)
+            cv2.fillConvexPoly(part, np.round(pr.quads[0][names.index(name)]).astype(np.int32), 1)
+        grey = 60 + 12 * k if shaded else 80
+        img[part > 0] = (grey, grey, 200)
+        mask |= part
     ys, xs = np.nonzero(mask)
     box = (int(xs.min()) - 8, int(ys.min()) - 8, int(xs.max()) + 9, int(ys.max()) + 9)
     feats = extract_features(img, mask[box[1]:box[3], box[0]:box[2]], box, 1.0)
@@ -559,7 +565,20 @@ def drawn():
         frame_scale = 1.0
 
     Obs.feats = feats
-    return Obs(), post, shape, d
+    return Obs()
+
+
+DRAWN_POST = np.r_[160.0, 110.0, 15.0, 20.0, 20.0, 10.0, 5.0, -15.0, 25.0, -10.0, 30.0, -5.0]
+
+
+@pytest.fixture
+def drawn():
+    """A frame drawn from the cone model (:func:`_draw`), the posture, the body and the
+    direction."""
+    from mocap_bench.body import BodyShape
+
+    shape = BodyShape.from_height(180.0)
+    return _draw(DRAWN_POST, shape, 1), DRAWN_POST.copy(), shape, 1
 
 
 def _rrd_rows(path):
@@ -1294,3 +1313,174 @@ def test_frame_contexts_residuals_occlusion_and_rasters(drawn):
 
     one = limb_context(f, post, shape, d, f"{far}_leg")
     assert np.array_equal(one.imaps, ctxs[f"{far}_leg"].imaps) and one.R == ctxs[f"{far}_leg"].R
+
+
+@pytest.mark.parametrize("d", [1, -1])
+def test_occluding_contour_cost_prefers_the_true_depth_order(d):
+    """The near leg painted over the far one (lighter, as a real near limb is lit
+    differently) leaves an edge along its outline inside the silhouette: the tracked
+    posture costs less than its mirror (legs and arms exchanged, the same silhouette),
+    in both walking directions; each point's cost is in [0, 1]; the legs alone count
+    fewer points than legs and arm; a flat-coloured drawing, with no internal edge,
+    costs about 1 a point; a limb over nothing costs nothing."""
+    from mocap_bench.body import BodyShape
+    from mocap_bench.pose import mirror_angles
+    from mocap_bench.vision.pef import occluding_contour_cost
+
+    shape = BodyShape.from_height(180.0)
+    post = DRAWN_POST.copy()
+    post[2:] = np.r_[25.0, 30.0, 25.0, 15.0, 5.0, -20.0, 20.0, -15.0, 40.0, -5.0]
+    if d < 0:
+        post[2:] = mirror_angles(post[None, 2:])[0]
+    o = _draw(post, shape, d, shaded=True)
+    mir = post.copy()
+    mir[2:] = mirror_angles(post[None, 2:])[0]
+    c_true, n_true = occluding_contour_cost(o.feats, post, shape, d)
+    c_mir, n_mir = occluding_contour_cost(o.feats, mir, shape, d)
+    assert n_true > 10 and n_mir > 10
+    assert c_true / n_true < 0.8 * (c_mir / n_mir), (c_true / n_true, c_mir / n_mir)
+    assert 0.0 <= c_true <= n_true and 0.0 <= c_mir <= n_mir
+    c_leg, n_leg = occluding_contour_cost(o.feats, post, shape, d, arm=False)
+    assert 0 < n_leg < n_true and c_leg <= c_true
+    flat = _draw(post, shape, d)
+    c_flat, n_flat = occluding_contour_cost(flat.feats, post, shape, d)
+    assert c_flat / n_flat > 0.9
+    # a wider search finds the edge from a posture a few pixels off
+    off = post.copy()
+    off[0] += 3.0 * d
+    assert (occluding_contour_cost(o.feats, off, shape, d, search=4)[0]
+            <= occluding_contour_cost(o.feats, off, shape, d, search=0)[0])
+
+
+def test_edge_support_and_limb_chain(drawn):
+    """edge_support: most of a limb's outline on the drawn image's edges at the drawn
+    posture, little of it once the limb is moved well away; limb_chain: each cone's
+    start and axis, the next cone starting where the last ends, as body.cone_ends has
+    them (feet from heel to toe)."""
+    from mocap_bench.body import SEGMENTS, cone_ends, forward_keypoints
+    from mocap_bench.pose import ANGLE_IDX
+    from mocap_bench.vision.pef import LIMB_SEGMENTS, edge_support, limb_chain, limb_context
+
+    o, post, shape, d = drawn
+    f = o.feats
+    ctx = limb_context(f, post, shape, d, "r_leg")
+    at = edge_support(f, ctx, post, shape, d)
+    moved = post.copy()
+    moved[2 + ANGLE_IDX["r_hip"]] += 40.0
+    away = edge_support(f, ctx, moved, shape, d)
+    assert 0.5 < at <= 1.0 and away < at - 0.3, (at, away)
+    assert edge_support(f, ctx, post, shape, d, tol=0.0) < at
+    kps = forward_keypoints(post[None], shape, d)
+    for limb in ("l_arm", "r_arm", "l_leg", "r_leg"):
+        p0, v = limb_chain(post[None], shape, d, limb)
+        idx = [i for i, sg in enumerate(SEGMENTS) if sg[0] in LIMB_SEGMENTS[limb]]
+        a, b = cone_ends(kps, shape, d, idx)
+        assert p0.dtype == np.float32 and p0.shape == (1, len(idx), 2)
+        assert np.allclose(p0, a, atol=1e-3) and np.allclose(p0 + v, b, atol=1e-3), limb
+
+
+def test_pef_templates_params_lookups_and_points(drawn):
+    """The PEF's pieces against direct computations: a template's interior grid and
+    contour points; the arms' sparser sampling; each limb kind's eq. 8 weight; bilinear
+    lookups with the padding outside; the oriented chamfer cost; the padded maps; the
+    sample points of a cone on its axis and sides; a scaled body cached."""
+    from mocap_bench.body import SEGMENT_NAMES
+    from mocap_bench.vision.pef import (_FAR, PefParams, _contour_cost, _edge_maps, _gather_xy,
+                                        _points, _scaled, _stack, _template, _unit_axes,
+                                        _coefficients, make_template, to_working)
+
+    t = make_template(("l_thigh", "l_shank"), 3, 2, 4)
+    assert t.seg.tolist() == [SEGMENT_NAMES.index("l_thigh"), SEGMENT_NAMES.index("l_shank")]
+    assert np.allclose(t.iu, [1 / 6, 1 / 6, 0.5, 0.5, 5 / 6, 5 / 6]) and np.allclose(t.iv, [-0.75, 0.75] * 3)
+    assert np.allclose(t.cu, np.r_[np.linspace(0.08, 0.92, 4), np.linspace(0.08, 0.92, 4), 1, 1, 1])
+    assert np.allclose(t.cv, np.r_[np.ones(4), -np.ones(4), np.zeros(3)])
+    assert np.isnan(t.cap[:8]).all() and np.allclose(np.degrees(t.cap[8:]), [-50, 0, 50])
+    assert np.allclose(make_template(("trunk",), 2, 1, 2).iv, 0.0)
+    p = PefParams()
+    arm, leg = _template(("l_upper_arm", "l_forearm"), p), _template(("l_thigh",), p)
+    assert len(arm.iu) == p.arm_ku * p.arm_kv and len(arm.cu) == 2 * p.arm_kc + 3
+    assert len(leg.iu) == p.ku * p.kv and len(leg.cu) == 2 * p.kc + 3
+    dense = _template(("l_upper_arm", "l_forearm"), p, dense=True)
+    assert len(dense.iu) == p.ku * p.kv and _template(("l_thigh",), p) is leg
+    assert (p.a_for("l_arm"), p.a_for("r_leg"), p.a_for("body")) == (p.a_arm, p.a_leg, p.a_body)
+    # bilinear lookups; outside the crop the padding's values (replicated)
+    m = np.zeros((4, 5, 1), np.float32)
+    m[1:-1, 1:-1, 0] = np.arange(6, dtype=np.float32).reshape(2, 3) * 10
+    g = _gather_xy(m, np.array([[0.0, 0.5, 1.25, -3.0]]), np.array([[0.0, 0.0, 0.5, 0.0]]))
+    assert np.allclose(g[0, :, 0], [0.0, 5.0, 0.5 * (10 + 40) * 0.75 + 0.5 * (20 + 50) * 0.25, 0.0],
+                       atol=0.2)
+    # the oriented chamfer: distance alone without orientation, the gradient's agreement
+    gmap = np.array([[[0.0, 1.0, 0.0], [1.0, -1.0, 0.0], [10.0, 1.0, 0.0]]], np.float32)
+    nx, ny = np.array([[1.0, 1.0, 1.0]]), np.array([[0.0, 0.0, 0.0]])
+    c0 = _contour_cost(gmap, nx, ny, tau=2.0, orient=0.0)
+    assert np.allclose(c0, [[0.0, 0.5, 1.0]])
+    c1 = _contour_cost(gmap, nx, ny, tau=2.0, orient=0.6)
+    # point 0: on an edge whose gradient is along the normal (cos 2t = 1): no cost;
+    # point 1: half the distance, gradient across the normal (cos 2t = -1): 1 - 0.5 * 0.4
+    assert np.allclose(c1, [[0.0, 1.0 - 0.5 * 0.4, 1.0]])
+    ny2 = np.array([[1.0, 1.0, 1.0]]) / np.sqrt(2)
+    nx2 = ny2.copy()        # 45 degrees: cos^2 = 1/2 against a gradient along x
+    assert np.allclose(_contour_cost(gmap[:, :1], nx2[:, :1], ny2[:, :1], 2.0, 0.6), 1 - (0.4 + 0.6 * 0.5))
+    # padded maps: the crop inside, far edges and zeros outside
+    o, post, shape, d = drawn
+    f = o.feats
+    cm = _edge_maps(f)
+    assert cm.shape == (f.shape[0] + 2, f.shape[1] + 2, 3) and _edge_maps(f) is cm
+    assert np.array_equal(cm[1:-1, 1:-1, 0], f.dt) and np.all(cm[0, :, 0] == _FAR)
+    assert np.array_equal(cm[1:-1, 1:-1, 1], f.c2) and np.array_equal(cm[1:-1, 1:-1, 2], f.s2)
+    im, om = _stack(f, f.sil * 0.5, np.zeros(f.shape, bool))
+    assert om is None and im.shape == cm.shape[:2] + (2,) and np.all(im[0] == 0)
+    assert np.array_equal(im[1:-1, 1:-1, 0], f.sil) and np.allclose(im[1:-1, 1:-1, 1], 0.5 * f.sil)
+    occ = np.zeros(f.shape, bool)
+    occ[3, 4] = True
+    _, om = _stack(f, f.sil, occ)
+    assert om.shape == cm.shape[:2] + (1,) and om[4, 5, 0] == 1.0 and om.sum() == 1.0
+    # sample points: interior on the axis at v = 0, sides at +-r, the cap beyond the end
+    tt = make_template(("l_thigh",), 2, 1, 2)
+    radii = np.array([[4.0, 2.0]])
+    c = _coefficients(tt, radii, 0.0)
+    x0, y0, ex, ey, L = _unit_axes(np.array([[[10.0, 20.0]]]), np.array([[[0.0, 30.0]]]))
+    assert np.allclose([ex[0, 0], ey[0, 0], L[0, 0]], [0.0, 1.0, 30.0])
+    x, y = _points(x0, y0, ex, ey, L, c)
+    assert np.allclose(x[0, 0, :2], 10.0) and np.allclose(y[0, 0, :2], [27.5, 42.5])
+    # contour sides at the local radius, left and right of the axis
+    side_r = 4.0 + np.array([0.08, 0.92]) * (2.0 - 4.0)
+    assert np.allclose(x[0, 0, 2:4], 10.0 - side_r) and np.allclose(x[0, 0, 4:6], 10.0 + side_r)
+    assert np.allclose([x[0, 0, 7], y[0, 0, 7]], [10.0, 20.0 + 30.0 + 2.0])   # the cap middle
+    assert _coefficients(tt, radii, 0.0) is c
+    # the working body: scaled once, by the feature scale
+    assert _scaled(shape, 0.5) is _scaled(shape, 0.5)
+    assert _scaled(shape, 0.5).height == pytest.approx(0.5 * shape.height)
+    w = to_working(post[None], f)
+    assert np.allclose(w[0, :2], post[:2] * f.scale - f.origin) and np.allclose(w[0, 2:], post[2:])
+
+
+def test_gltf_reader_quaternions_and_accessors():
+    """gltf_read.quat_matrix is the rotation of any unit xyzw quaternion (Rodrigues'
+    formula for its axis and angle); accessor reads each component type at its view's
+    and its own byte offsets."""
+    from types import SimpleNamespace as NS
+
+    from mocap_bench.io.gltf_read import accessor, quat_matrix
+
+    rng = np.random.default_rng(12)
+    for _ in range(5):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        ang = rng.uniform(-np.pi, np.pi)
+        q = np.r_[axis * np.sin(ang / 2), np.cos(ang / 2)]
+        K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        R = np.eye(3) + np.sin(ang) * K + (1 - np.cos(ang)) * K @ K
+        assert np.allclose(quat_matrix(q), R, atol=1e-12)
+    data = {5126: np.arange(6, dtype=np.float32), 5125: np.arange(6, dtype=np.uint32) * 3,
+            5123: np.arange(6, dtype=np.uint16) + 7}
+    for comp, arr in data.items():
+        blob = b"\x00" * 8 + arr.tobytes()
+        gl = NS(accessors=[NS(bufferView=0, componentType=comp, count=2, type="VEC2", byteOffset=4)],
+                bufferViews=[NS(byteOffset=8)])
+        got = accessor(gl, blob, 0)
+        step = arr.itemsize
+        assert np.array_equal(got, np.frombuffer(blob, arr.dtype, 4, 8 + 4).reshape(2, 2)), comp
+        assert got.shape == (2, 2) and got[0, 0] == arr[4 // step]
+        gl.accessors[0].type, gl.accessors[0].count, gl.accessors[0].byteOffset = "SCALAR", 3, None
+        assert np.array_equal(accessor(gl, blob, 0)[:, 0], arr[:3])
