@@ -1484,3 +1484,44 @@ def test_gltf_reader_quaternions_and_accessors():
         assert got.shape == (2, 2) and got[0, 0] == arr[4 // step]
         gl.accessors[0].type, gl.accessors[0].count, gl.accessors[0].byteOffset = "SCALAR", 3, None
         assert np.array_equal(accessor(gl, blob, 0)[:, 0], arr[:3])
+
+
+def test_live_viewer_server_binds_localhost_and_stops(tmp_path, capsys):
+    """--live's server, in this process: rerun's gRPC server and web viewer started on
+    free ports of 127.0.0.1 (the printed addresses say so, and the gRPC port accepts a
+    connection there), the recording streamed to it and to the file, and stop() ends
+    the server's whole process group."""
+    import re
+    import socket
+    import time
+
+    from mocap_bench.io.rerun_log import RerunSink, _free_port
+
+    a, b = _free_port(), _free_port()
+    assert 1024 <= a <= 65535 and 1024 <= b <= 65535
+    with socket.socket() as s:      # free: it can be bound again at once
+        s.bind(("127.0.0.1", a))
+    sink = RerunSink(tmp_path / "live.rrd", live=True)
+    try:
+        m = re.fullmatch(r"rerun\+http://127\.0\.0\.1:(\d+)/proxy", sink.url)
+        assert m, sink.url
+        out = capsys.readouterr().out
+        assert re.search(r"rerun live: open http://127\.0\.0\.1:\d+/\?url=" + re.escape(sink.url), out), out
+        port = int(m.group(1))
+        ok = False
+        for _ in range(50):
+            with socket.socket() as s:
+                s.settimeout(0.2)
+                ok = s.connect_ex(("127.0.0.1", port)) == 0
+            if ok:
+                break
+            time.sleep(0.1)
+        assert ok
+        proc = sink.server
+        assert proc is not None and proc.poll() is None
+        sink.close()
+        assert (tmp_path / "live.rrd").is_file()
+    finally:
+        sink.stop()
+    assert sink.server is None and proc.poll() is not None
+    sink.stop()                     # twice: nothing left to stop
