@@ -654,13 +654,14 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
                         event="reinitialized" if i == 9 else "", obs=Half() if i == 1 else o,
                         shape=shape)
         results.append(r)
-    path = tmp_path / "r.rrd"
+    path = tmp_path / "new" / "dir" / "r.rrd"     # folders made as needed
     sink = RerunSink(path, gt_dir=gtd, jpeg_quality=90)
     for r in results:
         sink.add(r)
-    assert not path.exists()               # only the .part until closed
+    assert sink.frames == n
+    assert not path.exists() and (path.parent / ".r.rrd.part").is_file()  # the .part until closed
     sink.close()
-    assert path.is_file() and not list(tmp_path.glob(".*.part"))
+    assert path.is_file() and not list(path.parent.glob(".*.part"))
     e = _rrd_rows(path)
     # the frame: every result's, RGB in the file (decoded back to the BGR it came from)
     vf = e["/video/frame"]
@@ -863,8 +864,15 @@ def test_record_from_folder_logs_the_folder_and_its_video(tmp_path):
     kps = np.tile(np.arange(34, dtype=float).reshape(17, 2), (n, 1, 1)) + np.arange(n)[:, None, None]
     kps[4] = np.nan
     write_joints_csv(d / "joints2d.csv", np.arange(n), kps)
-    assert record_from_folder(d, tmp_path / "a.rrd", video=vid) == n
+    gtd = tmp_path / "gt"
+    gtd.mkdir()
+    write_posture_csv(gtd / "gt_posture.csv", PostureTable(np.arange(n), np.arange(n) / 25.0,
+                                                           ["gt"] * n, xy, np.zeros(n), ang + 1.0,
+                                                           np.zeros_like(ang)))
+    assert record_from_folder(d, tmp_path / "a.rrd", video=vid, gt_dir=gtd) == n
     e = _rrd_rows(tmp_path / "a.rrd")
+    g = dict((f, r["Scalars:scalars"][0]) for f, r in e["/angles/l_knee/gt"])
+    assert abs(g[9] - ang[9, 3] - 1.0) < 2e-3 and 4 not in g
     assert [f for f, _ in e["/video/frame"]] == list(range(n))
     mod = dict(e["/video/model"])
     assert sorted(mod) == [i for i in range(n) if i != 4]
