@@ -232,11 +232,7 @@ class FramePipeline:
             rx0, ry0, rx1, ry1 = 0, 0, W, H
         if rx1 - rx0 < 8 or ry1 - ry0 < 8:
             rx0, ry0, rx1, ry1 = 0, 0, W, H
-        # a frame larger than twice the working size, or a held set-up frame (already
-        # reduced once, by bilinear steps: the same mapping scale_region uses)
-        reduced_head = frame_scale != 1.0 and not self.area_head
-        crop = ((halvings(frame.shape, self.size_w) > 0 or reduced_head)
-                and (rx1 - rx0) * (ry1 - ry0) < W * H)
+        crop = halvings(frame.shape, self.size_w) > 0 and (rx1 - rx0) * (ry1 - ry0) < W * H
         if crop:  # resample only the window (and, below, the feature box)
             fw = np.empty((H, W, 3), np.uint8)
             fw[ry0:ry1, rx0:rx1] = scale_region(frame, self.size_w, (rx0, ry0, rx1, ry1))
