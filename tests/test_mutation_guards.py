@@ -1533,3 +1533,56 @@ def test_live_viewer_server_binds_localhost_and_stops(tmp_path, capsys):
         sink.stop()
     assert sink.server is None and proc.poll() is not None
     sink.stop()                     # twice: nothing left to stop
+
+
+def test_eq6_samples_spread_by_l_times_both_phases_std_scaled_and_clamped(assets):
+    """With q = 1 (no motion constraint) every angle is drawn around the eq. 6 mean with
+    std max(l (s_t + s_{t-1}), min_std) x scale, the model's std at both phases; then
+    clamped to the valid intervals (both ends)."""
+    from mocap_bench.motion.model import MotionModel
+    from mocap_bench.pose import ANGLE_IDX
+    from mocap_bench.tracking.dynamics import propagate
+
+    m = MotionModel.load(assets / "model_default.npz")
+    names = ("l_hip", "l_knee", "l_ankle")
+    cols = [ANGLE_IDX[x] for x in names]
+    wide = np.tile([[-500.0, 500.0]], (10, 1))
+    p = DynamicsParams(q=1.0)
+    phase = 40.0
+    u_t, s_t = m.at_phase(np.array(phase))
+    u_p, s_p = m.at_phase(np.array(phase - 1.3))
+    start = np.tile(u_p[cols] + np.array([6.0, -4.0, 2.0]), (20000, 1))
+    for scale in (1.0, 2.5):
+        out = propagate(start, names, m, phase, phase - 1.3, p, np.random.default_rng(2),
+                        scale=scale, intervals=wide)
+        mean = predict_mean(start[0], u_t[cols], u_p[cols], p)
+        sd = np.maximum(p.l * (s_t[cols] + s_p[cols]), p.min_std) * scale
+        assert np.allclose(out.mean(0), mean, atol=0.05 * sd.max())
+        assert np.allclose(out.std(0), sd, rtol=0.03), (scale, out.std(0), sd)
+    # clamped to the intervals: both ends hold
+    tight = wide.copy()
+    tight[cols] = np.c_[mean - 0.5, mean + 0.5]
+    out = propagate(start, names, m, phase, phase - 1.3, p, np.random.default_rng(3),
+                    scale=3.0, intervals=tight)
+    assert np.allclose(out.min(0), mean - 0.5) and np.allclose(out.max(0), mean + 0.5)
+    out = propagate(start, names, m, phase, phase - 1.3, p, np.random.default_rng(3))
+    assert np.all(out >= m.intervals[cols, 0]) and np.all(out <= m.intervals[cols, 1])
+
+
+def test_evaluate_swap_threshold_is_more_than_five_degrees():
+    """A frame counts as swapped when exchanging the legs would cut their mean error by
+    more than 5 degrees -- 5.5 counts, 4.5 does not, exactly 5 does not."""
+    from mocap_bench.evaluate import evaluate_arrays
+    from mocap_bench.pose import ANGLE_NAMES
+
+    gt = np.zeros((3, 10))
+    il, ir = ANGLE_NAMES.index("l_hip"), ANGLE_NAMES.index("r_hip")
+    gt[:, il], gt[:, ir] = 10.0, -10.0
+    est = gt.copy()
+    # the hips exchanged and moved back by x: legs error 2 (20 - x) / 6, mirrored 2 x / 6,
+    # so the gain of exchanging them is (40 - 4 x) / 6
+    for k, cut in enumerate((5.5, 4.5, 5.0)):
+        x = (40.0 - 6.0 * cut) / 4.0
+        est[k, il], est[k, ir] = -10.0 + x, 10.0 - x
+    r = evaluate_arrays(gt, est)
+    assert r.swap_rate == pytest.approx(1 / 3)
