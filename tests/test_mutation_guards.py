@@ -1586,3 +1586,19 @@ def test_evaluate_swap_threshold_is_more_than_five_degrees():
         est[k, il], est[k, ir] = -10.0 + x, 10.0 - x
     r = evaluate_arrays(gt, est)
     assert r.swap_rate == pytest.approx(1 / 3)
+
+
+def test_keypoint_error_is_per_frame_over_that_frame_body_height():
+    """The 2D keypoint error is each frame's mean distance over that frame's own body
+    height (its keypoints' vertical extent / 0.9), averaged: a walker twice as tall in
+    half the frames (she comes nearer) with the same pixel error scores half there."""
+    from mocap_bench.evaluate import evaluate_arrays
+
+    gt = np.zeros((4, 10))
+    kp = np.zeros((4, 17, 2))
+    kp[:, :, 1] = np.linspace(0, 90, 17)[None]
+    kp[2:, :, 1] *= 2.0                            # 180 px tall in frames 2 and 3
+    est = kp + np.array([3.0, 4.0])                # 5 px everywhere
+    r = evaluate_arrays(gt, gt, kp, est)
+    want = np.mean([100 * 5 / (90 / 0.9)] * 2 + [100 * 5 / (180 / 0.9)] * 2)
+    assert r.kp_error_pct == pytest.approx(want)
