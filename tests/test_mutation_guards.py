@@ -83,8 +83,9 @@ import pytest  # noqa: E402
 def _rendered_walk(request, assets):
     """A short synthetic walk (seed 23, 30 frames), rendered once and kept in pytest's
     cache: the renderer is not under test here, and a mutation run would otherwise
-    render it again for every mutant (seconds each).  The cache key is the renderer's
-    and the body model's source, so a change to either renders it again."""
+    render it again for every mutant (seconds each).  The cache key is the whole
+    package's source and the motion clip (the renderer reads motion/, io/, body.py...),
+    so any change renders it again."""
     import hashlib
     from pathlib import Path
 
@@ -92,7 +93,7 @@ def _rendered_walk(request, assets):
 
     pkg = Path(__file__).resolve().parents[1] / "mocap_bench"
     h = hashlib.sha1()
-    for f in sorted((pkg / "synth").glob("*.py")) + [pkg / "body.py", pkg / "pose.py"]:
+    for f in sorted(pkg.rglob("*.py")) + [assets / "deepmimic/0walk_forward.txt"]:
         h.update(f.read_bytes())
     d = Path(request.config.cache.mkdir(f"guards-walk-{h.hexdigest()[:12]}")) / "seq"
     if not (d / "meta.json").is_file():
