@@ -91,3 +91,18 @@ def until(pg, pred, seconds: float) -> bool:
             return True
         pg.wait_for_timeout(200)
     return pred()
+
+
+def rrd_rows(path):
+    """entity path -> list of (frame or None, {column: value}) rows of an .rrd file."""
+    from rerun.chunk import RrdReader
+
+    out = {}
+    for c in RrdReader(path).stream():
+        rb = c.to_record_batch()
+        names = rb.schema.names
+        cols = {n: rb.column(n).to_pylist() for n in names if ":" in n}
+        frames = rb.column("frame").to_pylist() if "frame" in names else [None] * rb.num_rows
+        for k, f in enumerate(frames):
+            out.setdefault(c.entity_path, []).append((f, {n: v[k] for n, v in cols.items()}))
+    return out

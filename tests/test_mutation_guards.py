@@ -78,6 +78,7 @@ def test_eq6_mean_is_the_deviation_decaying_by_g():
 import json  # noqa: E402
 
 import pytest  # noqa: E402
+from conftest import rrd_rows  # noqa: E402
 
 
 def _rendered_walk(request, assets):
@@ -582,21 +583,6 @@ def drawn():
     return _draw(DRAWN_POST, shape, 1), DRAWN_POST.copy(), shape, 1
 
 
-def _rrd_rows(path):
-    """entity path -> list of (frame or None, {column: value}) rows of an .rrd file."""
-    from rerun.chunk import RrdReader
-
-    out = {}
-    for c in RrdReader(path).stream():
-        rb = c.to_record_batch()
-        names = rb.schema.names
-        cols = {n: rb.column(n).to_pylist() for n in names if ":" in n}
-        frames = rb.column("frame").to_pylist() if "frame" in names else [None] * rb.num_rows
-        for k, f in enumerate(frames):
-            out.setdefault(c.entity_path, []).append((f, {n: v[k] for n, v in cols.items()}))
-    return out
-
-
 def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
     """A FrameResult stream of a walk (one real frame's evidence behind every result)
     logged to an .rrd and read back: every entity holds the values it was given -- the
@@ -663,7 +649,7 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
     assert not path.exists() and (path.parent / ".r.rrd.part").is_file()  # the .part until closed
     sink.close()
     assert path.is_file() and not list(path.parent.glob(".*.part"))
-    e = _rrd_rows(path)
+    e = rrd_rows(path)
     # the frame: every result's, RGB in the file (decoded back to the BGR it came from)
     vf = e["/video/frame"]
     assert [f for f, _ in vf] == list(range(n))
@@ -810,7 +796,7 @@ def test_rerun_blueprint_shows_every_logged_angle_and_entity(drawn, tmp_path):
                     shape=shape, event="reinitialized")
     sink.add(r)
     sink.close()
-    logged = {p.lstrip("/") for p in _rrd_rows(tmp_path / "b.rrd")}
+    logged = {p.lstrip("/") for p in rrd_rows(tmp_path / "b.rrd")}
     views = []
 
     def walk(x):
@@ -871,7 +857,7 @@ def test_record_from_folder_logs_the_folder_and_its_video(tmp_path):
                                                            ["gt"] * n, xy, np.zeros(n), ang + 1.0,
                                                            np.zeros_like(ang)))
     assert record_from_folder(d, tmp_path / "a.rrd", video=vid, gt_dir=gtd) == n
-    e = _rrd_rows(tmp_path / "a.rrd")
+    e = rrd_rows(tmp_path / "a.rrd")
     g = dict((f, r["Scalars:scalars"][0]) for f, r in e["/angles/l_knee/gt"])
     assert abs(g[9] - ang[9, 3] - 1.0) < 2e-3 and 4 not in g
     assert [f for f, _ in e["/video/frame"]] == list(range(n))
@@ -884,11 +870,11 @@ def test_record_from_folder_logs_the_folder_and_its_video(tmp_path):
     assert status[4] == 0.0 and status[5] == 2.0
     # posture.csv itself, no video: no frames logged, the model still drawn
     assert record_from_folder(d / "posture.csv", tmp_path / "b.rrd") == n
-    e = _rrd_rows(tmp_path / "b.rrd")
+    e = rrd_rows(tmp_path / "b.rrd")
     assert "/video/frame" not in e and len(e["/video/model"]) == n - 1
     (d / "joints2d.csv").unlink()
     record_from_folder(d, tmp_path / "c.rrd")
-    e = _rrd_rows(tmp_path / "c.rrd")
+    e = rrd_rows(tmp_path / "c.rrd")
     assert "/video/model" not in e and len(e["/status"]) == n
     assert {r["Scalars:scalars"][0] for _, r in e["/status"]} == {0.0}
 

@@ -4,8 +4,8 @@ import sys
 
 import numpy as np
 import pytest
-from rerun.chunk import RrdReader
 
+from conftest import rrd_rows
 from mocap_bench.io.tables import read_posture_csv
 from mocap_bench.synth.sequence import SynthSettings, synthesize
 
@@ -25,14 +25,8 @@ def recorded(tmp_path_factory, assets):
 
 def entities(path):
     """entity path -> list of (frame, values of the last column) rows."""
-    out = {}
-    for c in RrdReader(path).stream():
-        rb = c.to_record_batch()
-        names = rb.schema.names
-        col = rb.column(names[-1]).to_pylist()
-        frames = rb.column("frame").to_pylist() if "frame" in names else [None] * len(col)
-        out.setdefault(c.entity_path, []).extend(zip(frames, col))
-    return out
+    return {p: [(f, list(cols.values())[-1]) for f, cols in rows]
+            for p, rows in rrd_rows(path).items()}
 
 
 def test_recording_has_every_view(recorded):
