@@ -1,0 +1,99 @@
+#!/usr/bin/env python
+"""Is it the tracker or the yardstick? Cadence errors of tracked synthetic walks against
+two references and by several slope estimators (issue 13).
+
+    python scripts/cadence_reference.py DIR [DIR ...]
+
+DIR: an ``eval_heldout.py --out`` folder (sequence folders and their ``*_track``
+folders).  Per walk: the track's cadence (summary.json, the least-squares slope of its
+step phase) against the truth as ``eval`` takes it (the walker's whole steps between its
+strikes over the tracked span) and against the true phase's slope over the same frames;
+and the track's phase slope by robust estimators (median of the per-frame increments,
+25 %-trimmed mean, Theil-Sen over all frame pairs).  Last lines: how many walks are
+within 2 % by each.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from mocap_bench.evaluate import score_gait, tracked_span  # noqa: E402
+from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
+from mocap_bench.motion.gait import _directed_runs, cadence_from_phase  # noqa: E402
+
+
+def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float) -> dict:
+    """Cadence (steps/min) from the step phase by robust slopes, over each pass."""
+    incs, slopes = [], []
+    for a, b, _ in _directed_runs(ok, direction):
+        if b - a < 3:
+            continue
+        y = np.unwrap(ph[a:b] % 50.0, period=50.0)
+        incs.append(np.diff(y))
+        i, j = np.triu_indices(b - a, 1)
+        slopes.append((y[j] - y[i]) / (j - i))
+    if not incs:
+        return {}
+    inc = np.sort(np.concatenate(incs))
+    k = len(inc) // 4
+    spm = lambda s: 60.0 * s * fps / 50.0  # noqa: E731
+    return {"median_inc": spm(np.median(inc)), "trim25": spm(inc[k:len(inc) - k].mean()),
+            "theil_sen": spm(np.median(np.concatenate(slopes)))}
+
+
+def main() -> int:
+    if len(sys.argv) < 2:
+        print(__doc__.strip().splitlines()[3].strip(), file=sys.stderr)
+        return 2
+    rows = []
+    for d in map(Path, sys.argv[1:]):
+        tracks = sorted(d.glob("*_track"))
+        if not tracks:
+            print(f"cadence_reference: error: {d}: no *_track folders (an eval_heldout.py --out folder?)",
+                  file=sys.stderr)
+            return 2
+        for est in tracks:
+            seq = est.with_name(est.name[:-len("_track")])
+            try:
+                fps = json.loads((seq / "meta.json").read_text())["fps"]
+                summ = json.loads((est / "summary.json").read_text())
+                gt = read_posture_csv(seq / "gt_posture.csv")
+                t = read_posture_csv(est / "posture.csv")
+                c = score_gait(read_events_csv(seq / "gt_gait_events.csv"),
+                               read_events_csv(est / "gait_events.csv"), gt.angles, fps,
+                               span_s=tracked_span(t),
+                               est_cadence=summ.get("gait", {}).get("cadence_spm")).get("cadence")
+            except (OSError, KeyError, ValueError) as e:
+                print(f"cadence_reference: error: {est}: {e}", file=sys.stderr)
+                return 2
+            if not c:
+                continue
+            ok = np.all(np.isfinite(t.angles), axis=1)
+            ph = np.asarray(t.phase, float)
+            true_phase = cadence_from_phase(np.asarray(gt.phase, float), ok, summ["direction"], fps)
+            e = {"strikes_ref": c["error_pct"],
+                 "phase_ref": 100 * (c["est_spm"] / true_phase - 1) if true_phase else np.nan}
+            e.update({k: 100 * (v / c["true_spm"] - 1)
+                      for k, v in robust(ph, ok, summ["direction"], fps).items()})
+            rows.append((est.name[:-len("_track")], e))
+    if not rows:
+        print("cadence_reference: error: no walk with a cadence", file=sys.stderr)
+        return 2
+    keys = list(rows[0][1])
+    print(f"{'walk':46s} " + " ".join(f"{k:>11s}" for k in keys))
+    for name, e in rows:
+        print(f"{name[:46]:46s} " + " ".join(f"{e.get(k, np.nan):+11.2f}" for k in keys))
+    for k in keys:
+        v = np.abs([e.get(k, np.nan) for _, e in rows])
+        print(f"{k}: within 2 % in {int(np.sum(v <= 2))} of {len(v)}, mean |error| {np.nanmean(v):.2f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
