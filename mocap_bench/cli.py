@@ -359,8 +359,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--occluder", action="store_true", help="something passes in front")
     p.add_argument("--cycles", type=int, default=None, help="loops of a one-cycle clip")
     p.add_argument("--frames", type=int, default=None, help="at most this many frames")
-    p.add_argument("--far-shade", type=float, default=0.75,
-                   help="brightness of the far arm and leg, 0.3 to 1 (1: not darkened)")
+    p.add_argument("--far-shade", type=float, default=None,
+                   help="brightness of the far arm and leg, 0.3 to 1 (1: not darkened; default: the look's, 0.75 for colour, 0.6 to 1 for the others)")
     p.add_argument("--radius-scale", type=float, default=None,
                    help="how wide the walker is, 0.5 to 2 (default: random per seed)")
     from .synth import LOOKS

@@ -80,8 +80,8 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", type=int, nargs="+", default=[201, 202, 203])
     ap.add_argument("--out", default=None)
-    ap.add_argument("--far-shade", type=float, default=0.75,
-                    help="brightness of the far limbs in the renderer (1.0: not darkened)")
+    ap.add_argument("--far-shade", type=float, default=None,
+                    help="brightness of the far limbs in the renderer (1.0: not darkened; default: the look's)")
     ap.add_argument("--radius-scale", type=float, default=None,
                     help="every walker this wide (default: random per seed, 0.85 to 1.2)")
     ap.add_argument("--fps", type=float, default=25.0)

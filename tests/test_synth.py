@@ -127,7 +127,8 @@ def test_cli_bad_input_one_line_no_traceback(tmp_path, assets, args):
 
 def test_looks_change_what_they_say(tmp_path, assets):
     """synth --look: gray output is grayscale; arms change the ground-truth elbows; the
-    the default look still writes its ground truth, gait events included."""
+    default look still writes its ground truth, gait events included; each look draws
+    its far limbs' shade."""
     from mocap_bench.pose import ANGLE_IDX
     from mocap_bench.synth.looks import draw_look
     from mocap_bench.synth.sequence import SynthSettings, synthesize
@@ -144,6 +145,13 @@ def test_looks_change_what_they_say(tmp_path, assets):
     assert el.min() > 45
     a = synthesize(m, tmp_path / "c1", SynthSettings(seed=5, max_frames=12))
     assert a["look"] == "colour"
+    # the far limbs' shade: the default look's 0.75 (its sequences unchanged), every other
+    # look its own draw from 0.6 to 1 (a fifth of them not darker at all), as meta.json says
+    assert a["far_shade"] == 0.75 and gray["far_shade"] == draw_look("gray", 5).far_shade
+    shades = np.array([draw_look(k, s).far_shade for k in ("gray", "matched", "arms")
+                       for s in range(200)])
+    assert shades.min() >= 0.6 and shades.max() == 1.0
+    assert 0.1 < np.mean(shades == 1.0) < 0.3 and np.ptp(shades[shades < 1]) > 0.3
     assert (tmp_path / "c1" / "gt_gait_events.csv").read_text().startswith("frame,time_s,side,event")
 
 

@@ -24,6 +24,10 @@ sequences stay bit-identical for a given seed:
     arm behaviour outside the training clips: elbows held bent at 55-95 deg, one arm
     still, hands in pockets, or an asymmetric swing; some walkers carry a bag.
 
+Every class but ``colour`` also draws how much darker the far arm and leg are (0.6 to 1,
+a fifth of them not darker at all): in the default look they are always 0.75 as bright,
+a cue the left/right decision could come to lean on without our evaluation noticing.
+
 All classes keep the ground truth exact: the arm behaviours change the angles that
 are written to ``gt_posture.csv``.
 """
@@ -56,6 +60,7 @@ class Look:
     arms: str | None = None               # bent / still / pockets / asym
     arm_params: dict = field(default_factory=dict)
     bag: bool = False
+    far_shade: float = 0.75               # brightness of the far arm and leg (person.py)
 
 
 def _grey(v: float) -> np.ndarray:
@@ -71,11 +76,22 @@ def _signed_offset(rng: np.random.Generator, lo: float, hi: float) -> float:
 
 
 def draw_look(name: str, seed: int) -> Look:
-    """The look ``name`` for one sequence seed (its own random stream)."""
+    """The look ``name`` for one sequence seed (its own random stream).
+
+    Every look but ``colour`` also draws how much darker the far limbs are, from 0.6
+    to 1.0 (not darker at all), after its other parameters: a tracker that told the
+    near leg from the far one by its shade alone would be right only in our renderer.
+    """
     if name not in LOOKS:
         raise ValueError(f"unknown look {name!r}; one of {', '.join(LOOKS)}")
-    k = LOOKS.index(name)
-    rng = np.random.default_rng([int(seed), 1000 + k])
+    rng = np.random.default_rng([int(seed), 1000 + LOOKS.index(name)])
+    look = _draw(name, rng)
+    if name != "colour":
+        look = replace(look, far_shade=float(min(1.0, rng.uniform(0.6, 1.1))))
+    return look
+
+
+def _draw(name: str, rng: np.random.Generator) -> Look:
     if name == "colour":
         return Look()
     if name == "gray":

@@ -47,7 +47,8 @@ class SynthSettings:
     cycles: int | None = None          # loops of a one-cycle clip (default: enough to cross)
     height_frac: float | None = None   # body height / image height (default U(0.5, 0.6))
     max_frames: int | None = None
-    far_shade: float = 0.75            # brightness of the far limbs (1.0: no darkening)
+    far_shade: float | None = None     # brightness of the far limbs (1.0: no darkening;
+    #                                    None: the look's, synth/looks.py)
     radius_scale: float | None = None  # limb and trunk widths (default: U(0.85, 1.2) per seed)
     look: str = "colour"               # appearance class (synth/looks.py)
 
@@ -81,7 +82,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
         raise MocapError(f"--size {W}x{Himg} is too small (at least 64x64)")
     if not (1.0 <= st.fps <= 240.0):
         raise MocapError(f"--fps {st.fps} out of range (1 to 240)")
-    if not (0.3 <= st.far_shade <= 1.0):
+    if st.far_shade is not None and not (0.3 <= st.far_shade <= 1.0):
         raise MocapError(f"--far-shade {st.far_shade} out of range (0.3 to 1)")
     direction = {"right": 1, "left": -1}.get(st.direction)
     if direction is None:
@@ -90,6 +91,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
         raise MocapError(f"--look must be one of {', '.join(LOOKS)}, got {st.look}")
     rng = np.random.default_rng(st.seed)
     look = draw_look(st.look, st.seed)
+    far_shade = st.far_shade if st.far_shade is not None else look.far_shade
     app = dress(random_appearance(rng), look)
     if st.radius_scale is not None:
         if not (0.5 <= st.radius_scale <= 2.0):
@@ -149,7 +151,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             feet = kps[i, [KP["l_toe"], KP["r_toe"], KP["l_ankle"], KP["r_ankle"]], 0]
             apply_shadow(img, (feet.min(), feet.max()), ground_y, body_h)
             rgb, alpha, (ox, oy) = draw_person(kps[i], shape.height, direction, app, (W, Himg),
-                                               far_shade=st.far_shade,
+                                               far_shade=far_shade,
                                                bag=app.shoes if look.bag else None)
             h, w = alpha.shape
             if look.cast is not None:
@@ -185,7 +187,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             "nominal_height_px": round(shape.height, 4),
             "source_motion": seq.source, "source_start_frame": start,
             "ground_y": round(ground_y, 2), "speed_px_s": round(speed, 2),
-            "occluder_frames": occluded, "look": st.look,
+            "occluder_frames": occluded, "look": st.look, "far_shade": far_shade,
             "appearance": {k: v for k, v in asdict(app).items() if k != "extra"},
             "generator": "mocap-bench synth",
         }
