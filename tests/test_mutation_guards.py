@@ -531,12 +531,13 @@ def test_track_writer_two_passes_weights_times_and_metres(tmp_path, assets):
         TrackWriter(tmp_path / "v", fps).close({})
 
 
-def _draw(post, shape, d, shaded=False):
+def _draw(post, shape, d, shaded=False, step=12):
     """A frame drawn from the cone model at ``post`` (no video: milliseconds, so the
     tests that use it stay cheap in the mutation runs) and its features, as an
     Observation-like object.  ``shaded``: each part painted in depth order
-    (body.depth_order), the nearer ones lighter -- the internal edges a real walker's
-    near limbs make over the far ones; else one flat colour."""
+    (body.depth_order), the nearer ones ``step`` grey levels lighter (darker when
+    negative) -- the internal edges a real walker's near limbs make over the far ones;
+    else one flat colour."""
     import cv2
 
     from mocap_bench.body import SEGMENTS, depth_order, project
@@ -555,7 +556,7 @@ def _draw(post, shape, d, shaded=False):
         else:
             part = np.zeros_like(mask)
             cv2.fillConvexPoly(part, np.round(pr.quads[0][names.index(name)]).astype(np.int32), 1)
-        grey = 60 + 12 * k if shaded else 80
+        grey = (60 if step > 0 else 140) + step * k if shaded else 80
         img[part > 0] = (grey, grey, 200)
         mask |= part
     ys, xs = np.nonzero(mask)

@@ -51,7 +51,10 @@ def test_track_folder_follows_the_contract(held_out):
     assert len(dec) == s["reinitializations"] + 1
     for d in dec:
         assert d["log_ratio"] <= 0
-        assert d["log_ratio"] == pytest.approx(d["contour_log_ratio"] + d["arm_log_ratio"])
+        st = s["settings"]
+        assert d["log_ratio"] == pytest.approx(d["contour_log_ratio"]
+                                               + st["lr_arm_weight"] * d["arm_log_ratio"]
+                                               + st["lr_cross_weight"] * d["crossing_log_ratio"])
         assert 1 <= d["evidence_frames"] <= d["frames"] <= s["settings"]["decide_frames"]
         assert d["clear"] == (d["log_ratio"] < np.log(s["settings"]["decide_margin"]))
     t = read_posture_csv(out / "posture.csv")

@@ -59,6 +59,7 @@ from ..vision.bodysize import width_scale
 from ..vision.features import working_to_video
 from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,
                           occluding_contour_cost)
+from ..vision.crossing import crossing_costs, crossing_log_ratio
 from ..vision.pipeline import FramePipeline, Observation
 from .condensation import ess, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate
@@ -67,6 +68,7 @@ from .results import FrameResult, LimbState
 from .steps import StepCheck
 
 LEG_ORDER = ("l_leg", "r_leg")
+_N_LR = 7   # contour (cost, points) of a pose and its mirror, near-arm errors of both, frames
 ARM_ORDER = ("l_arm", "r_arm")
 
 
@@ -88,6 +90,8 @@ class TrackerSettings:
     # the model's near arm at each hypothesis's phase against the image, in the L/R
     # decision (0 = occluding contours only; 1 took the same tuning walks 5.3 -> 4.7 %)
     lr_arm_weight: float = 1.0
+    # the direction of the edges where the legs cross (vision/crossing.py), in the decision
+    lr_cross_weight: float = 1.0
     lr_combine: str = "log"    # "log": the sum of each source's log-ratio; "sum": of the costs
     lr_contour_arm: bool = True  # the near arm's outline over the trunk in the contour evidence
     person: int = 1            # several walkers at once: follow the person-th tallest
@@ -245,36 +249,45 @@ def _lr_sums(hyps: list[list]) -> tuple[np.ndarray, np.ndarray, np.ndarray, floa
             np.array([a[4] + b[5], b[4] + a[5]]), float(a[6] + b[6]))
 
 
-def _lr_parts(hyps: list[list]) -> tuple[float, float, float]:
-    """The two sources of the L/R evidence as log-ratios ``log(c_A / c_B)`` (negative: A
-    is better): the occluding contours', the near arm's, and the frames counted."""
+def _lr_parts(hyps: list[list]) -> tuple[float, float, float, float]:
+    """The sources of the L/R evidence as log-ratios ``log(c_A / c_B)`` (negative: A is
+    better): the occluding contours', the near arm's, the crossing edges' direction's
+    (:mod:`~mocap_bench.vision.crossing`), and the frames counted."""
     own, n, err, k = _lr_sums(hyps)
-    contour = arm = 0.0
+    contour = arm = cross = 0.0
     if (n > 0).all():
         c = np.maximum(own / n, 1e-6)
         contour = float(np.log(c[0] / c[1]))
     if k > 0:
         e = np.maximum(err / k, 1e-6)
         arm = float(np.log(e[0] / e[1]))
-    return contour, arm, k / 2
+    (a, b) = (h[2] for h in hyps)
+    if len(a) >= _N_LR + 3 and len(b) >= _N_LR + 3:
+        ca, cb = a[_N_LR:_N_LR + 3], b[_N_LR:_N_LR + 3]
+        # A's own order with B's mirror (B's far leg is A's near leg), and the other way
+        cross = crossing_log_ratio(np.array([ca[0] + cb[1], cb[0] + ca[1], ca[2] + cb[2]]))
+    return contour, arm, cross, k / 2
 
 
-def _log_ratio(hyps: list[list], arm_weight: float = 1.0) -> float:
+def _log_ratio(hyps: list[list], arm_weight: float = 1.0, cross_weight: float = 0.0) -> float:
     """The L/R evidence as one log-ratio: ``log(c_A / c_B)`` of the occluding-contour
-    costs plus ``arm_weight`` times that of the near-arm errors (negative: A is better).
+    costs plus ``arm_weight`` times that of the near-arm errors plus ``cross_weight``
+    times that of the crossing edges' direction (negative: A is better).
 
     Each source is judged by its own ratio, so that the arm error (~0.5 per frame in
     both hypotheses) does not dilute the contour evidence (~0.05 against ~0.12) the way
     a sum does: on the real clip the summed costs were 0.59 against 0.69 (ratio 0.85,
     undecided after 30 frames) while the contours alone said 0.08 against 0.13.
     """
-    contour, arm, _ = _lr_parts(hyps)
-    return contour + (arm_weight * arm if arm_weight > 0 else 0.0)
+    contour, arm, cross, _ = _lr_parts(hyps)
+    return (contour + (arm_weight * arm if arm_weight > 0 else 0.0)
+            + (cross_weight * cross if cross_weight > 0 else 0.0))
 
 
-def _best(hyps: list[list], arm_weight: float = 1.0, combine: str = "sum") -> list:
+def _best(hyps: list[list], arm_weight: float = 1.0, combine: str = "sum",
+          cross_weight: float = 0.0) -> list:
     if combine == "log":
-        return hyps[0] if _log_ratio(hyps, arm_weight) <= 0 else hyps[1]
+        return hyps[0] if _log_ratio(hyps, arm_weight, cross_weight) <= 0 else hyps[1]
     return hyps[int(np.argmin(_hypothesis_costs(hyps, arm_weight)))]
 
 
@@ -487,14 +500,16 @@ class Tracker:
         """The winning L/R hypothesis; its evidence is kept for summary.json
         ``lr_decisions``: how many frames both ran, each source's log-ratio of the
         winner's cost to the loser's (negative), and whether the margin was clear."""
-        best = _best(hyps, self.st.lr_arm_weight, self.st.lr_combine)
-        contour, arm, frames = _lr_parts(hyps)
+        st = self.st
+        best = _best(hyps, st.lr_arm_weight, st.lr_combine, st.lr_cross_weight)
+        contour, arm, cross, frames = _lr_parts(hyps)
         sign = 1.0 if best is hyps[0] else -1.0
-        total = _log_ratio(hyps, self.st.lr_arm_weight)
+        total = _log_ratio(hyps, st.lr_arm_weight, st.lr_cross_weight)
         self.lr_decisions.append({
             "first_frame": int(hyps[0][1][0].index), "frames": len(hyps[0][1]),
             "evidence_frames": frames, "contour_log_ratio": sign * contour,
-            "arm_log_ratio": sign * arm, "log_ratio": sign * total,
+            "arm_log_ratio": sign * arm, "crossing_log_ratio": sign * cross,
+            "log_ratio": sign * total,
             "clear": self._clear(hyps)})
         return best
 
@@ -502,7 +517,8 @@ class Tracker:
         """Whether one hypothesis leads by ``decide_margin`` (by the log-ratio, or by
         the summed costs with ``lr_combine="sum"``)."""
         if self.st.lr_combine == "log":
-            return abs(_log_ratio(hyps, self.st.lr_arm_weight)) > -np.log(self.st.decide_margin)
+            return abs(_log_ratio(hyps, self.st.lr_arm_weight, self.st.lr_cross_weight)
+                       ) > -np.log(self.st.decide_margin)
         a, b = sorted(_hypothesis_costs(hyps, self.st.lr_arm_weight))
         return bool(a < self.st.decide_margin * b)
 
@@ -531,9 +547,11 @@ class Tracker:
         half-cycle hypotheses differ in the image.
         """
         if o.feats is None or (self._follower is not None and self._follower.occluded):
-            return np.zeros(7)  # something in front of her: no evidence about her depth order
+            return np.zeros(_N_LR + 3)  # something in front of her: no evidence about her depth order
         arm = self._arm_evidence(o, s) if self.st.lr_arm_weight > 0 else np.zeros(3)
-        return np.r_[self._depth_evidence(o, s), arm]
+        cross = (crossing_costs(o.feats, s.posture, s.shape, s.direction)
+                 if self.st.lr_cross_weight > 0 else np.zeros(3))
+        return np.r_[self._depth_evidence(o, s), arm, cross]
 
     def _arm_evidence(self, o: Observation, s: _State) -> np.ndarray:
         """How well the motion model's near arm at this hypothesis's phase explains the
