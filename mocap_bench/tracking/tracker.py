@@ -54,21 +54,21 @@ from ..body import BodyShape, foot_sole, forward_keypoints, near_side
 from ..errors import MocapError
 from ..motion.events import ankle_forward
 from ..motion.model import MotionModel
-from ..pose import ANGLE_IDX, LIMBS, mirror_angles
+from ..pose import ANGLE_IDX, LIMBS
 from ..vision.bodysize import width_scale
 from ..vision.features import working_to_video
 from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,
                           occluding_contour_cost)
-from ..vision.crossing import crossing_costs, crossing_log_ratio
+from ..vision.crossing import crossing_costs
 from ..vision.pipeline import FramePipeline, Observation
 from .condensation import ess, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate
+from .leftright import N_EVIDENCE, hypothesis_costs, log_ratio, lr_parts, mirrored
 from .refcycle import locate_phase, normalized_silhouette
 from .results import FrameResult, LimbState
 from .steps import StepCheck
 
 LEG_ORDER = ("l_leg", "r_leg")
-_N_LR = 7   # contour (cost, points) of a pose and its mirror, near-arm errors of both, frames
 ARM_ORDER = ("l_arm", "r_arm")
 
 
@@ -213,82 +213,6 @@ def _lost(o: Observation, fps: float, event: str = "") -> FrameResult:
     r = FrameResult.unknown(o.index, o.time_s, event=event)
     r.obs = o
     return r
-
-
-def _mirrored(posture: np.ndarray) -> np.ndarray:
-    """The same silhouette with left and right exchanged (the other half-cycle)."""
-    m = posture.copy()
-    m[2:] = mirror_angles(posture[2:])
-    return m
-
-
-def _hypothesis_costs(hyps: list[list], arm_weight: float = 1.0) -> np.ndarray:
-    """Cost of each L/R hypothesis [state, results, evidence]: its mean occluding-contour
-    cost plus ``arm_weight`` times its near arm's mean PEF error.
-
-    ``evidence`` sums, over frames, (cost, points) of the hypothesis's own pose and of
-    its mirror on the occluding contours, then the near arm's error (eq. 8's
-    ``a E_b + (1 - a) E_r``) at its own pose and at its mirror, and the frames counted.
-    Hypothesis A is judged on A's pose and on the mirror of B's (the same silhouette
-    with A's depth order and A's near arm), and the other way round, so that the
-    comparison does not rest on which of the two happened to fit its legs better.
-    """
-    own, n, arm, k = _lr_sums(hyps)
-    cost = np.where(n > 0, own / np.maximum(n, 1e-9), 1.0)
-    if arm_weight > 0 and k > 0:
-        cost = cost + arm_weight * arm / k
-    return cost
-
-
-def _lr_sums(hyps: list[list]) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Each hypothesis's evidence summed with the mirror of the other's (see
-    :func:`_hypothesis_costs`): contour costs (2,), contour points (2,), near-arm errors
-    (2,), and the frames the arm errors were counted on (both hypotheses)."""
-    (a, b) = (h[2] for h in hyps)
-    return (np.array([a[0] + b[2], b[0] + a[2]]), np.array([a[1] + b[3], b[1] + a[3]]),
-            np.array([a[4] + b[5], b[4] + a[5]]), float(a[6] + b[6]))
-
-
-def _lr_parts(hyps: list[list]) -> tuple[float, float, float, float]:
-    """The sources of the L/R evidence as log-ratios ``log(c_A / c_B)`` (negative: A is
-    better): the occluding contours', the near arm's, the crossing edges' direction's
-    (:mod:`~mocap_bench.vision.crossing`), and the frames counted."""
-    own, n, err, k = _lr_sums(hyps)
-    contour = arm = cross = 0.0
-    if (n > 0).all():
-        c = np.maximum(own / n, 1e-6)
-        contour = float(np.log(c[0] / c[1]))
-    if k > 0:
-        e = np.maximum(err / k, 1e-6)
-        arm = float(np.log(e[0] / e[1]))
-    (a, b) = (h[2] for h in hyps)
-    if len(a) >= _N_LR + 3 and len(b) >= _N_LR + 3:
-        ca, cb = a[_N_LR:_N_LR + 3], b[_N_LR:_N_LR + 3]
-        # A's own order with B's mirror (B's far leg is A's near leg), and the other way
-        cross = crossing_log_ratio(np.array([ca[0] + cb[1], cb[0] + ca[1], ca[2] + cb[2]]))
-    return contour, arm, cross, k / 2
-
-
-def _log_ratio(hyps: list[list], arm_weight: float = 1.0, cross_weight: float = 0.0) -> float:
-    """The L/R evidence as one log-ratio: ``log(c_A / c_B)`` of the occluding-contour
-    costs plus ``arm_weight`` times that of the near-arm errors plus ``cross_weight``
-    times that of the crossing edges' direction (negative: A is better).
-
-    Each source is judged by its own ratio, so that the arm error (~0.5 per frame in
-    both hypotheses) does not dilute the contour evidence (~0.05 against ~0.12) the way
-    a sum does: on the real clip the summed costs were 0.59 against 0.69 (ratio 0.85,
-    undecided after 30 frames) while the contours alone said 0.08 against 0.13.
-    """
-    contour, arm, cross, _ = _lr_parts(hyps)
-    return (contour + (arm_weight * arm if arm_weight > 0 else 0.0)
-            + (cross_weight * cross if cross_weight > 0 else 0.0))
-
-
-def _best(hyps: list[list], arm_weight: float = 1.0, combine: str = "sum",
-          cross_weight: float = 0.0) -> list:
-    if combine == "log":
-        return hyps[0] if _log_ratio(hyps, arm_weight, cross_weight) <= 0 else hyps[1]
-    return hyps[int(np.argmin(_hypothesis_costs(hyps, arm_weight)))]
 
 
 def _foot_drop(angles: np.ndarray, shape: BodyShape) -> float:
@@ -501,10 +425,14 @@ class Tracker:
         ``lr_decisions``: how many frames both ran, each source's log-ratio of the
         winner's cost to the loser's (negative), and whether the margin was clear."""
         st = self.st
-        best = _best(hyps, st.lr_arm_weight, st.lr_combine, st.lr_cross_weight)
-        contour, arm, cross, frames = _lr_parts(hyps)
+        ev = (hyps[0][2], hyps[1][2])
+        total = log_ratio(*ev, st.lr_arm_weight, st.lr_cross_weight)
+        if st.lr_combine == "log":
+            best = hyps[0] if total <= 0 else hyps[1]
+        else:
+            best = hyps[int(np.argmin(hypothesis_costs(*ev, st.lr_arm_weight)))]
+        contour, arm, cross, frames = lr_parts(*ev)
         sign = 1.0 if best is hyps[0] else -1.0
-        total = _log_ratio(hyps, st.lr_arm_weight, st.lr_cross_weight)
         self.lr_decisions.append({
             "first_frame": int(hyps[0][1][0].index), "frames": len(hyps[0][1]),
             "evidence_frames": frames, "contour_log_ratio": sign * contour,
@@ -517,9 +445,9 @@ class Tracker:
         """Whether one hypothesis leads by ``decide_margin`` (by the log-ratio, or by
         the summed costs with ``lr_combine="sum"``)."""
         if self.st.lr_combine == "log":
-            return abs(_log_ratio(hyps, self.st.lr_arm_weight, self.st.lr_cross_weight)
-                       ) > -np.log(self.st.decide_margin)
-        a, b = sorted(_hypothesis_costs(hyps, self.st.lr_arm_weight))
+            return abs(log_ratio(hyps[0][2], hyps[1][2], self.st.lr_arm_weight,
+                                 self.st.lr_cross_weight)) > -np.log(self.st.decide_margin)
+        a, b = sorted(hypothesis_costs(hyps[0][2], hyps[1][2], self.st.lr_arm_weight))
         return bool(a < self.st.decide_margin * b)
 
     def _decided(self, hyps: list[list]) -> bool:
@@ -547,7 +475,7 @@ class Tracker:
         half-cycle hypotheses differ in the image.
         """
         if o.feats is None or (self._follower is not None and self._follower.occluded):
-            return np.zeros(_N_LR + 3)  # something in front of her: no evidence about her depth order
+            return np.zeros(N_EVIDENCE)  # something in front of her: no evidence about her depth order
         arm = self._arm_evidence(o, s) if self.st.lr_arm_weight > 0 else np.zeros(3)
         cross = (crossing_costs(o.feats, s.posture, s.shape, s.direction)
                  if self.st.lr_cross_weight > 0 else np.zeros(3))
@@ -582,7 +510,7 @@ class Tracker:
         arm = self.st.lr_contour_arm
         return np.array(occluding_contour_cost(o.feats, s.posture, s.shape, s.direction,
                                                self.st.pef, arm=arm)
-                        + occluding_contour_cost(o.feats, _mirrored(s.posture), s.shape,
+                        + occluding_contour_cost(o.feats, mirrored(s.posture), s.shape,
                                                  s.direction, self.st.pef, arm=arm))
 
     def _full_counts(self, s: _State) -> None:
@@ -748,7 +676,7 @@ class Tracker:
 
     def _mirror_state(self, s: _State) -> None:
         """Exchange left and right: the posture, the filters, the phase by half a cycle."""
-        s.posture = _mirrored(s.posture)
+        s.posture = mirrored(s.posture)
         s.phase = (s.phase + self.model.T / 2) % self.model.T
         f = s.filters
         for a_, b_ in (("l_leg", "r_leg"), ("l_arm", "r_arm")):

@@ -1,0 +1,88 @@
+"""The left/right decision: which half-cycle hypothesis the images support.
+
+A side view cannot tell the left leg forward from the right one by the silhouette: the
+tracker runs both hypotheses for a while (``tracker.Tracker._initialize``), each frame
+adding to each hypothesis an *evidence* vector (``N_EVIDENCE``,) of sums over frames:
+
+* ``[0:4]`` the occluding contours (:func:`~mocap_bench.vision.pef.occluding_contour_cost`):
+  (cost, points) at the hypothesis's own pose, then at its mirror;
+* ``[4:7]`` the near arm (``tracker.Tracker._arm_evidence``): the motion model's near arm
+  at the hypothesis's phase, its far arm in its place, and 1 (a frame);
+* ``[7:10]`` the crossing edges' direction (:func:`~mocap_bench.vision.crossing.crossing_costs`):
+  the cost of the pose's own depth order, of its mirror's, and their weight.
+
+Hypothesis A is judged on A's pose and on the mirror of B's (the same silhouette with
+A's depth order and A's near arm), and B the other way round, so that the comparison
+does not rest on which of the two happened to fit its legs better.  Each source gives a
+log-ratio ``log(c_A / c_B)`` (negative: A is better); :func:`log_ratio` adds them.
+These are pure functions of the two evidence vectors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..pose import mirror_angles
+from ..vision.crossing import crossing_log_ratio
+
+N_EVIDENCE = 10
+_CROSS = slice(7, 10)
+
+
+def mirrored(posture: np.ndarray) -> np.ndarray:
+    """The same silhouette with left and right exchanged (the other half-cycle)."""
+    m = posture.copy()
+    m[2:] = mirror_angles(posture[2:])
+    return m
+
+
+def lr_sums(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Each hypothesis's evidence summed with the mirror of the other's: contour costs
+    (2,), contour points (2,), near-arm errors (2,), and the frames the arm errors were
+    counted on (both hypotheses)."""
+    return (np.array([a[0] + b[2], b[0] + a[2]]), np.array([a[1] + b[3], b[1] + a[3]]),
+            np.array([a[4] + b[5], b[4] + a[5]]), float(a[6] + b[6]))
+
+
+def hypothesis_costs(a: np.ndarray, b: np.ndarray, arm_weight: float = 1.0) -> np.ndarray:
+    """Cost of each hypothesis (2,): its mean occluding-contour cost plus ``arm_weight``
+    times its near arm's mean PEF error (``lr_combine="sum"``)."""
+    own, n, arm, k = lr_sums(a, b)
+    cost = np.where(n > 0, own / np.maximum(n, 1e-9), 1.0)
+    if arm_weight > 0 and k > 0:
+        cost = cost + arm_weight * arm / k
+    return cost
+
+
+def lr_parts(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float, float]:
+    """The sources as log-ratios ``log(c_A / c_B)`` (negative: A is better): the
+    occluding contours', the near arm's, the crossing edges' direction's, and the frames
+    counted."""
+    own, n, err, k = lr_sums(a, b)
+    contour = arm = 0.0
+    if (n > 0).all():
+        c = np.maximum(own / n, 1e-6)
+        contour = float(np.log(c[0] / c[1]))
+    if k > 0:
+        e = np.maximum(err / k, 1e-6)
+        arm = float(np.log(e[0] / e[1]))
+    ca, cb = a[_CROSS], b[_CROSS]
+    # A's own order with B's mirror (B's far leg is A's near leg), and the other way
+    cross = crossing_log_ratio(np.array([ca[0] + cb[1], cb[0] + ca[1], ca[2] + cb[2]]))
+    return contour, arm, cross, k / 2
+
+
+def log_ratio(a: np.ndarray, b: np.ndarray, arm_weight: float = 1.0,
+              cross_weight: float = 0.0) -> float:
+    """The evidence as one log-ratio: the occluding contours' plus ``arm_weight`` times
+    the near arm's plus ``cross_weight`` times the crossing edges' (negative: A is
+    better).
+
+    Each source is judged by its own ratio, so that the arm error (~0.5 per frame in
+    both hypotheses) does not dilute the contour evidence (~0.05 against ~0.12) the way
+    a sum does: on the real clip the summed costs were 0.59 against 0.69 (ratio 0.85,
+    undecided after 30 frames) while the contours alone said 0.08 against 0.13.
+    """
+    contour, arm, cross, _ = lr_parts(a, b)
+    return (contour + (arm_weight * arm if arm_weight > 0 else 0.0)
+            + (cross_weight * cross if cross_weight > 0 else 0.0))
