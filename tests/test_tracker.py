@@ -189,6 +189,30 @@ def test_dynamics_follow_the_model_and_stay_in_the_intervals(assets):
     assert np.all(wild <= m.intervals[2:5, 1])  # clamped (paper §2.2)
 
 
+def test_the_elbows_motion_constraint_has_its_own_q(assets):
+    """Eq. 7 for the arm: a share 1 - q_arm of the elbows is drawn from the shoulder's
+    conditional (the training walks' elbow, ~20-30 deg), the rest by eq. 6 from where
+    they were; q_arm = 1 keeps a held bent elbow (90 deg) where eq. 6 puts it.  The
+    legs' q is not the arms': the knees come out the same whatever q_arm."""
+    m = MotionModel.load(assets / "model_default.npz")
+    arm = ("l_shoulder", "l_elbow")
+    parts = np.tile([5.0, 90.0], (4000, 1))
+    iv = m.intervals.copy()
+    iv[[0, 5]], iv[[1, 6]] = (-60.0, 70.0), (0.0, 130.0)   # the tracker's arm limits
+    drawn = {}
+    for q in (0.8, 1.0):
+        out = propagate(parts, arm, m, 11.0, 10.0, DynamicsParams(q_arm=q),
+                        np.random.default_rng(4), intervals=iv)
+        drawn[q] = np.mean(out[:, 1] < 60.0)
+    assert drawn[1.0] == 0.0
+    assert 0.15 < drawn[0.8] < 0.25
+    legs = ("l_hip", "l_knee", "l_ankle")
+    lp = np.tile(m.mean[10, 2:5], (500, 1))
+    a, b = (propagate(lp, legs, m, 11.0, 10.0, DynamicsParams(q_arm=q), np.random.default_rng(5))
+            for q in (0.8, 1.0))
+    np.testing.assert_array_equal(a, b)
+
+
 def run_cli(*args):
     return subprocess.run([sys.executable, "-m", "mocap_bench.cli", *args],
                           capture_output=True, text=True, timeout=600)

@@ -48,11 +48,21 @@ class DynamicsParams:
     conditional: str = "phase"
     random_walk: bool = False   # ablation: q_t ~ G(q_{t-1}, l (s_t + s_{t-1}))
     g_arm: float = 0.95         # eq. 6's g (and b = -g) for shoulders and elbows
+    # eq. 7's q for the elbow (the share drawn by eq. 6, the rest from the shoulder's
+    # conditional -- the training walks' elbow, whatever the image shows): the far arm's
+    # (behind the trunk, a flat PEF: the conditional keeps it a walking arm) and the
+    # near arm's, which the image shows (tracker.Tracker._update_limb picks it)
+    # q_near_arm = 1 (no conditional for the near elbow) on tuning walks (221-223 and
+    # 227-229, every look): the arms class's near arm 8.84 -> 7.10 deg, the other
+    # classes' +0.1-0.6 deg, and the default look's arms (seeds 301-303) 4.98 -> 5.36
+    # deg; so 0.8 (the paper's q) by default, 1 for a walker who holds the arms bent
+    q_arm: float = 0.8
+    q_near_arm: float = 0.8
 
     def for_limb(self, names: tuple[str, ...]) -> "DynamicsParams":
         """The parameters of one limb: arms keep their deviation from the mean walk."""
-        if names[0].endswith("shoulder") and self.g_arm != self.g:
-            return replace(self, g=self.g_arm, b=1.0 - self.a - self.g_arm)
+        if names[0].endswith("shoulder") and (self.g_arm != self.g or self.q_arm != self.q):
+            return replace(self, g=self.g_arm, b=1.0 - self.a - self.g_arm, q=self.q_arm)
         return self
 
 

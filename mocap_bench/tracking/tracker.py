@@ -44,7 +44,7 @@ The tracker imports no writer: it yields :class:`FrameResult` objects.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterator
 
@@ -164,7 +164,6 @@ class TrackerSettings:
         """These settings with ``KEY=VALUE`` changes (``dynamics.g=0.85`` and ``pef.s2=...``
         reach the nested ones), each value of its field's type; ValueError names a bad
         pair.  What the evaluation scripts' ``--set`` / ``--track-with`` take."""
-        from dataclasses import replace
 
         top: dict = {}
         nested: dict = {"dynamics": {}, "pef": {}}
@@ -233,6 +232,8 @@ class Tracker:
         self.rng = np.random.default_rng(settings.seed)
         self.V = np.asarray(model.extras["ref_cycle"], np.float32)
         self.intervals = self._intervals(model, settings)
+        d = settings.dynamics
+        self._near_dynamics = replace(d, q_arm=d.q_near_arm)  # the near arm's eq. 7
         self.reinitializations = 0
         self.body_height = float("nan")
         self.width_scale = float("nan")
@@ -699,7 +700,10 @@ class Tracker:
         arm = limb.endswith("arm")
         spread = s.spread.get(limb, 1.0) if arm else 1.0
         if not first:
-            parts = propagate(parts, f.names, self.model, s.phase, phase_prev, st.dynamics,
+            dyn = st.dynamics
+            if arm and limb[0] == near_side(s.direction) and dyn.q_near_arm != dyn.q_arm:
+                dyn = self._near_dynamics
+            parts = propagate(parts, f.names, self.model, s.phase, phase_prev, dyn,
                               self.rng, scale=spread, intervals=self.intervals)
 
         def weigh(pp: np.ndarray) -> np.ndarray:
