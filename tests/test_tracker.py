@@ -457,3 +457,27 @@ def test_settings_hold_their_seed_and_particles_unless_passed():
     assert tracker_settings(st, 30, 20, None).arm_particles == 30
     assert tracker_settings(None) == TrackerSettings()
 
+
+
+@pytest.mark.slow
+def test_the_crossing_edges_decide_left_and_right(tmp_path):
+    """A tuning walk (seed 226, clothes of the wall's and floor's colour, far limbs drawn
+    at 0.60 of the near ones) whose occluding contours say nothing (log-ratio ~0) and
+    whose arm cue points the wrong way: the direction of the edges where the legs cross
+    decides it (without that source it was tracked mirrored throughout:
+    ``eval_heldout.py --quick --seeds 224 225 226 --looks matched --set
+    lr_cross_weight=0``); the track is not mirrored and its legs are right."""
+    from conftest import ASSETS
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+
+    seq, out = tmp_path / "seq", tmp_path / "track"
+    meta = synthesize(ASSETS / "deepmimic/0walk_forward.txt", seq,
+                      SynthSettings(seed=226, direction="right", look="matched"))
+    assert meta["far_shade"] == pytest.approx(0.60, abs=0.01)
+    s = track_video(seq / "video.mp4", out, progress=False)
+    dec = s["lr_decisions"]
+    assert len(dec) == 1
+    assert abs(dec[0]["contour_log_ratio"]) < 0.05 and dec[0]["crossing_log_ratio"] < -0.3
+    r = evaluate_files(seq / "gt_posture.csv", out / "posture.csv")
+    assert r.swap_rate == 0.0 and r.legs < 3.0 and r.coverage > 0.98
