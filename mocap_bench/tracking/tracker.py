@@ -90,8 +90,10 @@ class TrackerSettings:
     # the model's near arm at each hypothesis's phase against the image, in the L/R
     # decision (0 = occluding contours only; 1 took the same tuning walks 5.3 -> 4.7 %)
     lr_arm_weight: float = 1.0
-    # the direction of the edges where the legs cross (vision/crossing.py), in the decision
-    lr_cross_weight: float = 1.0
+    # the direction of the edges where the legs cross (vision/crossing.py), in the decision:
+    # on tuning walks (221-223 + 227-229, every look) weight 0 / 1 / 2: mirrored frames
+    # 5.3 / 1.1 / 0.0 %, legs 3.39 / 2.60 / 2.42 deg; 224-226: 6.9 / 2.4 / 2.4 %
+    lr_cross_weight: float = 2.0
     lr_combine: str = "log"    # "log": the sum of each source's log-ratio; "sum": of the costs
     lr_contour_arm: bool = True  # the near arm's outline over the trunk in the contour evidence
     person: int = 1            # several walkers at once: follow the person-th tallest

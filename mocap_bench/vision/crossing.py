@@ -17,8 +17,8 @@ them only has to exist.
 On the tuning walks with the far limbs' shade drawn per look
 (``python scripts/eval_heldout.py --quick --seeds 221 222 223 227 228 229 --looks all``,
 96 walks) the walks tracked mirrored went from 5.3 % of frames to 1.1 % with this cue in
-the decision (``TrackerSettings.lr_cross_weight``), legs 3.39 -> 2.60 deg; on seeds
-224-226 (48 walks) 6.9 -> 2.4 %.
+the decision at weight 1 and 0.0 % at weight 2 (``TrackerSettings.lr_cross_weight``), legs
+3.39 -> 2.60 -> 2.42 deg; on seeds 224-226 (48 walks) 6.9 -> 2.4 % (both weights).
 """
 
 from __future__ import annotations
