@@ -192,7 +192,8 @@ def test_dynamics_follow_the_model_and_stay_in_the_intervals(assets):
 def test_the_elbows_motion_constraint_has_its_own_q(assets):
     """Eq. 7 for the arm: a share 1 - q_arm of the elbows is drawn from the shoulder's
     conditional (the training walks' elbow, ~20-30 deg), the rest by eq. 6 from where
-    they were; q_arm = 1 keeps a held bent elbow (90 deg) where eq. 6 puts it.  The
+    they were; q_arm = 1 keeps a held bent elbow (90 deg) where eq. 6 puts it, and so
+    does q_near_arm = 1 for the near arm only.  The
     legs' q is not the arms': the knees come out the same whatever q_arm."""
     m = MotionModel.load(assets / "model_default.npz")
     arm = ("l_shoulder", "l_elbow")
@@ -206,6 +207,11 @@ def test_the_elbows_motion_constraint_has_its_own_q(assets):
         drawn[q] = np.mean(out[:, 1] < 60.0)
     assert drawn[1.0] == 0.0
     assert 0.15 < drawn[0.8] < 0.25
+    # the near arm has its own q: q_near_arm for it, q_arm for the far arm
+    p = DynamicsParams(q_near_arm=1.0)
+    near, far = (propagate(parts, arm, m, 11.0, 10.0, p, np.random.default_rng(4),
+                           intervals=iv, near=n) for n in (True, False))
+    assert np.mean(near[:, 1] < 60.0) == 0.0 and 0.15 < np.mean(far[:, 1] < 60.0) < 0.25
     legs = ("l_hip", "l_knee", "l_ankle")
     lp = np.tile(m.mean[10, 2:5], (500, 1))
     a, b = (propagate(lp, legs, m, 11.0, 10.0, DynamicsParams(q_arm=q), np.random.default_rng(5))

@@ -51,7 +51,7 @@ class DynamicsParams:
     # eq. 7's q for the elbow (the share drawn by eq. 6, the rest from the shoulder's
     # conditional -- the training walks' elbow, whatever the image shows): the far arm's
     # (behind the trunk, a flat PEF: the conditional keeps it a walking arm) and the
-    # near arm's, which the image shows (tracker.Tracker._update_limb picks it)
+    # near arm's, which the image shows (``propagate(..., near=True)``)
     # q_near_arm = 1 (no conditional for the near elbow) on tuning walks (221-223 and
     # 227-229, every look): the arms class's near arm 8.84 -> 7.10 deg, the other
     # classes' +0.1-0.6 deg, and the default look's arms (seeds 301-303) 4.98 -> 5.36
@@ -59,10 +59,14 @@ class DynamicsParams:
     q_arm: float = 0.8
     q_near_arm: float = 0.8
 
-    def for_limb(self, names: tuple[str, ...]) -> "DynamicsParams":
-        """The parameters of one limb: arms keep their deviation from the mean walk."""
-        if names[0].endswith("shoulder") and (self.g_arm != self.g or self.q_arm != self.q):
-            return replace(self, g=self.g_arm, b=1.0 - self.a - self.g_arm, q=self.q_arm)
+    def for_limb(self, names: tuple[str, ...], near: bool = False) -> "DynamicsParams":
+        """The parameters of one limb: arms keep their deviation from the mean walk, and
+        the near arm (``near``) has its own eq. 7 ``q``."""
+        if not names[0].endswith("shoulder"):
+            return self
+        q = self.q_near_arm if near else self.q_arm
+        if self.g_arm != self.g or q != self.q:
+            return replace(self, g=self.g_arm, b=1.0 - self.a - self.g_arm, q=q)
         return self
 
 
@@ -76,13 +80,14 @@ def predict_mean(q_prev: np.ndarray, u_t: np.ndarray, u_prev: np.ndarray,
 
 def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
               phase: float, phase_prev: float, p: DynamicsParams, rng: np.random.Generator,
-              scale: float = 1.0, intervals: np.ndarray | None = None) -> np.ndarray:
+              scale: float = 1.0, intervals: np.ndarray | None = None,
+              near: bool = False) -> np.ndarray:
     """Sample new (N, d) particles of one limb's joints ``names`` (eq. 6 and 7).
 
     ``scale`` multiplies eq. 6's std; ``intervals`` (10, 2) replaces the model's valid
-    intervals for the clamp.
+    intervals for the clamp; ``near``: the limb faces the camera (the near arm's ``q``).
     """
-    p = p.for_limb(names)
+    p = p.for_limb(names, near)
     cols = [ANGLE_IDX[n] for n in names]
     u_t, s_t = model.at_phase(np.array(phase))
     u_p, s_p = model.at_phase(np.array(phase_prev))

@@ -234,8 +234,6 @@ class Tracker:
         self.rng = np.random.default_rng(settings.seed)
         self.V = np.asarray(model.extras["ref_cycle"], np.float32)
         self.intervals = self._intervals(model, settings)
-        d = settings.dynamics
-        self._near_dynamics = replace(d, q_arm=d.q_near_arm)  # the near arm's eq. 7
         self.reinitializations = 0
         self.body_height = float("nan")
         self.width_scale = float("nan")
@@ -702,11 +700,9 @@ class Tracker:
         arm = limb.endswith("arm")
         spread = s.spread.get(limb, 1.0) if arm else 1.0
         if not first:
-            dyn = st.dynamics
-            if arm and limb[0] == near_side(s.direction) and dyn.q_near_arm != dyn.q_arm:
-                dyn = self._near_dynamics
-            parts = propagate(parts, f.names, self.model, s.phase, phase_prev, dyn,
-                              self.rng, scale=spread, intervals=self.intervals)
+            parts = propagate(parts, f.names, self.model, s.phase, phase_prev, st.dynamics,
+                              self.rng, scale=spread, intervals=self.intervals,
+                              near=limb[0] == near_side(s.direction))
 
         def weigh(pp: np.ndarray) -> np.ndarray:
             P = np.tile(base, (len(pp), 1))

@@ -30,10 +30,10 @@ import numpy as np
 
 from ..body import SEGMENT_NAMES, BodyShape, cone_ends, forward_keypoints, near_side
 from .features import FrameFeatures
-from .pef import _raster, to_working
+from .pef import LIMB_SEGMENTS, _raster, to_working
 
 _LEGS = ("thigh", "shank")
-_COVER = ("trunk", "l_upper_arm", "l_forearm", "r_upper_arm", "r_forearm")
+_COVER = ("trunk", *LIMB_SEGMENTS["l_arm"], *LIMB_SEGMENTS["r_arm"])
 
 
 def crossing_costs(feats: FrameFeatures, posture: np.ndarray, shape: BodyShape,
