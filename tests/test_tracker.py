@@ -487,3 +487,50 @@ def test_the_crossing_edges_decide_left_and_right(tmp_path):
     assert abs(dec[0]["contour_log_ratio"]) < 0.05 and dec[0]["crossing_log_ratio"] < -0.3
     r = evaluate_files(seq / "gt_posture.csv", out / "posture.csv")
     assert r.swap_rate == 0.0 and r.legs < 3.0 and r.coverage > 0.98
+
+
+def test_the_body_height_is_measured_again_over_the_decision(assets):
+    """The decision's frames (something merged with her left out) replace a 5-frame
+    initial height that is off by more than 1 %, and the pelvis keeps its feet on the
+    ground: it moves by the change of the leg's drop."""
+    from types import SimpleNamespace
+
+    from mocap_bench.body import BodyShape
+    from mocap_bench.tracking.results import FrameResult
+    from mocap_bench.tracking.tracker import Tracker, TrackerSettings, _foot_drop, _State
+
+    model = MotionModel.load(assets / "model_default.npz")
+    tr = Tracker(model, TrackerSettings())
+    tr.width_scale = 1.1
+
+    def result(h_working: float, occluded: bool = False) -> FrameResult:
+        r = FrameResult.unknown(0, 0.0, "init")
+        r.obs = SimpleNamespace(blob=SimpleNamespace(h=h_working), scale=0.5,
+                                occluded=occluded)
+        return r
+
+    angles = model.at_phase(np.array(10.0))[0]
+    post = np.r_[100.0, 200.0, angles]
+    # 30 frames of a 170-px walker (85 working px), 5 of them with a 240-px merge that
+    # the follower flagged as occluded: the median is 170, not the initial 190
+    res = [result(85.0) for _ in range(25)] + [result(120.0, True) for _ in range(5)]
+    old = BodyShape.from_height(190.0, width=1.1)
+    s = _State(old, 1, 10.0, 3.0, post.copy(), {})
+    tr._remeasure_height(res, s)
+    assert s.shape.height == pytest.approx(170.0)
+    assert s.shape.radii == BodyShape.from_height(170.0, width=1.1).radii
+    assert tr.body_height == pytest.approx(170.0)
+    assert tr.body_evidence["decision_frames"] == 25
+    assert s.posture[1] == pytest.approx(200.0 + _foot_drop(angles, old)
+                                         - _foot_drop(angles, s.shape))
+    assert s.posture[1] > 200.0          # a shorter body: the pelvis nearer the ground
+    np.testing.assert_array_equal(s.posture[[0] + list(range(2, 12))], post[[0] + list(range(2, 12))])
+    # within 1 %: the initial body stays (no needless change of the model)
+    s2 = _State(BodyShape.from_height(171.0, width=1.1), 1, 10.0, 3.0, post.copy(), {})
+    tr._remeasure_height(res, s2)
+    assert s2.shape.height == 171.0 and s2.posture[1] == 200.0
+    # switched off
+    tr.st = TrackerSettings(height_update=0.0)
+    s3 = _State(old, 1, 10.0, 3.0, post.copy(), {})
+    tr._remeasure_height(res, s3)
+    assert s3.shape is old

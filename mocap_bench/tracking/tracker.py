@@ -130,6 +130,9 @@ class TrackerSettings:
     layers: int = 1
     arm_layers: int = 1        # the arms' evidence is weak; a second layer buys little
     phase_gain: float = 0.25
+    # the body height measured again over the L/R decision's frames replaces the
+    # initialization's 5-frame one when they differ by more than this fraction (0 = off)
+    height_update: float = 0.01
     step_check: bool = True    # mirror the legs when the same foot is ahead twice (steps.py)
     # arms: the valid intervals of the walking arm (shoulder, elbow), wider than the
     # training clips' range (elbows held bent, hands in pockets), and an adaptive spread
@@ -295,6 +298,7 @@ class Tracker:
                         h[2] += self._lr_score(obs, h[0])
                 if self._decided(hyps):
                     state, results, _ = self._choose(hyps)
+                    self._remeasure_height(results, state)
                     self._retrack_backward(results, state, fps)
                     self._full_counts(state)
                     hyps = None
@@ -335,8 +339,38 @@ class Tracker:
             yield r
         if hyps is not None:  # the video ended while deciding
             state, results, _ = self._choose(hyps)
+            self._remeasure_height(results, state)
             self._retrack_backward(results, state, fps)
             yield from results
+
+    def _remeasure_height(self, results: list[FrameResult], state: _State) -> None:
+        """Her body height again, from every frame of the decision (init frames included).
+
+        The initialization has only ``init_frames`` blobs (0.2 s): a shadow or a passer-by
+        merged with her in three of them made the model 9 % too tall for the whole pass
+        (tuning walk 222 dark_on_light).  The decision has run 30-60 frames on the same
+        blobs; their median (frames where something merged with her left out) replaces
+        the initial one when it differs by more than ``height_update`` -- before the
+        backward pass, which tracks those frames again with the new body.  The pelvis
+        keeps its feet on the same ground: its height moves by the change in leg length.
+        """
+        tol = self.st.height_update
+        hs = [r.obs.blob.h / r.obs.scale for r in results
+              if r.obs is not None and r.obs.blob is not None and not r.obs.occluded]
+        if tol <= 0 or len(hs) < self.st.init_frames * self._k:
+            return
+        H = float(np.median(hs))
+        H0 = state.shape.height
+        self.body_evidence["decision_frames"] = len(hs)
+        self.body_evidence["decision_median_px"] = H
+        if abs(H / H0 - 1.0) <= tol:
+            return
+        shape = BodyShape.from_height(H, width=self.width_scale)
+        a = state.posture[2:]
+        state.posture = state.posture.copy()
+        state.posture[1] += _foot_drop(a, state.shape) - _foot_drop(a, shape)
+        state.shape = shape
+        self.body_height = H
 
     def _retrack_backward(self, results: list[FrameResult], state: _State, fps: float) -> None:
         """Track the first frames after an initialization again, backward in time.
