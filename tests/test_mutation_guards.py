@@ -167,25 +167,38 @@ def test_silhouette_covers_the_walker_and_little_else(frame):
     assert 0.05 < sil.mean() < 0.6
 
 
+
+def _walk_angles(assets, fps: float, n: int) -> np.ndarray:
+    """(n, 10) angles of the DeepMimic walk resampled to ``fps`` (looped): a recorded
+    walk to feed the writers without a video."""
+    from mocap_bench.motion.io import load_motion
+
+    m = load_motion(assets / "deepmimic/humanoid3d_walk.txt")
+    src = (np.arange(n) * m.fps / fps) % (len(m.angles) - 1)
+    return np.stack([np.interp(src, np.arange(len(m.angles)), m.angles[:, j]) for j in range(10)], 1)
+
+
+def _left_walk(assets, fps: float, n: int, x0: float) -> tuple[np.ndarray, ...]:
+    """That walk's angles, postures and keypoints for a 300-px body walking left from
+    ``x0`` at 4 px a frame."""
+    from mocap_bench.body import BodyShape, forward_keypoints
+
+    ang = _walk_angles(assets, fps, n)
+    post = np.c_[x0 - 4.0 * np.arange(n), np.full(n, 250.0), ang]
+    return ang, post, forward_keypoints(post, BodyShape.from_height(300.0), -1)
+
 def test_track_writer_writes_what_it_was_given(tmp_path, assets):
     """A FrameResult stream made from a recorded walk (no video): posture.csv holds its
     angles and their derivative in deg/s, joints2d.csv its keypoints, posture_sd.csv each
     angle's particle spread and each limb's ESS, lost frames are blank, the feet's
     alternation gives alternating strikes, and summary.json one pass in its direction."""
-    from mocap_bench.body import BodyShape, forward_keypoints
     from mocap_bench.io.tables import read_events_csv, read_joints_csv, read_sd_csv
     from mocap_bench.io.track_writer import TrackWriter
-    from mocap_bench.motion.io import load_motion
     from mocap_bench.pose import LIMBS, ANGLE_IDX
     from mocap_bench.tracking.results import FrameResult, LimbState
 
-    m = load_motion(assets / "deepmimic/humanoid3d_walk.txt")
     fps, n = 25.0, 75
-    src = (np.arange(n) * m.fps / fps) % (len(m.angles) - 1)
-    ang = np.stack([np.interp(src, np.arange(len(m.angles)), m.angles[:, j]) for j in range(10)], 1)
-    shape = BodyShape.from_height(300.0)
-    post = np.c_[200.0 - 4.0 * np.arange(n), np.full(n, 250.0), ang]   # walking left
-    kps = forward_keypoints(post, shape, -1)
+    ang, post, kps = _left_walk(assets, fps, n, 200.0)
     rng = np.random.default_rng(0)
     spread = {"l_arm": 1.0, "r_arm": 2.0, "l_leg": 3.0, "r_leg": 4.0}
     w = TrackWriter(tmp_path / "t", fps)
@@ -463,14 +476,11 @@ def test_track_writer_two_passes_weights_times_and_metres(tmp_path, assets):
     from mocap_bench.body import BodyShape, forward_keypoints
     from mocap_bench.io.tables import read_events_csv, read_sd_csv
     from mocap_bench.io.track_writer import TrackWriter, limb_spread
-    from mocap_bench.motion.io import load_motion
     from mocap_bench.pose import ANGLE_IDX, LIMBS
     from mocap_bench.tracking.results import FrameResult, LimbState
 
-    m = load_motion(assets / "deepmimic/humanoid3d_walk.txt")
     fps, n, turn = 25.0, 90, (44, 45)
-    src = (np.arange(n) * m.fps / fps) % (len(m.angles) - 1)
-    ang = np.stack([np.interp(src, np.arange(len(m.angles)), m.angles[:, j]) for j in range(10)], 1)
+    ang = _walk_angles(assets, fps, n)
     shape = BodyShape.from_height(300.0)
     d = np.where(np.arange(n) < turn[0], 1, -1)
     x = np.where(d > 0, 100.0 + 4.0 * np.arange(n), 100.0 + 4.0 * (88 - np.arange(n)))
@@ -599,16 +609,13 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
     from mocap_bench.io.tables import PostureTable, write_joints_csv, write_posture_csv
     from mocap_bench.io.track_writer import limb_spread
     from mocap_bench.motion.gait import events_from_keypoints
-    from mocap_bench.motion.io import load_motion
     from mocap_bench.pose import ANGLE_IDX, ANGLE_NAMES, KP, LIMBS
     from mocap_bench.tracking.results import FrameResult, LimbState
     from mocap_bench.vision.pef import frame_contexts, log_pef
 
     o, post0, shape, d = drawn
-    m = load_motion(assets / "deepmimic/humanoid3d_walk.txt")
     fps, n = 25.0, 40
-    src = (np.arange(n) * m.fps / fps) % (len(m.angles) - 1)
-    ang = np.stack([np.interp(src, np.arange(len(m.angles)), m.angles[:, j]) for j in range(10)], 1)
+    ang = _walk_angles(assets, fps, n)
     post = np.c_[post0[0] + 3.0 * d * np.arange(n), np.full(n, post0[1]), ang]
     kps = forward_keypoints(post, shape, d)
     gtd = tmp_path / "gt"
@@ -1590,3 +1597,106 @@ def test_keypoint_error_is_per_frame_over_that_frame_body_height():
     r = evaluate_arrays(gt, gt, kp, est)
     want = np.mean([100 * 5 / (90 / 0.9)] * 2 + [100 * 5 / (180 / 0.9)] * 2)
     assert r.kp_error_pct == pytest.approx(want)
+
+
+def test_track_writer_blanks_lost_rows_and_reads_unknown_directions(tmp_path, assets):
+    """A ``lost`` result is a blank row whatever it still carries (a stale posture,
+    keypoints, phase, limbs); a tracked result whose direction is unknown (0) is read
+    in the summary's direction (the events are those of the same track with -1 given);
+    a one-particle limb has spread 0 and ESS 1, not "no particles"."""
+    from mocap_bench.io.tables import read_events_csv, read_joints_csv, read_sd_csv
+    from mocap_bench.io.track_writer import TrackWriter, limb_spread
+    from mocap_bench.pose import ANGLE_IDX, LIMBS
+    from mocap_bench.tracking.results import FrameResult, LimbState
+
+    fps, n = 25.0, 80
+    ang, post, kps = _left_walk(assets, fps, n, 300.0)
+    rng = np.random.default_rng(5)
+
+    def limbs_at(i):
+        out = {}
+        for limb, names in LIMBS.items():
+            p = ang[i, [ANGLE_IDX[k] for k in names]] + rng.standard_normal((50, len(names)))
+            out[limb] = LimbState(limb, names, p, np.zeros(50), 50.0, p.mean(0))
+        return out
+
+    stale = {30, 31}
+    tracks = {}
+    for name, d in (("given", -1), ("unknown", 0)):
+        w = TrackWriter(tmp_path / name, fps)
+        for i in range(n):
+            status = "lost" if i in stale else "tracking"
+            w.add(FrameResult(i, i / fps, status, post[i], 12.0, kps[i], limbs=limbs_at(i),
+                              direction=d))
+        tracks[name] = w.close({"body_height_px": 300.0, "fps": fps, "direction": -1})
+    t = read_posture_csv(tmp_path / "given" / "posture.csv")
+    bad = np.isin(np.arange(n), list(stale))
+    assert np.isnan(t.xy[bad]).all() and np.isnan(t.angles[bad]).all()
+    assert np.isnan(t.phase[bad]).all() and np.isfinite(t.phase[~bad]).all()
+    _, jk = read_joints_csv(tmp_path / "given" / "joints2d.csv")
+    assert np.isnan(jk[bad]).all() and np.isfinite(jk[~bad]).all()
+    _, sd, es = read_sd_csv(tmp_path / "given" / "posture_sd.csv")
+    assert np.isnan(sd[bad]).all() and np.isnan(es[bad]).all() and np.isfinite(es[~bad]).all()
+    # the stale frames split the track into two passes, both walking left
+    assert tracks["given"]["passes"] == [{"first": 0, "last": 29, "direction": -1},
+                                         {"first": 32, "last": 79, "direction": -1}]
+    ev_given = read_events_csv(tmp_path / "given" / "gait_events.csv")
+    ev_unknown = read_events_csv(tmp_path / "unknown" / "gait_events.csv")
+    assert len(ev_given) >= 6
+    assert [(e.frame, e.side, e.event) for e in ev_unknown] == \
+        [(e.frame, e.side, e.event) for e in ev_given]
+    assert tracks["unknown"]["direction"] == -1
+    # a limb of one particle: no spread, ESS 1 (NaN means no particles at all)
+    names = LIMBS["l_leg"]
+    one = LimbState("l_leg", names, ang[:1, [ANGLE_IDX[k] for k in names]], np.zeros(1),
+                    1.0, ang[0, [ANGLE_IDX[k] for k in names]])
+    sd1, es1 = limb_spread(FrameResult(0, 0.0, "tracking", post[0], 0.0, kps[0],
+                                       limbs={"l_leg": one}))
+    assert np.allclose(sd1[[ANGLE_IDX[k] for k in names]], 0.0) and es1[2] == 1.0
+    assert np.isnan(es1[[0, 1, 3]]).all()
+
+
+def test_track_writer_times_cadence_and_folder(tmp_path, assets):
+    """Velocities and gait over the frames' own times when every row has one (a 30 fps
+    clock in a container that says 25: 1.2 times the per-frame rates, not the fps's),
+    the cadence from the track's phase, a folder that already exists (``track`` makes it
+    first) and NumPy numbers in the summary."""
+    import json
+
+    from mocap_bench.body import BodyShape, forward_keypoints
+    from mocap_bench.io.track_writer import TrackWriter
+    from mocap_bench.motion.gait import cadence_from_phase
+    from mocap_bench.tracking.results import FrameResult
+
+    fps, n = 25.0, 60
+    t_true = np.arange(n) / 30.0
+    ang = np.zeros((n, 10))
+    ang[:, 2] = 20.0 * np.sin(2 * np.pi * t_true)        # l_hip, 1 Hz
+    ang[:, 7] = -ang[:, 2]
+    ang[:, 3] = ang[:, 8] = 10.0
+    shape = BodyShape.from_height(300.0)
+    post = np.c_[100.0 + 4.0 * np.arange(n), np.full(n, 250.0), ang]
+    kps = forward_keypoints(post, shape, 1)
+    phase = (100.0 * t_true * 1.0) % 100.0                # one cycle per second
+    out = tmp_path / "t"
+    out.mkdir()
+    w = TrackWriter(out, fps)
+    for i in range(n):
+        w.add(FrameResult(i, float(t_true[i]), "tracking", post[i], float(phase[i]), kps[i],
+                          direction=1))
+    s = w.close({"body_height_px": np.float32(300.0), "fps": np.float32(fps), "direction": 1})
+    t = read_posture_csv(out / "posture.csv")
+    inner = np.r_[5:n - 5]
+    fd = np.gradient(ang[:, 2], t_true)
+    assert np.allclose(t.velocities[inner, 2], fd[inner], atol=0.03 * np.abs(fd).max())
+    assert json.loads((out / "summary.json").read_text())["body_height_px"] == 300.0
+    # gait on the same clock: one cycle a second is 120 steps/min and a 1-s stride,
+    # not the 100 and 1.2 s that the container's 25 fps would make of 30-fps frames
+    g = s["gait"]
+    assert g["cadence_source"] == "phase" and g["cadence_spm"] == pytest.approx(120.0, rel=1e-6)
+    assert g["cadence_spm"] == pytest.approx(cadence_from_phase(phase, np.ones(n, bool), 1, fps,
+                                                                time_s=t_true))
+    assert g["stride_time_s"]["mean"] == pytest.approx(1.0, abs=0.02)
+    assert g["speed_h_per_s"] == pytest.approx(4.0 * 30.0 / 300.0, rel=0.02)
+    with pytest.raises(ValueError, match="^no frames to write$"):
+        TrackWriter(tmp_path / "v", fps).close({})

@@ -296,7 +296,11 @@ def test_two_walkers_the_tallest_by_default_the_other_with_person(tmp_path, asse
     assert s2["body_height_px"] < 0.75 * s1["body_height_px"]
     r3, t3 = runs[3]
     assert r3.returncode == 2 and "Traceback" not in r3.stderr and not t3.exists()
-    assert r3.stderr.strip().count("\n") == 0 and "--person 3" in r3.stderr
+    # one line, once the progress line (shown when the set-up takes over a second on a
+    # loaded machine, and cleared) is left out
+    lines = [x for x in r3.stderr.replace("\r", "\n").splitlines() if x.strip()
+             and "tracking frame" not in x]
+    assert len(lines) == 1 and "--person 3" in lines[0], r3.stderr
 
 
 @pytest.mark.slow

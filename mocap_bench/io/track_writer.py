@@ -89,16 +89,19 @@ class TrackWriter:
             summary["direction"] = summary["passes"][0]["direction"]
         direction = np.where(direction != 0, direction, int(summary.get("direction", 1) or 1))
         events = events_from_keypoints(kps, direction, self.fps)
+        # the events' instants on the rows' own clock (sub-frame instants between rows'
+        # times: a variable frame rate's timestamps hold), still indexed by row
+        rows = np.arange(len(frames), dtype=float)
+        events = [replace(e, time_s=float(np.interp(e.seconds(self.fps) * self.fps, rows,
+                                                    table.time_s)))
+                  for e in events]
         H = float(summary.get("body_height_px", float("nan")))
         phase = np.array([r[4] for r in self.rows], float)
         summary["gait"] = (gait_parameters(events, kps, direction, self.fps, H, self.height_m,
-                                           phase=phase) if np.isfinite(H) else {})
-        # rows -> the video's frame numbers and times (sub-frame instants between rows'
-        # times: a variable frame rate's timestamps hold)
-        rows = np.arange(len(frames), dtype=float)
-        events = [replace(e, frame=int(frames[e.frame]),
-                          time_s=float(np.interp(e.seconds(self.fps) * self.fps, rows, table.time_s)))
-                  for e in events]
+                                           phase=phase, time_s=table.time_s if timed else None)
+                           if np.isfinite(H) else {})
+        # rows -> the video's frame numbers
+        events = [replace(e, frame=int(frames[e.frame])) for e in events]
         summary["gait_events"] = len(events)
         self.out.mkdir(parents=True, exist_ok=True)
         write_posture_csv(self.out / "posture.csv", table)

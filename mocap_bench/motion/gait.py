@@ -155,7 +155,7 @@ def sole_sliding(points: np.ndarray, fps: float, speed: float, frac: float = 0.5
 
 
 def cadence_from_phase(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
-                       min_s: float = 1.0) -> float | None:
+                       min_s: float = 1.0, time_s: np.ndarray | None = None) -> float | None:
     """Cadence (steps/min) from the tracker's gait phase (0-100 per cycle): the slope of
     the *step* phase (phase mod 50, unwrapped) over every tracked frame, one least-squares
     line per pass with a common slope.
@@ -165,21 +165,24 @@ def cadence_from_phase(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
     is estimated at every frame by the motion model's filter (paper eq. 6) and its slope
     averages them all.  Modulo a step, a left/right swap repair (a half-cycle jump of the
     phase) does not count as a step.  None when the passes span less than ``min_s``.
+    ``time_s`` (N,): the frames' own times (a phone's variable frame rate, a container
+    whose frame rate is not its clock's); else frame / ``fps``.
     """
     ph = np.asarray(phase, float)
     ok = np.asarray(ok, bool) & np.isfinite(ph)
     sxx = sxy = 0.0
-    span = 0
+    span = 0.0
     for a, b, _ in _directed_runs(ok, direction):
         if b - a < 3:
             continue
         y = np.unwrap(ph[a:b] % 50.0, period=50.0)
-        t = np.arange(b - a, dtype=float) / fps
-        t -= t.mean()
+        t = (np.arange(b - a, dtype=float) / fps if time_s is None
+             else np.asarray(time_s[a:b], float) - float(time_s[a]))
+        span += float(t[-1] - t[0])
+        t = t - t.mean()
         sxx += float(t @ t)
         sxy += float(t @ (y - y.mean()))
-        span += b - a - 1
-    if span < min_s * fps or sxx <= 0:
+    if span < min_s * (1.0 - 1e-9) or sxx <= 0:
         return None
     slope = sxy / sxx   # step-phase units (50 per step) per second
     return 60.0 * slope / 50.0 if slope > 0 else None
@@ -195,13 +198,17 @@ def _alternate_steps(strikes: list[GaitEvent], fps: float, keep) -> list[float]:
 
 def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: float,
                     body_height_px: float, height_m: float | None = None,
-                    phase: np.ndarray | None = None) -> dict:
+                    phase: np.ndarray | None = None, time_s: np.ndarray | None = None) -> dict:
     """Cadence, stride time, step length, stance % and speed (DESIGN.md §3 ``gait``).
 
     With the track's ``phase`` (N,) the cadence is :func:`cadence_from_phase` over the
     tracked frames (``cadence_source`` "phase"), else the strikes' ("strikes").  Empty
-    dict when there are fewer than two strikes.
+    dict when there are fewer than two strikes.  ``time_s`` (N,): the rows' own times
+    (a variable frame rate; the events' ``time_s`` then on the same clock); else frame
+    / ``fps``.
     """
+    T = (np.arange(len(kps), dtype=float) / fps if time_s is None
+         else np.asarray(time_s, float))
     strikes = [e for e in events if e.event == "foot_strike"]
     if len(strikes) < 2:
         return {}
@@ -227,7 +234,7 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
         out["cadence_spm"] = 60.0 / step_s
         out["cadence_source"] = "strikes"
     if phase is not None:
-        c = cadence_from_phase(phase, ok, direction, fps)
+        c = cadence_from_phase(phase, ok, direction, fps, time_s=time_s)
         if c is not None:
             out["cadence_spm"], out["cadence_source"] = c, "phase"
     if stride:
@@ -252,7 +259,7 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
                 continue
             offs = [f for f, k in ev if k == "foot_off" and a < f < b]
             if offs:
-                pct.append(100.0 * (offs[0] - a) / (b - a))
+                pct.append(100.0 * (T[offs[0]] - T[a]) / (T[b] - T[a]))
         if pct:
             stance[s] = float(np.mean(pct))
     if stance:
@@ -261,11 +268,11 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
     for a, b, direction in _directed_runs(ok, direction):   # direction: int or (N,)
         if b - a >= max(3, int(0.5 * fps)):
             x = kps[a:b, KP["pelvis"], 0]
-            speeds.append((direction * (x[-1] - x[0]), (b - a - 1)))
+            speeds.append((direction * (x[-1] - x[0]), T[b - 1] - T[a]))
     if speeds:
         dist = sum(d for d, _ in speeds)
-        frames = sum(n for _, n in speeds)
-        out["speed_h_per_s"] = float(dist / body_height_px / (frames / fps))
+        seconds = sum(t for _, t in speeds)
+        out["speed_h_per_s"] = float(dist / body_height_px / seconds)
     if height_m:
         if "step_length_h" in out:
             out["step_length_m"] = {k: v * height_m for k, v in out["step_length_h"].items()}
