@@ -1700,3 +1700,49 @@ def test_track_writer_times_cadence_and_folder(tmp_path, assets):
     assert g["speed_h_per_s"] == pytest.approx(4.0 * 30.0 / 300.0, rel=0.02)
     with pytest.raises(ValueError, match="^no frames to write$"):
         TrackWriter(tmp_path / "v", fps).close({})
+
+
+def test_foreground_shadow_edges_ratio_bounds_and_noise_floors():
+    """The shadow rules at their edges: a dimmed textured patch goes as a whole, its
+    border rows and columns too (the texture test's box covers every candidate); of
+    two patches of the floor's chromaticity only the one within the shadow's brightness
+    range goes; a floor whose texture is within its noise is flat (no texture evidence);
+    a weak difference joins a strong region only above the pixel's own noise."""
+    from mocap_bench.vision.silhouette import SilhouetteParams, foreground_mask
+
+    P = SilhouetteParams(open_px=0, close_px=0, fill_holes=False, k_weak=0.0)
+    rng = np.random.default_rng(7)
+    tex = np.repeat(rng.integers(60, 200, (40, 60, 1)), 3, axis=2).astype(np.uint8)
+    sh = tex.copy()
+    sh[5:35, 5:25] = (0.6 * tex[5:35, 5:25]).astype(np.uint8)
+    m = foreground_mask(sh, tex, P)
+    assert m[5:35, 5:25].mean() < 0.05
+    assert m[5:35, 5].sum() + m[5:35, 24].sum() + m[5, 5:25].sum() + m[34, 5:25].sum() <= 4
+    # a flat coloured floor: a patch dimmed to 0.6 is shadow, one dimmed to 0.25 is not
+    cbg = np.zeros_like(tex)
+    cbg[:] = (60, 120, 180)
+    two = cbg.copy()
+    two[5:35, 5:25] = (36, 72, 108)
+    two[5:35, 35:55] = (15, 30, 45)
+    m = foreground_mask(two, cbg, P)
+    assert not m[5:35, 5:25].any() and m[5:35, 35:55].all()
+    # a grey floor whose texture (std ~3) is within its noise (3 grey levels): flat, so
+    # a dimmed patch of it is kept (nothing tells it from dark clothes); without the
+    # noise the same texture is evidence and the patch is shadow
+    low = np.repeat(120 + rng.integers(-5, 6, (40, 60, 1)), 3, axis=2).astype(np.uint8)
+    dim = low.copy()
+    dim[5:35, 5:25] = (0.6 * low[5:35, 5:25]).astype(np.uint8)
+    noise = np.full((40, 60), 3.0, np.float32)
+    assert foreground_mask(dim, low, P, noise)[8:32, 8:22].all()
+    assert foreground_mask(dim, low, P)[8:32, 8:22].mean() < 0.2
+    # hysteresis against the pixel's noise: +8 next to +50 joins where the noise is 1
+    # (weak threshold 6), not where it is 4 (2.5 x 4 = 10)
+    W = SilhouetteParams(open_px=0, close_px=0, fill_holes=False)
+    bg = np.full((40, 60, 3), 100, np.uint8)
+    f = bg.copy()
+    f[10:30, 10:20] += 50
+    f[10:30, 20:30] += 8
+    quiet, loud = np.ones((40, 60), np.float32), np.full((40, 60), 4.0, np.float32)
+    assert foreground_mask(f, bg, W, quiet)[12:28, 22:28].all()
+    m = foreground_mask(f, bg, W, loud)
+    assert not m[10:30, 21:30].any() and m[12:28, 12:18].all()
