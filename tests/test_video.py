@@ -11,6 +11,13 @@ from mocap_bench.video import FrameSource, iter_frames
 from mocap_bench.vision.resample import halvings, scale_frame, scale_region
 
 
+def _message_lines(stderr: str) -> list[str]:
+    """The non-empty lines of a command's stderr other than its progress line (printed
+    and cleared with carriage returns when tracking takes over a second)."""
+    return [x for x in stderr.replace("\r", "\n").splitlines() if x.strip()
+            and "tracking frame" not in x]
+
+
 def _textured(h: int, w: int) -> np.ndarray:
     rng = np.random.default_rng(0)
     img = cv2.GaussianBlur(rng.integers(0, 256, (h, w, 3), dtype=np.uint8), (0, 0), 1.0)
@@ -210,7 +217,7 @@ def test_a_walker_coming_toward_the_camera_is_told_it_is_not_a_side_view(tmp_pat
     r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "track", str(video), "--out",
                         str(tmp_path / "t")], capture_output=True, text=True, timeout=300)
     assert r.returncode != 0 and "Traceback" not in r.stderr
-    lines = [x for x in r.stderr.splitlines() if x.strip() and "tracking frame" not in x]
+    lines = _message_lines(r.stderr)
     assert len(lines) == 1 and "toward or away from the camera" in lines[0], r.stderr
     assert not (tmp_path / "t").exists()
 
@@ -298,8 +305,7 @@ def test_two_walkers_the_tallest_by_default_the_other_with_person(tmp_path, asse
     assert r3.returncode == 2 and "Traceback" not in r3.stderr and not t3.exists()
     # one line, once the progress line (shown when the set-up takes over a second on a
     # loaded machine, and cleared) is left out
-    lines = [x for x in r3.stderr.replace("\r", "\n").splitlines() if x.strip()
-             and "tracking frame" not in x]
+    lines = _message_lines(r3.stderr)
     assert len(lines) == 1 and "--person 3" in lines[0], r3.stderr
 
 
@@ -377,8 +383,7 @@ def test_a_shaking_camera_is_said_to_move(tmp_path, assets):
     assert out[3].returncode == 0 and "warning: the camera moves" in out[3].stderr
     assert json.loads((tmp_path / "t3/summary.json").read_text())["camera_shift_px"] > 1.44
     r = out[6]
-    lines = [x for x in r.stderr.replace("\r", "\n").splitlines() if x.strip()
-             and "tracking frame" not in x]
+    lines = _message_lines(r.stderr)
     assert r.returncode == 2 and "Traceback" not in r.stderr and not (tmp_path / "t6").exists()
     assert len(lines) == 1 and "the camera moves" in lines[0], r.stderr
 
@@ -531,8 +536,7 @@ def test_a_walker_cut_by_the_top_or_bottom_of_the_frame(tmp_path, assets):
                                     "--out", str(tmp_path / f"t_{name}")],
                                    capture_output=True, text=True)
     r = out["top"]
-    lines = [x for x in r.stderr.replace("\r", "\n").splitlines() if x.strip()
-             and "tracking frame" not in x]
+    lines = _message_lines(r.stderr)
     assert r.returncode == 2 and "Traceback" not in r.stderr and not (tmp_path / "t_top").exists()
     assert len(lines) == 1 and "cut off by the frame's top edge" in lines[0], lines
     r = out["bottom"]

@@ -297,9 +297,7 @@ class Tracker:
                     if len(h[1]) % self.st.lr_every == 0:  # neighbouring frames agree
                         h[2] += self._lr_score(obs, h[0])
                 if self._decided(hyps):
-                    state, results, _ = self._choose(hyps)
-                    self._remeasure_height(results, state)
-                    self._retrack_backward(results, state, fps)
+                    state, results = self._conclude(hyps, fps)
                     self._full_counts(state)
                     hyps = None
                     yield from results
@@ -338,10 +336,15 @@ class Tracker:
                 follower.lose()  # re-find her from scratch, at her remembered pace
             yield r
         if hyps is not None:  # the video ended while deciding
-            state, results, _ = self._choose(hyps)
-            self._remeasure_height(results, state)
-            self._retrack_backward(results, state, fps)
-            yield from results
+            yield from self._conclude(hyps, fps)[1]
+
+    def _conclude(self, hyps: list[list], fps: float) -> tuple[_State, list[FrameResult]]:
+        """End a left/right decision: the winner's state and its results, its body
+        height measured again over them and its first frames tracked again backward."""
+        state, results, _ = self._choose(hyps)
+        self._remeasure_height(results, state)
+        self._retrack_backward(results, state, fps)
+        return state, results
 
     def _remeasure_height(self, results: list[FrameResult], state: _State) -> None:
         """Her body height again, from every frame of the decision (init frames included).
