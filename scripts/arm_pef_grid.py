@@ -33,6 +33,10 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("seq", type=Path)
     ap.add_argument("frames", type=int, nargs="+")
+    ap.add_argument("--true-body", action="store_true",
+                    help="the rest of the body at the ground truth (position, angles, height)")
+    ap.add_argument("--true-shape", action="store_true",
+                    help="the renderer's body (height, segment scales) at the tracked posture")
     a = ap.parse_args()
     trk = Path(str(a.seq) + "_track")
     try:
@@ -45,6 +49,10 @@ def main() -> int:
         return 2
     shape = BodyShape.from_height(summ["body_height_px"], width=summ.get("body_width_scale", 1.0))
     d = summ["direction"]
+    if a.true_body or a.true_shape:
+        meta = json.loads((a.seq / "meta.json").read_text())
+        shape = BodyShape.from_height(meta["nominal_height_px"],
+                                      scales=meta["appearance"]["scales"])
     near = near_side(d)
     sh, el = (2 + ANGLE_IDX[f"{near}_{j}"] for j in ("shoulder", "elbow"))
     grid = [(s, e) for s in range(-40, 50, 5) for e in range(0, 130, 5)]
@@ -56,6 +64,8 @@ def main() -> int:
         if i not in want or o.feats is None or not np.isfinite(est.xy[i]).all():
             continue
         post = np.r_[est.xy[i], est.angles[i]]
+        if a.true_body:
+            post = np.r_[gt.xy[i], gt.angles[i]]
         true = post.copy()
         true[[sh, el]] = gt.angles[i, [sh - 2, el - 2]]
         P = np.tile(post, (len(grid) + 2, 1))

@@ -9,6 +9,7 @@ import pytest
 from mocap_bench.evaluate import evaluate_arrays, evaluate_files
 from mocap_bench.io.tables import JOINTS_HEADER, POSTURE_HEADER, read_posture_csv
 from mocap_bench.motion.model import MotionModel
+from mocap_bench.pose import ANGLE_IDX
 from mocap_bench.synth.sequence import SynthSettings, synthesize
 from mocap_bench.tracking.condensation import ess, normalize, systematic_resample
 from mocap_bench.tracking.dynamics import DynamicsParams, propagate
@@ -217,6 +218,59 @@ def test_the_elbows_motion_constraint_has_its_own_q(assets):
     a, b = (propagate(lp, legs, m, 11.0, 10.0, DynamicsParams(q_arm=q), np.random.default_rng(5))
             for q in (0.8, 1.0))
     np.testing.assert_array_equal(a, b)
+
+
+def test_an_arm_offset_centres_eq6_and_eq7_on_her_own_mean_arm(assets):
+    """``propagate(offset=...)``: eq. 6's ``u_t`` and ``u_{t-1}`` and eq. 7's means move
+    by the walker's own mean deviation, so an elbow held at the mean + 50 deg stays there
+    (g_arm's decay and the conditional both pull toward it) while without the offset the
+    conditional draws a share back to the training arm; a leg without one is unchanged."""
+    m = MotionModel.load(assets / "model_default.npz")
+    arm = ("l_shoulder", "l_elbow")
+    iv = m.intervals.copy()
+    iv[[0, 5]], iv[[1, 6]] = (-60.0, 70.0), (0.0, 130.0)
+    u, _ = m.at_phase(np.array(11.0))
+    off = np.array([10.0, 50.0])
+    held = u[[ANGLE_IDX[n] for n in arm]] + off
+    parts = np.tile(held, (4000, 1))
+    out = propagate(parts, arm, m, 11.0, 10.0, DynamicsParams(), np.random.default_rng(4),
+                    intervals=iv, offset=off)
+    np.testing.assert_allclose(out.mean(axis=0), held, atol=2.0)
+    assert np.mean(np.abs(out[:, 1] - held[1]) > 25.0) < 0.01
+    plain = propagate(parts, arm, m, 11.0, 10.0, DynamicsParams(), np.random.default_rng(4),
+                      intervals=iv)
+    assert 0.15 < np.mean(np.abs(plain[:, 1] - held[1]) > 25.0) < 0.25
+    legs = ("l_hip", "l_knee", "l_ankle")
+    lp = np.tile(m.mean[10, 2:5], (500, 1))
+    a, b = (propagate(lp, legs, m, 11.0, 10.0, DynamicsParams(), np.random.default_rng(5),
+                      offset=o) for o in (None, np.zeros(3)))
+    np.testing.assert_array_equal(a, b)
+
+
+def test_the_near_arms_offset_is_learned_from_its_estimates(assets):
+    """``Tracker._learn_offset``: an exponential average of the estimate's deviation from
+    the model's mean at the phase, with time constant ``arm_offset_tau`` s; ``_offset``
+    gives it less ``arm_offset_min`` deg (a soft threshold)."""
+    from types import SimpleNamespace
+
+    from mocap_bench.tracking.tracker import Tracker, TrackerSettings, _State
+
+    m = MotionModel.load(assets / "model_default.npz")
+    tr = Tracker(m, TrackerSettings(seed=1, arm_offset_tau=1.0))
+    tr.pipeline = SimpleNamespace(info=SimpleNamespace(fps=25.0))
+    s = _State(None, 1, 11.0, 1.0, np.zeros(12), {})
+    idx = [ANGLE_IDX["r_shoulder"], ANGLE_IDX["r_elbow"]]
+    u, _ = m.at_phase(np.array(11.0))
+    est = u[idx] + np.array([4.0, 40.0])
+    tr._learn_offset(s, "r_arm", idx, est)
+    np.testing.assert_allclose(s.offset["r_arm"], [4.0 / 25, 40.0 / 25])
+    for _ in range(24 * 4):
+        tr._learn_offset(s, "r_arm", idx, est)
+    np.testing.assert_allclose(s.offset["r_arm"], [4.0, 40.0], rtol=0.03)
+    np.testing.assert_allclose(tr._offset(s, "r_arm"), s.offset["r_arm"])
+    tr.st = TrackerSettings(arm_offset_min=6.0)
+    np.testing.assert_allclose(tr._offset(s, "r_arm"), [0.0, s.offset["r_arm"][1] - 6.0])
+    assert tr._offset(s, "l_arm") is None
 
 
 def run_cli(*args):

@@ -14,7 +14,9 @@ walk back by a quarter every frame and the image can never win.  The arms theref
 keep their deviation longer (``g_arm`` = 0.95: a held pose persists for seconds, while a
 particle set started at the prior -- the far arm, whose PEF is flat behind the trunk --
 still follows the motion model), and the tracker widens the spread of a limb whose
-weights collapse (``scale``; tracker._update_limb).
+weights collapse (``scale``; tracker._update_limb).  For the near arm the tracker also
+learns her own mean deviation from the mean walk (``offset``; tracker._learn_offset) and
+eq. 6 and 7 centre on it: the learned swing around her held pose.
 """
 
 from __future__ import annotations
@@ -81,16 +83,23 @@ def predict_mean(q_prev: np.ndarray, u_t: np.ndarray, u_prev: np.ndarray,
 def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
               phase: float, phase_prev: float, p: DynamicsParams, rng: np.random.Generator,
               scale: float = 1.0, intervals: np.ndarray | None = None,
-              near: bool = False) -> np.ndarray:
+              near: bool = False, offset: np.ndarray | None = None) -> np.ndarray:
     """Sample new (N, d) particles of one limb's joints ``names`` (eq. 6 and 7).
 
     ``scale`` multiplies eq. 6's std; ``intervals`` (10, 2) replaces the model's valid
     intervals for the clamp; ``near``: the limb faces the camera (the near arm's ``q``).
+    ``offset`` (d,): this walker's own mean deviation from the learned mean walk, added
+    to ``u_t`` and ``u_{t-1}`` in eq. 6 and to the parent's and child's means in eq. 7's
+    conditional: the same swing, centred on her pose (an arm held bent keeps its bend).
     """
     p = p.for_limb(names, near)
     cols = [ANGLE_IDX[n] for n in names]
     u_t, s_t = model.at_phase(np.array(phase))
     u_p, s_p = model.at_phase(np.array(phase_prev))
+    if offset is not None:
+        u_t, u_p = u_t.copy(), u_p.copy()
+        u_t[cols] += offset
+        u_p[cols] += offset
     mean = predict_mean(particles, u_t[cols], u_p[cols], p)
     std = np.maximum(p.l * (s_t[cols] + s_p[cols]), p.min_std) * scale
     out = mean + std * rng.standard_normal(particles.shape)

@@ -150,6 +150,15 @@ class TrackerSettings:
     # 75-87, shoulder 10.5 deg against MediaPipe), and the far arm (flat PEF behind the
     # trunk) 14.8 deg: both off.
     arm_explore: float = 0.1
+    # the near arm's own mean (Tracker._learn_offset): time constant in s, 0 = off, and
+    # a soft threshold in deg on what eq. 6 centres on.  Tuning walks, near arm, off ->
+    # tau 1 s (eval_heldout --quick --looks all): seeds 221-223 5.01 -> 4.61 deg (every
+    # class better; the arms class 6.30 -> 5.23), 227-229 5.67 -> 5.14 (arms 11.36 ->
+    # 6.88, low_contrast 5.75 -> 6.77: a biased image estimate pulls the prior after it);
+    # the arms class on 221-226 8.08 -> 5.93 (tau 0.5 s: 6.12).  A threshold of 6 or 10
+    # deg kept low_contrast nearer (6.59, 6.27) but lost most of the rest (5.33, 5.21).
+    arm_offset_tau: float = 1.0
+    arm_offset_min: float = 0.0
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
     explore_far: bool = False    # explore the far arm too (its PEF is flat behind the trunk)
     explore_elbow_only: bool = True  # the shoulder stays a tracked particle's
@@ -200,6 +209,7 @@ class _State:
     misses: int = 0
     lr: list = field(default_factory=list)   # recent (cost, points, mirrored cost, points)
     spread: dict = field(default_factory=dict)  # per limb: eq. 6 std multiplier
+    offset: dict = field(default_factory=dict)  # near arm: her mean deviation from u_t
     steps: StepCheck = field(default_factory=StepCheck)
     swaps: int = 0
 
@@ -404,7 +414,7 @@ class Tracker:
                        period=self.model.T / 2)
         dphi = float(ph[-1] - ph[0]) / (n - 1) if self.st.backward_rate else state.dphi
         s = _State(state.shape, state.direction, r0.phase, -dphi, r0.posture.copy(),
-                   filters)
+                   filters, offset=dict(state.offset))
         live = self._follower
         try:
             for j in range(n - 2, -1, -1):
@@ -735,11 +745,12 @@ class Tracker:
             idx = systematic_resample(normalize(logw), self.rng)
             parts, logw = parts[idx], np.zeros(n)
         arm = limb.endswith("arm")
+        near = limb[0] == near_side(s.direction)
         spread = s.spread.get(limb, 1.0) if arm else 1.0
         if not first:
             parts = propagate(parts, f.names, self.model, s.phase, phase_prev, st.dynamics,
                               self.rng, scale=spread, intervals=self.intervals,
-                              near=limb[0] == near_side(s.direction))
+                              near=near, offset=self._offset(s, limb))
 
         def weigh(pp: np.ndarray) -> np.ndarray:
             P = np.tile(base, (len(pp), 1))
@@ -767,10 +778,38 @@ class Tracker:
             s.spread[limb] = (min(st.max_spread, 1.5 * spread) if collapsed
                               else max(1.0, 0.85 * spread))
         est = weighted_mean(parts, w)
+        if arm and near and st.arm_offset_tau > 0:
+            self._learn_offset(s, limb, [c - 2 for c in cols], est)
         s.filters[limb] = LimbState(limb, f.names, parts, logw - logw.max(), 1.0 / np.sum(w * w), est)
         out = base.copy()
         out[cols] = est
         return out
+
+    def _offset(self, s: _State, limb: str) -> np.ndarray | None:
+        """The learned offset that eq. 6 centres on, less ``arm_offset_min`` deg (a soft
+        threshold): an estimate the image biases by a few degrees where it barely shows
+        the arm (low contrast) must not pull the prior after it."""
+        o = s.offset.get(limb)
+        if o is None:
+            return None
+        return np.sign(o) * np.maximum(np.abs(o) - self.st.arm_offset_min, 0.0)
+
+    def _learn_offset(self, s: _State, limb: str, idx: list[int], est: np.ndarray) -> None:
+        """Her near arm's own mean pose: an exponential average (time constant
+        ``arm_offset_tau`` s) of the estimate's deviation from the model's mean walk at
+        the phase, which eq. 6 and 7 then centre on (``propagate(offset=...)``).
+
+        The learned arm is the mean of one or two training clips; a walker who holds the
+        elbows bent, the hands in the pockets or the arm forward deviates from it for
+        the whole walk, and eq. 6's decay (``g_arm``) and eq. 7's conditional pull every
+        particle back toward the training arm each frame.  Centred on her own mean, the
+        prior keeps its swing and its pull toward the mean, but toward hers.
+        """
+        u, _ = self.model.at_phase(np.array(s.phase))
+        dev = est - u[idx]
+        r = min(1.0, 1.0 / (self.st.arm_offset_tau * self.pipeline.info.fps))
+        old = s.offset.get(limb, np.zeros(len(idx)))
+        s.offset[limb] = old + r * (dev - old)
 
     def _explore(self, parts: np.ndarray, logw: np.ndarray, ll: np.ndarray, cols: list[int],
                  weigh) -> tuple[np.ndarray, np.ndarray]:
