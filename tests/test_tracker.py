@@ -538,7 +538,9 @@ def test_the_crossing_edges_decide_left_and_right(tmp_path):
     s = track_video(seq / "video.mp4", out, progress=False)
     dec = s["lr_decisions"]
     assert len(dec) == 1
-    assert abs(dec[0]["contour_log_ratio"]) < 0.05 and dec[0]["crossing_log_ratio"] < -0.3
+    # contours: -0.065 since the near arm learns its own mean (its outline is in them;
+    # -0.03 before): still a fifth of the crossing edges' say
+    assert abs(dec[0]["contour_log_ratio"]) < 0.1 and dec[0]["crossing_log_ratio"] < -0.3
     r = evaluate_files(seq / "gt_posture.csv", out / "posture.csv")
     assert r.swap_rate == 0.0 and r.legs < 3.0 and r.coverage > 0.98
 
