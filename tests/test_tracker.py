@@ -250,13 +250,15 @@ def test_an_arm_offset_centres_eq6_and_eq7_on_her_own_mean_arm(assets):
 def test_the_near_arms_offset_is_learned_from_its_estimates(assets):
     """``Tracker._learn_offset``: an exponential average of the estimate's deviation from
     the model's mean at the phase, with time constant ``arm_offset_tau`` s; ``_offset``
-    gives it less ``arm_offset_min`` deg (a soft threshold)."""
+    gives it less ``arm_offset_min`` deg (a soft threshold), and the far arm
+    ``arm_offset_far`` times the near arm's."""
     from types import SimpleNamespace
 
     from mocap_bench.tracking.tracker import Tracker, TrackerSettings, _State
 
     m = MotionModel.load(assets / "model_default.npz")
-    tr = Tracker(m, TrackerSettings(seed=1, arm_offset_tau=1.0))
+    tr = Tracker(m, TrackerSettings(seed=1, arm_offset_tau=1.0, arm_offset_min=0.0,
+                                    arm_offset_far=0.0))
     tr.pipeline = SimpleNamespace(info=SimpleNamespace(fps=25.0))
     s = _State(None, 1, 11.0, 1.0, np.zeros(12), {})
     idx = [ANGLE_IDX["r_shoulder"], ANGLE_IDX["r_elbow"]]
@@ -268,9 +270,15 @@ def test_the_near_arms_offset_is_learned_from_its_estimates(assets):
         tr._learn_offset(s, "r_arm", idx, est)
     np.testing.assert_allclose(s.offset["r_arm"], [4.0, 40.0], rtol=0.03)
     np.testing.assert_allclose(tr._offset(s, "r_arm"), s.offset["r_arm"])
-    tr.st = TrackerSettings(arm_offset_min=6.0)
-    np.testing.assert_allclose(tr._offset(s, "r_arm"), [0.0, s.offset["r_arm"][1] - 6.0])
-    assert tr._offset(s, "l_arm") is None
+    assert tr._offset(s, "l_arm") is None                  # the far arm: none of it
+    tr.st = TrackerSettings(arm_offset_min=6.0, arm_offset_far=0.5)
+    near = [0.0, s.offset["r_arm"][1] - 6.0]
+    np.testing.assert_allclose(tr._offset(s, "r_arm"), near)
+    np.testing.assert_allclose(tr._offset(s, "l_arm"), [0.0, 0.5 * s.offset["r_arm"][1] - 6.0])
+    s.direction = -1                                        # walking left: l is the near arm
+    assert tr._offset(s, "r_arm") is not None and tr._offset(s, "l_arm") is None
+    s.direction = 1
+    assert tr._offset(s, "l_leg") is None and tr._offset(s, "r_leg") is None  # arms only
 
 
 def run_cli(*args):

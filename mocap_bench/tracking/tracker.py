@@ -150,15 +150,21 @@ class TrackerSettings:
     # 75-87, shoulder 10.5 deg against MediaPipe), and the far arm (flat PEF behind the
     # trunk) 14.8 deg: both off.
     arm_explore: float = 0.1
-    # the near arm's own mean (Tracker._learn_offset): time constant in s, 0 = off, and
-    # a soft threshold in deg on what eq. 6 centres on.  Tuning walks, near arm, off ->
-    # tau 1 s (eval_heldout --quick --looks all): seeds 221-223 5.01 -> 4.61 deg (every
-    # class better; the arms class 6.30 -> 5.23), 227-229 5.67 -> 5.14 (arms 11.36 ->
-    # 6.88, low_contrast 5.75 -> 6.77: a biased image estimate pulls the prior after it);
-    # the arms class on 221-226 8.08 -> 5.93 (tau 0.5 s: 6.12).  A threshold of 6 or 10
-    # deg kept low_contrast nearer (6.59, 6.27) but lost most of the rest (5.33, 5.21).
+    # the near arm's own mean (Tracker._learn_offset): time constant in s (0 = off), a
+    # soft threshold in deg on what eq. 6 centres on, and the far arm's share of it.
+    # Tuning walks, near arm, off -> tau 1 s without threshold (eval_heldout --quick
+    # --looks all): seeds 221-223 5.01 -> 4.61 deg (the arms class 6.30 -> 5.23), 227-229
+    # 5.67 -> 5.14 (arms 11.36 -> 6.88, low_contrast 5.75 -> 6.77: a biased estimate
+    # pulls the prior after it); the arms class on 221-226 8.08 -> 5.93 (tau 0.5 s:
+    # 6.12).  But on the real clip the near arm's bias against MediaPipe grew (shoulder
+    # -8.3 -> -9.5, elbow +5.7 -> +8.1; arms 9.3 -> 10.6 deg, real_video_check.py).  With
+    # a threshold of 6 deg and the far arm sharing the offset: real clip arms 8.8 deg
+    # (MediaPipe), 6.57 (labels, label_check.py; 7.38 off); the arms class on 221-226
+    # near arm 6.17, both arms 12.05 -> 8.73 (10 deg: near arm 7.50, and the real clip
+    # as off).
     arm_offset_tau: float = 1.0
-    arm_offset_min: float = 0.0
+    arm_offset_min: float = 6.0
+    arm_offset_far: float = 1.0
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
     explore_far: bool = False    # explore the far arm too (its PEF is flat behind the trunk)
     explore_elbow_only: bool = True  # the shoulder stays a tracked particle's
@@ -788,8 +794,15 @@ class Tracker:
     def _offset(self, s: _State, limb: str) -> np.ndarray | None:
         """The learned offset that eq. 6 centres on, less ``arm_offset_min`` deg (a soft
         threshold): an estimate the image biases by a few degrees where it barely shows
-        the arm (low contrast) must not pull the prior after it."""
+        the arm (low contrast, a real arm the model's cones fit less well) must not pull
+        the prior after it.  The far arm, which the trunk hides, takes
+        ``arm_offset_far`` times the near arm's: arms held bent or in the pockets are
+        held so on both sides, and where only one arm is held the far one, unseen, is
+        as uncertain either way."""
         o = s.offset.get(limb)
+        if o is None and limb.endswith("arm") and self.st.arm_offset_far > 0:
+            o = s.offset.get(near_side(s.direction) + "_arm")
+            o = None if o is None else self.st.arm_offset_far * o
         if o is None:
             return None
         return np.sign(o) * np.maximum(np.abs(o) - self.st.arm_offset_min, 0.0)
