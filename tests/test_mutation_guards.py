@@ -1746,3 +1746,35 @@ def test_foreground_shadow_edges_ratio_bounds_and_noise_floors():
     assert foreground_mask(f, bg, W, quiet)[12:28, 22:28].all()
     m = foreground_mask(f, bg, W, loud)
     assert not m[10:30, 21:30].any() and m[12:28, 12:18].all()
+
+
+def test_a_soft_shadow_keeps_the_floors_fine_texture():
+    """A contact shadow's brightness ramps over a few pixels: the ramp dominates a 7x7
+    window's plain correlation with the floor, but a linear ramp passes a Gaussian
+    high-pass untouched as zero, so the high-passed frame and floor still correlate
+    (the floor's grain, dimmed); something else on the floor does not, either way.  The
+    background's spread returned is the plain one (what the flat-floor test needs)."""
+    import cv2
+
+    from mocap_bench.vision.silhouette import SilhouetteParams, foreground_mask, texture_correlation
+
+    rng = np.random.default_rng(11)
+    grain = cv2.GaussianBlur(rng.normal(0, 8, (40, 60)).astype(np.float32), (0, 0), 0.7)
+    bg = np.repeat(np.clip(130 + grain, 0, 255)[..., None], 3, axis=2).astype(np.uint8)
+    box = np.zeros((40, 60), np.float32)
+    box[12:28, 7:23] = 1.0
+    k = 1.0 - 0.55 * cv2.GaussianBlur(box, (0, 0), 3.0)   # a soft shadow, down to ~0.5
+    frame = np.clip(bg * k[..., None], 0, 255).astype(np.uint8)
+    other = rng.integers(40, 120, (20, 20, 3)).astype(np.uint8)
+    frame[10:30, 35:55] = other
+    plain, sd0 = texture_correlation(frame, bg, 7)
+    hp, sd1 = texture_correlation(frame, bg, 7, highpass=1.5)
+    ramp, obj = (slice(13, 27), slice(8, 22)), (slice(13, 27), slice(38, 52))
+    assert np.median(hp[ramp]) > 0.6 and np.median(hp[ramp]) > np.median(plain[ramp]) + 0.2
+    assert np.median(hp[obj]) < 0.3 and np.median(plain[obj]) < 0.3
+    np.testing.assert_array_equal(sd0, sd1)
+    P = dict(open_px=0, close_px=0, fill_holes=False)
+    on = foreground_mask(frame, bg, SilhouetteParams(ncc_highpass=1.5, **P))
+    off = foreground_mask(frame, bg, SilhouetteParams(**P))   # the default: off
+    assert on[ramp].mean() < 0.1 and on[obj].mean() > 0.9
+    assert off[ramp].mean() > 0.9 and off[obj].mean() > 0.9

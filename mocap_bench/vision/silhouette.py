@@ -52,6 +52,10 @@ class SilhouetteParams:
     shadow_hi: float = 0.95
     shadow_chroma: float = 0.045
     shadow_ncc: float = 0.55    # texture correlation a shadow keeps
+    # the texture test on high-passed images (sigma px, 0 = off) and its threshold: a
+    # soft contact shadow's ramp passes it (issue 12; off by default, see README)
+    ncc_highpass: float = 0.0
+    shadow_ncc_hp: float = 0.4
     ncc_win: int = 7
     flat_std: float = 2.0       # background spread (grey levels) below which it is flat ...
     k_flat: float = 2.0         # ... or below this many times the pixel's noise
@@ -105,24 +109,33 @@ def _robust_sigma(d: np.ndarray) -> float:
     return 1.4826 * med  # most pixels are background: the median difference is noise
 
 
-def texture_correlation(frame: np.ndarray, bg: np.ndarray, win: int = 7
-                        ) -> tuple[np.ndarray, np.ndarray]:
+def texture_correlation(frame: np.ndarray, bg: np.ndarray, win: int = 7,
+                        highpass: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Local normalized cross-correlation of frame and background luminance, and the
     background's local standard deviation (both float32, the frame's size).
 
     Box-filtered moments (five ``cv2.boxFilter`` calls): ``ncc = cov(f, b) /
-    sqrt(var f var b)`` over a ``win`` x ``win`` window.
+    sqrt(var f var b)`` over a ``win`` x ``win`` window.  ``highpass`` > 0: the
+    correlation of both images less their Gaussian blur of that sigma -- a soft shadow's
+    brightness ramp (linear over a few pixels: a Gaussian keeps it, so the difference
+    drops it) no longer dominates the window, the floor's grain under it still
+    correlates; the standard deviation stays the plain background's.
     """
     f = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(np.float32) if frame.ndim == 3 else frame.astype(np.float32)
     b = cv2.cvtColor(bg, cv2.COLOR_BGR2GRAY).astype(np.float32) if bg.ndim == 3 else bg.astype(np.float32)
     k = (win, win)
-    mf, mb = cv2.boxFilter(f, -1, k), cv2.boxFilter(b, -1, k)
+    mb = cv2.boxFilter(b, -1, k)
+    sd = np.sqrt(np.maximum(cv2.boxFilter(b * b, -1, k) - mb * mb, 0.0))
+    if highpass > 0:
+        f = f - cv2.GaussianBlur(f, (0, 0), highpass)
+        b = b - cv2.GaussianBlur(b, (0, 0), highpass)
+        mb = cv2.boxFilter(b, -1, k)
+    mf = cv2.boxFilter(f, -1, k)
     vf = cv2.boxFilter(f * f, -1, k) - mf * mf
-    vb = cv2.boxFilter(b * b, -1, k) - mb * mb
+    vb = np.maximum(cv2.boxFilter(b * b, -1, k) - mb * mb, 0.0)
     cov = cv2.boxFilter(f * b, -1, k) - mf * mb
-    vb = np.maximum(vb, 0.0)
     ncc = cov / np.sqrt(np.maximum(vf, 1e-3) * np.maximum(vb, 1e-3))
-    return ncc, np.sqrt(vb)
+    return ncc, sd
 
 
 def foreground_mask(frame: np.ndarray, bg: np.ndarray,
@@ -168,7 +181,9 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             r = p.ncc_win // 2 + 1
             y0, y1 = max(int(cy.min()) - r, 0), min(int(cy.max()) + r + 1, frame.shape[0])
             x0, x1 = max(int(cx.min()) - r, 0), min(int(cx.max()) + r + 1, W)
-            nc, bs_ = texture_correlation(frame[y0:y1, x0:x1], bg[y0:y1, x0:x1], p.ncc_win)
+            nc, bs_ = texture_correlation(frame[y0:y1, x0:x1], bg[y0:y1, x0:x1], p.ncc_win,
+                                          p.ncc_highpass)
+            ncc_thr = p.shadow_ncc_hp if p.ncc_highpass > 0 else p.shadow_ncc
             iy, ix = np.divmod(idx, W)
             inside = (iy >= y0) & (iy < y1) & (ix >= x0) & (ix < x1)
             ncc = np.zeros(idx.size, np.float32)
@@ -179,7 +194,7 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             floor = p.flat_std if noise is None else np.maximum(p.flat_std,
                                                                 p.k_flat * noise.ravel()[idx])
             textured = bstd >= floor
-            shadow = cand & np.where(textured, ncc > p.shadow_ncc, sat > p.colour_sat)
+            shadow = cand & np.where(textured, ncc > ncc_thr, sat > p.colour_sat)
             fg.ravel()[idx[shadow]] = False
     m = fg.astype(np.uint8)
     if p.open_px:
