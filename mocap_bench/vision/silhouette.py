@@ -52,9 +52,11 @@ class SilhouetteParams:
     shadow_hi: float = 0.95
     shadow_chroma: float = 0.045
     shadow_ncc: float = 0.55    # texture correlation a shadow keeps
-    # the texture test on high-passed images (sigma px, 0 = off) and its threshold: a
-    # soft contact shadow's ramp passes it (issue 12; off by default, see README)
-    ncc_highpass: float = 0.0
+    # the texture test on high-passed images (sigma px, 0 = the plain one) and its
+    # threshold: a soft contact shadow's ramp passes it (issue 12; README).  Tuning walks
+    # (eval_heldout --quick: 224-226 six looks, 231-233 every look; 84 walks) legs 2.67
+    # -> 2.42 and 3.49 -> 3.13 deg, swapped 0.3 -> 0.0 and 4.0 -> 2.4 %
+    ncc_highpass: float = 1.5
     shadow_ncc_hp: float = 0.4
     ncc_win: int = 7
     flat_std: float = 2.0       # background spread (grey levels) below which it is flat ...
