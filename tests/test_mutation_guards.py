@@ -1774,7 +1774,7 @@ def test_a_soft_shadow_keeps_the_floors_fine_texture():
     assert np.median(hp[obj]) < 0.3 and np.median(plain[obj]) < 0.3
     np.testing.assert_array_equal(sd0, sd1)
     P = dict(open_px=0, close_px=0, fill_holes=False)
-    on = foreground_mask(frame, bg, SilhouetteParams(**P))   # the default: sigma 1.5
-    off = foreground_mask(frame, bg, SilhouetteParams(ncc_highpass=0.0, **P))
+    on = foreground_mask(frame, bg, SilhouetteParams(ncc_highpass=1.5, **P))
+    off = foreground_mask(frame, bg, SilhouetteParams(**P))   # the default: off
     assert on[ramp].mean() < 0.1 and on[obj].mean() > 0.9
     assert off[ramp].mean() > 0.9 and off[obj].mean() > 0.9

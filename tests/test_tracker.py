@@ -577,7 +577,7 @@ def test_the_body_height_is_measured_again_over_the_decision(assets):
     post = np.r_[100.0, 200.0, angles]
     # 30 frames of a 170-px walker (85 working px), 5 of them with a 240-px merge that
     # the follower flagged as occluded, 8 with a shadow joined under her feet (+10 %,
-    # not flagged): the lower quartile is 170, not the initial 190
+    # not flagged): the median is 170, not the initial 190
     res = ([result(85.0) for _ in range(17)] + [result(93.5) for _ in range(8)]
            + [result(120.0, True) for _ in range(5)])
     old = BodyShape.from_height(190.0, width=1.1)
@@ -588,10 +588,15 @@ def test_the_body_height_is_measured_again_over_the_decision(assets):
     assert tr.body_height == pytest.approx(170.0)
     assert tr.body_evidence["decision_frames"] == 25
     assert tr.body_evidence["decision_height_px"] == pytest.approx(170.0)
-    tr.st = TrackerSettings(height_percentile=50.0)      # the median: the shadow's frames
-    s4 = _State(old, 1, 10.0, 3.0, post.copy(), {})       # pull it up only above the half
+    # the median follows the shadow once it joins more than half the frames; the lower
+    # quartile does not
+    s4 = _State(old, 1, 10.0, 3.0, post.copy(), {})
     tr._remeasure_height([result(85.0)] * 12 + [result(93.5)] * 13, s4)
     assert s4.shape.height == pytest.approx(187.0)
+    tr.st = TrackerSettings(height_percentile=25.0)
+    s5 = _State(old, 1, 10.0, 3.0, post.copy(), {})
+    tr._remeasure_height([result(85.0)] * 12 + [result(93.5)] * 13, s5)
+    assert s5.shape.height == pytest.approx(170.0)
     tr.st = TrackerSettings()
     assert s.posture[1] == pytest.approx(200.0 + _foot_drop(angles, old)
                                          - _foot_drop(angles, s.shape))

@@ -133,10 +133,12 @@ class TrackerSettings:
     # the body height measured again over the L/R decision's frames replaces the
     # initialization's 5-frame one when they differ by more than this fraction (0 = off)
     height_update: float = 0.01
-    # the percentile of the decision's blob heights taken: tuning walks (eval_heldout
-    # --quick, 224-226 six looks / 231-233 every look, with the high-passed shadow
-    # texture test) |height error| 3.4 -> 2.0 % / 2.7 -> 2.1 % against the median (50)
-    height_percentile: float = 25.0
+    # the percentile of the decision's blob heights taken (50: the median).  With the
+    # high-passed shadow test on, 25 gave tuning walks (eval_heldout --quick, 224-226
+    # six looks / 231-233 every look) |height error| 3.4 -> 2.0 % / 2.7 -> 2.1 % and the
+    # real clip its height back (453 -> 424 px), but mirrored a default-look tuning walk
+    # (treadmill_events@8_229_768_right_occ); both off by default (README, issue 12)
+    height_percentile: float = 50.0
     step_check: bool = True    # mirror the legs when the same foot is ahead twice (steps.py)
     # arms: the valid intervals of the walking arm (shoulder, elbow), wider than the
     # training clips' range (elbows held bent, hands in pockets), and an adaptive spread
@@ -372,21 +374,22 @@ class Tracker:
         The initialization has only ``init_frames`` blobs (0.2 s): a shadow or a passer-by
         merged with her in three of them made the model 9 % too tall for the whole pass
         (tuning walk 222 dark_on_light).  The decision has run 30-60 frames on the same
-        blobs; their lower quartile (``height_percentile``; frames where something merged
-        with her left out) replaces the initial one when it differs by more than
+        blobs; their median (``height_percentile``; frames where something merged with
+        her left out) replaces the initial one when it differs by more than
         ``height_update`` -- before the backward pass, which tracks those frames again
-        with the new body.  A quartile, not the median: her shadow on grass or a contact
-        shadow joins the blob's bottom in some frames and never makes it shorter (on the
-        real clip the blob is 404-424 px in frames 42-52 and 447-473 px from frame 53,
-        where the shadow joins).  The pelvis keeps its feet on the same ground: its
-        height moves by the change in leg length.
+        with the new body.  A lower percentile would suit a shadow that joins the blob's
+        bottom in some frames and never makes it shorter (on the real clip the blob is
+        404-424 px in frames 42-52 and 447-473 px from frame 53, where her shadow on
+        the grass joins).  The pelvis keeps its feet on the same ground: its height
+        moves by the change in leg length.
         """
         tol = self.st.height_update
         hs = [r.obs.blob.h / r.obs.scale for r in results
               if r.obs is not None and r.obs.blob is not None and not r.obs.occluded]
         if tol <= 0 or len(hs) < self.st.init_frames * self._k:
             return
-        H = float(np.percentile(hs, self.st.height_percentile))
+        q = self.st.height_percentile
+        H = float(np.median(hs) if q == 50.0 else np.percentile(hs, q))
         H0 = state.shape.height
         self.body_evidence["decision_frames"] = len(hs)
         self.body_evidence["decision_percentile"] = self.st.height_percentile

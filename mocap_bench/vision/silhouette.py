@@ -52,11 +52,12 @@ class SilhouetteParams:
     shadow_hi: float = 0.95
     shadow_chroma: float = 0.045
     shadow_ncc: float = 0.55    # texture correlation a shadow keeps
-    # the texture test on high-passed images (sigma px, 0 = the plain one) and its
-    # threshold: a soft contact shadow's ramp passes it (issue 12; README).  Tuning walks
-    # (eval_heldout --quick: 224-226 six looks, 231-233 every look; 84 walks) legs 2.67
-    # -> 2.42 and 3.49 -> 3.13 deg, swapped 0.3 -> 0.0 and 4.0 -> 2.4 %
-    ncc_highpass: float = 1.5
+    # a second texture test, on high-passed images (sigma px, 0 = off), with its own
+    # threshold: a soft contact shadow's ramp passes it (issue 12; README).  Alone it
+    # gave tuning walks (eval_heldout --quick: 224-226 six looks, 231-233 every look)
+    # legs 2.67 -> 2.42 and 3.49 -> 3.13 deg, swapped 0.3 -> 0.0 and 4.0 -> 2.4 %, but
+    # failed hard-edged shadows (tests/test_vision.py); off until measured as "either"
+    ncc_highpass: float = 0.0
     shadow_ncc_hp: float = 0.4
     ncc_win: int = 7
     flat_std: float = 2.0       # background spread (grey levels) below which it is flat ...
@@ -183,9 +184,11 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             r = p.ncc_win // 2 + 1
             y0, y1 = max(int(cy.min()) - r, 0), min(int(cy.max()) + r + 1, frame.shape[0])
             x0, x1 = max(int(cx.min()) - r, 0), min(int(cx.max()) + r + 1, W)
-            nc, bs_ = texture_correlation(frame[y0:y1, x0:x1], bg[y0:y1, x0:x1], p.ncc_win,
-                                          p.ncc_highpass)
-            ncc_thr = p.shadow_ncc_hp if p.ncc_highpass > 0 else p.shadow_ncc
+            nc, bs_ = texture_correlation(frame[y0:y1, x0:x1], bg[y0:y1, x0:x1], p.ncc_win)
+            if p.ncc_highpass > 0:   # either test: a hard shadow edge fails the high-pass one
+                nh, _ = texture_correlation(frame[y0:y1, x0:x1], bg[y0:y1, x0:x1],
+                                            p.ncc_win, p.ncc_highpass)
+                nc = np.maximum(nc, nh + (p.shadow_ncc - p.shadow_ncc_hp))
             iy, ix = np.divmod(idx, W)
             inside = (iy >= y0) & (iy < y1) & (ix >= x0) & (ix < x1)
             ncc = np.zeros(idx.size, np.float32)
@@ -196,7 +199,7 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             floor = p.flat_std if noise is None else np.maximum(p.flat_std,
                                                                 p.k_flat * noise.ravel()[idx])
             textured = bstd >= floor
-            shadow = cand & np.where(textured, ncc > ncc_thr, sat > p.colour_sat)
+            shadow = cand & np.where(textured, ncc > p.shadow_ncc, sat > p.colour_sat)
             fg.ravel()[idx[shadow]] = False
     m = fg.astype(np.uint8)
     if p.open_px:
