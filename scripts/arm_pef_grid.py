@@ -43,14 +43,16 @@ def main() -> int:
         summ = json.loads((trk / "summary.json").read_text())
         est = read_posture_csv(trk / "posture.csv")
         gt = read_posture_csv(a.seq / "gt_posture.csv")
+        # the renderer's body from meta.json, read before the video is opened
+        meta = (json.loads((a.seq / "meta.json").read_text())
+                if a.true_body or a.true_shape else None)
         pipe = FramePipeline(str(a.seq / "video.mp4"), None)
     except (OSError, ValueError, MocapError) as e:
         print(f"arm_pef_grid: {e}", file=sys.stderr)
         return 2
     shape = BodyShape.from_height(summ["body_height_px"], width=summ.get("body_width_scale", 1.0))
     d = summ["direction"]
-    if a.true_body or a.true_shape:
-        meta = json.loads((a.seq / "meta.json").read_text())
+    if meta is not None:
         shape = BodyShape.from_height(meta["nominal_height_px"],
                                       scales=meta["appearance"]["scales"])
     near = near_side(d)

@@ -392,7 +392,7 @@ class Tracker:
         H = float(np.median(hs) if q == 50.0 else np.percentile(hs, q))
         H0 = state.shape.height
         self.body_evidence["decision_frames"] = len(hs)
-        self.body_evidence["decision_percentile"] = self.st.height_percentile
+        self.body_evidence["decision_percentile"] = q
         self.body_evidence["decision_height_px"] = H
         if abs(H / H0 - 1.0) <= tol:
             return
