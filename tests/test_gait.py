@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from mocap_bench.evaluate import score_gait
 from mocap_bench.io.tables import read_events_csv, read_posture_csv, write_events_csv
@@ -61,6 +62,24 @@ def test_strike_instants_between_frames_survive_the_csv(tmp_path):
     assert abs(c - 60 * fps / 15.6) < 0.05
     whole = [GaitEvent(e.frame, e.side, e.event) for e in back]   # whole frames only
     assert abs(cadence_between(whole, 0, 10, fps) - 60 * fps / 15.6) > 0.1
+
+
+def test_a_cadence_of_uneven_steps_is_two_steps_a_stride():
+    """Left steps of 14 frames, right ones of 16 (a stride of 30 at 25 fps: 100 steps/min).
+    Four strikes hold two strides, whichever foot they start from; the steps between the
+    first and the last (14, 16, 14) would say 102.3.  With one strike of a side only,
+    the steps are all there is."""
+    fps = 25.0
+    t = np.cumsum([5.0, 14.0, 16.0, 14.0, 16.0, 14.0])
+    ev = [GaitEvent(int(round(x)), "lr"[i % 2], "foot_strike", x / fps) for i, x in enumerate(t)]
+    assert cadence_between(ev[:4], 0, 10, fps) == pytest.approx(100.0)
+    assert cadence_between(ev[1:5], 0, 10, fps) == pytest.approx(100.0)
+    assert cadence_between(ev, 0, 10, fps) == pytest.approx(100.0)
+    assert cadence_between(ev[:2], 0, 10, fps) == pytest.approx(60 * fps / 14.0)   # one step
+    assert cadence_between(ev[:1], 0, 10, fps) is None
+    # only the strikes in [lo, hi] count: the last three, one right stride (16 + 14)
+    assert cadence_between(ev, t[3] / fps, 10, fps) == pytest.approx(100.0)
+    assert cadence_between(ev, t[4] / fps, 10, fps) == pytest.approx(60 * fps / 14.0)
 
 
 def test_eval_prints_events_and_cadence(tmp_path, assets):

@@ -1775,6 +1775,34 @@ def test_a_soft_shadow_keeps_the_floors_fine_texture():
     np.testing.assert_array_equal(sd0, sd1)
     P = dict(open_px=0, close_px=0, fill_holes=False)
     on = foreground_mask(frame, bg, SilhouetteParams(ncc_highpass=1.5, **P))
-    off = foreground_mask(frame, bg, SilhouetteParams(**P))   # the default: off
+    off = foreground_mask(frame, bg, SilhouetteParams(ncc_highpass=0.0, **P))
     assert on[ramp].mean() < 0.1 and on[obj].mean() > 0.9
     assert off[ramp].mean() > 0.9 and off[obj].mean() > 0.9
+
+
+def test_the_high_passed_shadow_test_speaks_where_the_floor_is_grey():
+    """The same soft shadow on a coloured floor: there the chromaticity test carries the
+    colour's evidence, and the high-passed texture test is not asked (it is for grey
+    backgrounds, where the chromaticity says nothing) -- the plain test alone decides, as
+    with the option off.  On the grey floor the option's default calls it shadow."""
+    import cv2
+
+    from mocap_bench.vision.silhouette import SilhouetteParams, foreground_mask
+
+    rng = np.random.default_rng(11)
+    grain = cv2.GaussianBlur(rng.normal(0, 8, (40, 60)).astype(np.float32), (0, 0), 0.7)
+    box = np.zeros((40, 60), np.float32)
+    box[12:28, 7:23] = 1.0
+    k = 1.0 - 0.55 * cv2.GaussianBlur(box, (0, 0), 3.0)
+    ramp = (slice(13, 27), slice(8, 22))
+    P = dict(open_px=0, close_px=0, fill_holes=False)
+    out = {}
+    for name, rgb in (("grey", (130, 130, 130)), ("green", (90, 150, 70))):
+        bg = np.clip(np.array(rgb, np.float32)[None, None, :] + grain[..., None], 0, 255).astype(np.uint8)
+        frame = np.clip(bg * k[..., None], 0, 255).astype(np.uint8)
+        out[name] = (foreground_mask(frame, bg, SilhouetteParams(**P)),
+                     foreground_mask(frame, bg, SilhouetteParams(ncc_highpass=0.0, **P)))
+    assert SilhouetteParams().ncc_highpass > 0
+    assert out["grey"][0][ramp].mean() < 0.1 and out["grey"][1][ramp].mean() > 0.9
+    np.testing.assert_array_equal(out["green"][0], out["green"][1])
+    assert out["green"][0][ramp].mean() > 0.8   # mostly foreground, as with it off

@@ -291,10 +291,24 @@ def strikes_from_angles(angles: np.ndarray, fps: float) -> list[GaitEvent]:
 
 
 def cadence_between(events: list[GaitEvent], lo: float, hi: float, fps: float) -> float | None:
-    """Cadence (steps/min) of the alternate-foot strikes whose instants lie in [lo, hi]
-    (seconds): the steps over the time they took.  None with fewer than two."""
+    """Cadence (steps/min) of the strikes whose instants lie in [lo, hi] (seconds): two
+    steps per stride over the strides' time (each foot's strike to its next), or, with
+    no stride there, the alternate-foot steps over the time they took.  None with fewer
+    than two strikes.
+
+    Why strides: a walker's left and right steps are seldom equal (the DeepMimic walk's
+    are 14.8 and 15.9 frames at 25 fps), and the steps between the first and the last
+    strike of a short walk hold an odd number of steps -- two of one kind and one of the
+    other -- so a cadence of steps is off by a sixth of their difference (1.2 % there);
+    a stride holds one step of each, whichever foot it starts from.
+    """
     st = sorted((e for e in events if e.event == "foot_strike" and lo <= e.seconds(fps) <= hi),
                 key=lambda e: e.seconds(fps))
+    strides = [b.seconds(fps) - a.seconds(fps) for s in "lr"
+               for a, b in zip([e for e in st if e.side == s][:-1], [e for e in st if e.side == s][1:])
+               if b.seconds(fps) > a.seconds(fps)]
+    if strides:
+        return 120.0 * len(strides) / float(np.sum(strides))
     alt = _alternate_steps(st, fps, lambda a, b: b.seconds(fps) > a.seconds(fps))
     return 60.0 * len(alt) / float(np.sum(alt)) if alt else None
 

@@ -134,10 +134,11 @@ class TrackerSettings:
     # initialization's 5-frame one when they differ by more than this fraction (0 = off)
     height_update: float = 0.01
     # the percentile of the decision's blob heights taken (50: the median).  With the
-    # high-passed shadow test on, 25 gave tuning walks (eval_heldout --quick, 224-226
-    # six looks / 231-233 every look) |height error| 3.4 -> 2.0 % / 2.7 -> 2.1 % and the
-    # real clip its height back (453 -> 424 px), but mirrored a default-look tuning walk
-    # (treadmill_events@8_229_768_right_occ); both off by default (README, issue 12)
+    # high-passed shadow test on everywhere (not only on grey), 25 gave tuning walks
+    # (eval_heldout --quick, 224-226 six looks / 231-233 every look) |height error| 3.4
+    # -> 2.0 % / 2.7 -> 2.1 % and the real clip its height back (453 -> 424 px), but
+    # mirrored a default-look tuning walk (treadmill_events@8_229_768_right_occ): the
+    # median stays (README, issue 12)
     height_percentile: float = 50.0
     step_check: bool = True    # mirror the legs when the same foot is ahead twice (steps.py)
     # arms: the valid intervals of the walking arm (shoulder, elbow), wider than the

@@ -414,6 +414,11 @@ class BlobFollower:
         union must sit near the prediction and be at least half her height.
         """
         px, py = self.predicted()
+        if self.backward > 0 and self.last_seen is not None:
+            # her own blob has walked the other way (a turn begins): look where it goes,
+            # not where her old pace from the anchor would have taken her (the box drifts
+            # off her at twice her pace per frame, and a turn was missed by a hair)
+            px = self.last_seen[0] - self.vx * (self.frame - self.last_seen[1])
         h = self.height
         last = self.anchor
         hw = 0.5 * max(last.w, 0.3 * h) + 0.15 * h

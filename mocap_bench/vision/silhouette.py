@@ -53,11 +53,12 @@ class SilhouetteParams:
     shadow_chroma: float = 0.045
     shadow_ncc: float = 0.55    # texture correlation a shadow keeps
     # a second texture test, on high-passed images (sigma px, 0 = off), with its own
-    # threshold: a soft contact shadow's ramp passes it (issue 12; README).  Alone it
-    # gave tuning walks (eval_heldout --quick: 224-226 six looks, 231-233 every look)
-    # legs 2.67 -> 2.42 and 3.49 -> 3.13 deg, swapped 0.3 -> 0.0 and 4.0 -> 2.4 %, but
-    # failed hard-edged shadows (tests/test_vision.py); off until measured as "either"
-    ncc_highpass: float = 0.0
+    # threshold: a soft contact shadow's ramp passes it (issue 12; README).  Either test
+    # calls a shadow (a hard shadow's edge fails the high-passed one), and only where the
+    # background is grey (sat <= colour_sat: the chromaticity test says nothing there).
+    # Tuning walks (eval_heldout --quick, every look): 231-233 legs 3.49 -> 2.69 deg,
+    # swapped 4.0 -> 0.0 %; 227-229 2.46 -> 2.46; default look 221-226 2.15 -> 2.15
+    ncc_highpass: float = 1.5
     shadow_ncc_hp: float = 0.4
     ncc_win: int = 7
     flat_std: float = 2.0       # background spread (grey levels) below which it is flat ...
@@ -186,9 +187,6 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             x0, x1 = max(int(cx.min()) - r, 0), min(int(cx.max()) + r + 1, W)
             fbox, bbox = frame[y0:y1, x0:x1], bg[y0:y1, x0:x1]
             nc, bs_ = texture_correlation(fbox, bbox, p.ncc_win)
-            if p.ncc_highpass > 0:   # either test: a hard shadow edge fails the high-pass one
-                nh, _ = texture_correlation(fbox, bbox, p.ncc_win, p.ncc_highpass)
-                nc = np.maximum(nc, nh + (p.shadow_ncc - p.shadow_ncc_hp))
             iy, ix = np.divmod(idx, W)
             inside = (iy >= y0) & (iy < y1) & (ix >= x0) & (ix < x1)
             ncc = np.zeros(idx.size, np.float32)
@@ -196,6 +194,15 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             ncc[inside] = nc[iy[inside] - y0, ix[inside] - x0]
             bstd[inside] = bs_[iy[inside] - y0, ix[inside] - x0]
             sat = np.abs(b / bs[:, None] - 1.0 / 3.0).sum(axis=1)
+            grey = sat <= p.colour_sat
+            if p.ncc_highpass > 0 and np.any(grey & cand):
+                # either test, where the background is grey (the chromaticity test says
+                # nothing there): a soft shadow's ramp fails the plain one, a hard
+                # shadow's edge the high-passed one
+                nh, _ = texture_correlation(fbox, bbox, p.ncc_win, p.ncc_highpass)
+                hp = np.zeros(idx.size, np.float32)
+                hp[inside] = nh[iy[inside] - y0, ix[inside] - x0] + (p.shadow_ncc - p.shadow_ncc_hp)
+                ncc = np.where(grey, np.maximum(ncc, hp), ncc)
             floor = p.flat_std if noise is None else np.maximum(p.flat_std,
                                                                 p.k_flat * noise.ravel()[idx])
             textured = bstd >= floor
