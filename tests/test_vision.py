@@ -272,3 +272,31 @@ def test_low_contrast_shirt_joined_to_strong_parts_is_kept():
     m = foreground_mask(f, bg)
     assert m[15:55, 44:56].mean() > 0.9 and m[65:105, 45:55].mean() > 0.95
     assert m[22:38, 112:128].mean() < 0.05
+
+
+def test_the_box_follows_her_own_blob_when_she_turns():
+    """She walks left, turns on the spot and walks right, her stride wide (a blob 1.4 times
+    her median width):
+    while her own blob walks back the follower must look where it goes, not where her
+    old pace from the last clean blob would have taken her (that box drifts off her at
+    twice her pace a frame).  The turn is seen within 0.3 s and she is never lost."""
+    H, W = 240, 400
+    follower = BlobFollower((W, H))
+    turned_at, x = None, 300.0
+    for t in range(40):
+        v = -5.0 if t < 20 else 6.0
+        x += v
+        m = np.zeros((H, W), np.uint8)
+        xi = int(round(x))
+        m[40:62, xi - 7:xi + 7] = 1                        # head
+        m[64:130, xi - 11:xi + 11] = 1                     # trunk
+        spread = 20 if t >= 20 else 8 + (t % 4) * 4        # the legs wide apart after it
+        for s in (-1, 1):                                  # a leg from the hip to the foot
+            cv2.line(m, (xi + 4 * s, 128), (xi + spread * s, 198), 1, 7)
+        blobs, _ = find_blobs(m, 50)
+        follower.update(blobs)
+        if t >= 20:
+            assert not follower.lost, t
+        if follower.turned and turned_at is None:
+            turned_at = t
+    assert turned_at is not None and turned_at - 20 <= 8, turned_at
