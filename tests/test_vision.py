@@ -276,10 +276,10 @@ def test_low_contrast_shirt_joined_to_strong_parts_is_kept():
 
 def test_the_box_follows_her_own_blob_when_she_turns():
     """She walks left, turns on the spot and walks right, her stride wide (a blob 1.4 times
-    her median width):
-    while her own blob walks back the follower must look where it goes, not where her
-    old pace from the last clean blob would have taken her (that box drifts off her at
-    twice her pace a frame).  The turn is seen within 0.3 s and she is never lost."""
+    her median width).  While her own blob walks back the follower must look where it
+    goes, not where her old pace from the last clean blob would have taken her (that box
+    drifts off her at twice her pace a frame).  The turn is seen at her fifth frame back
+    (measured: t = 24; within 6 frames asserted) and she is never lost."""
     H, W = 240, 400
     follower = BlobFollower((W, H))
     turned_at, x = None, 300.0
@@ -299,4 +299,4 @@ def test_the_box_follows_her_own_blob_when_she_turns():
             assert not follower.lost, t
         if follower.turned and turned_at is None:
             turned_at = t
-    assert turned_at is not None and turned_at - 20 <= 8, turned_at
+    assert turned_at is not None and turned_at - 20 <= 6, turned_at
