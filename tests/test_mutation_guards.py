@@ -1806,3 +1806,11 @@ def test_the_high_passed_shadow_test_speaks_where_the_floor_is_grey():
     assert out["grey"][0][ramp].mean() < 0.1 and out["grey"][1][ramp].mean() > 0.9
     np.testing.assert_array_equal(out["green"][0], out["green"][1])
     assert out["green"][0][ramp].mean() > 0.8   # mostly foreground, as with it off
+    # one frame, a grey floor beside a green one, a shadow on each: decided per pixel
+    both_bg = np.hstack([np.clip(np.array(rgb, np.float32)[None, None, :] + grain[..., None],
+                                 0, 255).astype(np.uint8)
+                         for rgb in ((130, 130, 130), (90, 150, 70))])
+    both = np.clip(both_bg * np.hstack([k, k])[..., None], 0, 255).astype(np.uint8)
+    m = foreground_mask(both, both_bg, SilhouetteParams(**P))
+    np.testing.assert_array_equal(m[:, :60], out["grey"][0])
+    np.testing.assert_array_equal(m[:, 60:], out["green"][0])
