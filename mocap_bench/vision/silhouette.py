@@ -194,18 +194,26 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             ncc[inside] = nc[iy[inside] - y0, ix[inside] - x0]
             bstd[inside] = bs_[iy[inside] - y0, ix[inside] - x0]
             sat = np.abs(b / bs[:, None] - 1.0 / 3.0).sum(axis=1)
-            grey = sat <= p.colour_sat
-            if p.ncc_highpass > 0 and np.any(grey & cand):
-                # either test, where the background is grey (the chromaticity test says
-                # nothing there): a soft shadow's ramp fails the plain one, a hard
-                # shadow's edge the high-passed one
-                nh, _ = texture_correlation(fbox, bbox, p.ncc_win, p.ncc_highpass)
-                hp = np.zeros(idx.size, np.float32)
-                hp[inside] = nh[iy[inside] - y0, ix[inside] - x0] + (p.shadow_ncc - p.shadow_ncc_hp)
-                ncc = np.where(grey, np.maximum(ncc, hp), ncc)
             floor = p.flat_std if noise is None else np.maximum(p.flat_std,
                                                                 p.k_flat * noise.ravel()[idx])
             textured = bstd >= floor
+            if p.ncc_highpass > 0:
+                # either test, where the background is grey (the chromaticity test says
+                # nothing there): a soft shadow's ramp fails the plain one, a hard
+                # shadow's edge the high-passed one.  Asked only where it can change the
+                # call (a textured grey candidate the plain test keeps), on their box
+                # padded by the filters' reach (box window + Gaussian, 4 sigma): the
+                # values there are those of the whole box
+                need = cand & textured & inside & (sat <= p.colour_sat) & (ncc <= p.shadow_ncc)
+                if need.any():
+                    ny, nx = iy[need], ix[need]
+                    pad = p.ncc_win // 2 + int(np.ceil(4 * p.ncc_highpass)) + 1
+                    sy0, sy1 = max(int(ny.min()) - pad, y0), min(int(ny.max()) + pad + 1, y1)
+                    sx0, sx1 = max(int(nx.min()) - pad, x0), min(int(nx.max()) + pad + 1, x1)
+                    nh, _ = texture_correlation(frame[sy0:sy1, sx0:sx1], bg[sy0:sy1, sx0:sx1],
+                                                p.ncc_win, p.ncc_highpass)
+                    ncc[need] = np.maximum(ncc[need], nh[ny - sy0, nx - sx0]
+                                           + (p.shadow_ncc - p.shadow_ncc_hp))
             shadow = cand & np.where(textured, ncc > p.shadow_ncc, sat > p.colour_sat)
             fg.ravel()[idx[shadow]] = False
     m = fg.astype(np.uint8)
