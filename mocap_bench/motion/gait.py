@@ -196,6 +196,16 @@ def _alternate_steps(strikes: list[GaitEvent], fps: float, keep) -> list[float]:
             if a.side != b.side and keep(a, b)]
 
 
+def _strides(strikes: list[GaitEvent], fps: float, keep) -> list[float]:
+    """Durations (s) of the strides between each foot's consecutive strikes (sorted by
+    instant) that ``keep(a, b)`` accepts: one step of each foot in every stride."""
+    out = []
+    for s in "lr":
+        own = [e for e in strikes if e.side == s]
+        out += [b.seconds(fps) - a.seconds(fps) for a, b in zip(own[:-1], own[1:]) if keep(a, b)]
+    return out
+
+
 def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: float,
                     body_height_px: float, height_m: float | None = None,
                     phase: np.ndarray | None = None, time_s: np.ndarray | None = None) -> dict:
@@ -223,8 +233,7 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
     # (both feet "striking" in one frame is no step either)
     alt = _alternate_steps(strikes, fps,
                            lambda a, b: same(a.frame, b.frame) and b.frame > a.frame)
-    stride = [b.seconds(fps) - a.seconds(fps) for s in "lr" for a, b in zip(*(lambda x: (x[:-1], x[1:]))(
-        [e for e in strikes if e.side == s])) if same(a.frame, b.frame)]
+    stride = _strides(strikes, fps, lambda a, b: same(a.frame, b.frame))
     out: dict = {}
     if alt:
         # steps over the time they took, at sub-frame instants where the detector has
@@ -304,12 +313,11 @@ def cadence_between(events: list[GaitEvent], lo: float, hi: float, fps: float) -
     """
     st = sorted((e for e in events if e.event == "foot_strike" and lo <= e.seconds(fps) <= hi),
                 key=lambda e: e.seconds(fps))
-    strides = [b.seconds(fps) - a.seconds(fps) for s in "lr"
-               for a, b in zip([e for e in st if e.side == s][:-1], [e for e in st if e.side == s][1:])
-               if b.seconds(fps) > a.seconds(fps)]
+    later = lambda a, b: b.seconds(fps) > a.seconds(fps)  # noqa: E731
+    strides = _strides(st, fps, later)
     if strides:
         return 120.0 * len(strides) / float(np.sum(strides))
-    alt = _alternate_steps(st, fps, lambda a, b: b.seconds(fps) > a.seconds(fps))
+    alt = _alternate_steps(st, fps, later)
     return 60.0 * len(alt) / float(np.sum(alt)) if alt else None
 
 

@@ -185,8 +185,7 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             r = p.ncc_win // 2 + 1
             y0, y1 = max(int(cy.min()) - r, 0), min(int(cy.max()) + r + 1, frame.shape[0])
             x0, x1 = max(int(cx.min()) - r, 0), min(int(cx.max()) + r + 1, W)
-            fbox, bbox = frame[y0:y1, x0:x1], bg[y0:y1, x0:x1]
-            nc, bs_ = texture_correlation(fbox, bbox, p.ncc_win)
+            nc, bs_ = texture_correlation(frame[y0:y1, x0:x1], bg[y0:y1, x0:x1], p.ncc_win)
             iy, ix = np.divmod(idx, W)
             inside = (iy >= y0) & (iy < y1) & (ix >= x0) & (ix < x1)
             ncc = np.zeros(idx.size, np.float32)
