@@ -237,18 +237,17 @@ def _hysteresis(strong: np.ndarray, weak: np.ndarray) -> np.ndarray:
 
 
 def _fill_holes(m: np.ndarray) -> np.ndarray:
-    """Fill background regions of a 0/1 mask that do not touch the border."""
-    inv = (1 - m).astype(np.uint8)
-    n, lab = cv2.connectedComponents(inv, connectivity=4)
-    if n <= 1:   # no background at all (one region can still be a hole: a ring)
-        return m
-    border = np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])
-    hole = np.ones(n, bool)
-    hole[border] = False
-    hole[0] = False  # label 0 is the foreground itself
-    out = m.copy()
-    out[hole[lab]] = 1
-    return out
+    """Fill background regions of a 0/1 mask that do not touch the border.
+
+    One flood fill (4-connected) from a background ring around the mask reaches every
+    background region that touches the border; what it does not reach is a hole.
+    (The labelling of every background region and a lookup per pixel took twice as
+    long, with the same result.)"""
+    h, w = m.shape
+    ring = np.zeros((h + 2, w + 2), np.uint8)
+    ring[1:-1, 1:-1] = m
+    cv2.floodFill(ring, None, (0, 0), 1, flags=4)
+    return m | (ring[1:-1, 1:-1] ^ 1)
 
 
 _DISCS: dict[int, np.ndarray] = {}
