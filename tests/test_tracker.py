@@ -250,15 +250,16 @@ def test_an_arm_offset_centres_eq6_and_eq7_on_her_own_mean_arm(assets):
 def test_the_near_arms_offset_is_learned_from_its_estimates(assets):
     """``Tracker._learn_offset``: an exponential average of the estimate's deviation from
     the model's mean at the phase, with time constant ``arm_offset_tau`` s; ``_offset``
-    gives it less ``arm_offset_min`` deg (a soft threshold), and the far arm
-    ``arm_offset_far`` times the near arm's."""
+    gives it less ``arm_offset_min`` deg (a soft threshold) with ``arm_offset_full`` 0,
+    else whole beyond ``arm_offset_full``, none under ``arm_offset_min`` and a ramp of
+    its share between; the far arm ``arm_offset_far`` times the near arm's."""
     from types import SimpleNamespace
 
     from mocap_bench.tracking.tracker import Tracker, TrackerSettings, _State
 
     m = MotionModel.load(assets / "model_default.npz")
     tr = Tracker(m, TrackerSettings(seed=1, arm_offset_tau=1.0, arm_offset_min=0.0,
-                                    arm_offset_far=0.0))
+                                    arm_offset_far=0.0, arm_offset_full=0.0))
     tr.pipeline = SimpleNamespace(info=SimpleNamespace(fps=25.0))
     s = _State(None, 1, 11.0, 1.0, np.zeros(12), {})
     idx = [ANGLE_IDX["r_shoulder"], ANGLE_IDX["r_elbow"]]
@@ -271,7 +272,7 @@ def test_the_near_arms_offset_is_learned_from_its_estimates(assets):
     np.testing.assert_allclose(s.offset["r_arm"], [4.0, 40.0], rtol=0.03)
     np.testing.assert_allclose(tr._offset(s, "r_arm"), s.offset["r_arm"])
     assert tr._offset(s, "l_arm") is None                  # the far arm: none of it
-    tr.st = TrackerSettings(arm_offset_min=6.0, arm_offset_far=0.5)
+    tr.st = TrackerSettings(arm_offset_min=6.0, arm_offset_far=0.5, arm_offset_full=0.0)
     near = [0.0, s.offset["r_arm"][1] - 6.0]
     np.testing.assert_allclose(tr._offset(s, "r_arm"), near)
     np.testing.assert_allclose(tr._offset(s, "l_arm"), [0.0, 0.5 * s.offset["r_arm"][1] - 6.0])
@@ -279,6 +280,16 @@ def test_the_near_arms_offset_is_learned_from_its_estimates(assets):
     assert tr._offset(s, "r_arm") is not None and tr._offset(s, "l_arm") is None
     s.direction = 1
     assert tr._offset(s, "l_leg") is None and tr._offset(s, "r_leg") is None  # arms only
+    # the ramp (the default's kind): none under 6, whole beyond 12, its share linear between
+    tr.st = TrackerSettings(arm_offset_min=6.0, arm_offset_far=0.5, arm_offset_full=12.0)
+    assert TrackerSettings().arm_offset_full > TrackerSettings().arm_offset_min
+    s.offset["r_arm"] = np.array([4.0, 40.0])
+    np.testing.assert_allclose(tr._offset(s, "r_arm"), [0.0, 40.0])
+    np.testing.assert_allclose(tr._offset(s, "l_arm"), [0.0, 20.0])     # 2 and 20: the far arm
+    s.offset["r_arm"] = np.array([9.0, -10.5])
+    np.testing.assert_allclose(tr._offset(s, "r_arm"), [9.0 * 0.5, -10.5 * 0.75])
+    s.offset["r_arm"] = np.array([6.0, -12.0])                          # the ramp's two ends
+    np.testing.assert_allclose(tr._offset(s, "r_arm"), [0.0, -12.0])
 
 
 def run_cli(*args):

@@ -172,6 +172,17 @@ class TrackerSettings:
     arm_offset_tau: float = 1.0
     arm_offset_min: float = 6.0
     arm_offset_far: float = 1.0
+    # The soft threshold alone keeps a held arm's prior arm_offset_min short of her pose
+    # for the whole walk (an elbow held at 75 deg tracked at 60).  arm_offset_full (>
+    # arm_offset_min; 0: the soft threshold alone): the whole offset beyond this many deg,
+    # none below arm_offset_min, its share a linear ramp between.  12 deg on tuning walks
+    # (eval_heldout --quick --looks arms, seeds 221-229 and 231-233, 24 walks): near arm
+    # 6.24 -> 5.97 deg, both arms 8.05 -> 7.19, legs 2.19 -> 2.15; default look (221-226)
+    # and every look (227-229, 231-233) within 0.03 deg; the real clip within its own
+    # spread over tracker seeds 0-3 (real_video_check.py / label_check.py).  With eq. 7's
+    # conditional off for a held near arm as well (q = 1): near arm 5.74, but the real
+    # clip's arms 9.4 / 7.76 deg (MediaPipe / labels, seed 0), outside that spread.
+    arm_offset_full: float = 12.0
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
     explore_far: bool = False    # explore the far arm too (its PEF is flat behind the trunk)
     explore_elbow_only: bool = True  # the shoulder stays a tracked particle's
@@ -806,9 +817,10 @@ class Tracker:
 
     def _offset(self, s: _State, limb: str) -> np.ndarray | None:
         """The learned offset that eq. 6 centres on, less ``arm_offset_min`` deg (a soft
-        threshold): an estimate the image biases by a few degrees where it barely shows
-        the arm (low contrast, a real arm the model's cones fit less well) must not pull
-        the prior after it.  The far arm, which the trunk hides, takes
+        threshold) and whole beyond ``arm_offset_full``: an estimate the image biases by
+        a few degrees where it barely shows the arm (low contrast, a real arm the model's
+        cones fit less well) must not pull the prior after it, and an arm held far off
+        the training arm must not be pulled short of her pose.  The far arm, which the trunk hides, takes
         ``arm_offset_far`` times the near arm's: arms held bent or in the pockets are
         held so on both sides, and where only one arm is held the far one, unseen, is
         as uncertain either way."""
@@ -818,7 +830,10 @@ class Tracker:
             o = None if o is None else self.st.arm_offset_far * o
         if o is None:
             return None
-        return np.sign(o) * np.maximum(np.abs(o) - self.st.arm_offset_min, 0.0)
+        lo, hi = self.st.arm_offset_min, self.st.arm_offset_full
+        if hi > lo:
+            return o * np.clip((np.abs(o) - lo) / (hi - lo), 0.0, 1.0)
+        return np.sign(o) * np.maximum(np.abs(o) - lo, 0.0)
 
     def _learn_offset(self, s: _State, limb: str, idx: list[int], est: np.ndarray) -> None:
         """Her near arm's own mean pose: an exponential average (time constant
