@@ -93,8 +93,9 @@ def until(pg, pred, seconds: float) -> bool:
     return pred()
 
 
-def rrd_rows(path):
-    """entity path -> list of (frame or None, {column: value}) rows of an .rrd file."""
+def rrd_rows(path, timeline: str = "frame"):
+    """entity path -> list of (``timeline``'s value or None, {column: value}) rows of an
+    .rrd file (``timeline`` "time": the video time, a timedelta)."""
     from rerun.chunk import RrdReader
 
     out = {}
@@ -102,7 +103,7 @@ def rrd_rows(path):
         rb = c.to_record_batch()
         names = rb.schema.names
         cols = {n: rb.column(n).to_pylist() for n in names if ":" in n}
-        frames = rb.column("frame").to_pylist() if "frame" in names else [None] * rb.num_rows
+        frames = rb.column(timeline).to_pylist() if timeline in names else [None] * rb.num_rows
         for k, f in enumerate(frames):
             out.setdefault(c.entity_path, []).append((f, {n: v[k] for n, v in cols.items()}))
     return out

@@ -642,7 +642,9 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
         limbs = {}
         for limb, names in LIMBS.items():
             p = ang[i, [ANGLE_IDX[k] for k in names]] + (2.0 + i % 3) * rng.standard_normal((30, len(names)))
-            limbs[limb] = LimbState(limb, names, p, rng.normal(0, 1, 30), 7.5 + i, p.mean(0))
+            lw = rng.normal(0, 1, 30)
+            lw[0] -= 30.0                      # one particle of no weight at all
+            limbs[limb] = LimbState(limb, names, p, lw, 7.5 + i, p.mean(0))
         r = FrameResult(i, i / fps, "init" if i < 3 else "tracking", post[i], 0.0, kps[i],
                         predicted=post[i] + np.r_[0, 0, np.full(10, 2.0)], limbs=limbs,
                         xy_logpef=-np.arange(15.0).reshape(3, 5) ** 1.5 + i, direction=d,
@@ -682,6 +684,8 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
     gtk = dict(e["/video/gt"])
     assert len(gtk) == n and np.allclose(gtk[5]["Points2D:positions"], kps[5] + 1.0, atol=0.011)
     assert gtk[5]["Points2D:class_ids"] == [1] and gtk[5]["Points2D:radii"] == [1.5]
+    assert gtk[5]["Points2D:keypoint_ids"] == list(range(17))
+    assert gtk[5]["Points2D:show_labels"] == [False]
     # angles: estimate, prediction and truth per joint
     for j, name in enumerate(ANGLE_NAMES):
         est = dict((f, r["Scalars:scalars"][0]) for f, r in e[f"/angles/{name}/estimate"])
@@ -701,8 +705,10 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
         want = np.concatenate([k[:, KP[x]] for x in ends])
         row = dict(e[f"/video/particles/{limb}"])[17]
         assert np.allclose(row["Points2D:positions"], want, atol=1e-3)
-        w = np.exp(st_.logw - st_.logw.max())
-        rgb = _turbo(np.tile(w / w.max(), len(ends))).astype(np.uint32)
+        w = np.exp(st_.logw - st_.logw.max())     # the heaviest particle 1, in 256 steps
+        v = np.rint(255 * np.tile(w / w.max(), len(ends))).astype(np.uint8)
+        assert v.min() == 0 and v.max() == 255   # the lightest is 0: the map's own ends
+        rgb = cv2.applyColorMap(v[:, None], cv2.COLORMAP_TURBO)[:, 0, ::-1].astype(np.uint32)
         packed = (rgb[:, 0] << 24) | (rgb[:, 1] << 16) | (rgb[:, 2] << 8) | 255
         assert row["Points2D:colors"] == packed.tolist() and np.allclose(row["Points2D:radii"], [0.8])
         ess = dict((f, r_["Scalars:scalars"][0]) for f, r_ in e[f"/filters/ess/{limb}"])
@@ -747,6 +753,12 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
     assert vc[1]["class_description"]["info"]["color"] >> 8 == (200 << 16 | 200 << 8 | 200)
     gx = dict(e["/pef/global_xy"])[17]
     buf = np.frombuffer(bytes(gx["DepthImage:buffer"][0]), np.float32).reshape(3, 5)
+    import rerun as rr
+
+    for m in (gx, dict(e["/pef/l_leg_hip_knee"])[17], dict(e["/pef/r_leg_hip_knee"])[17]):
+        # heat maps in turbo, each grid cell a sharp square (not blurred between cells)
+        assert m["DepthImage:colormap"] == [rr.components.Colormap.Turbo.value]
+        assert m["DepthImage:magnification_filter"] == [rr.components.MagnificationFilter.Nearest.value]
     assert np.allclose(buf, np.exp(-np.arange(15.0).reshape(3, 5) ** 1.5), atol=1e-6)
     lk = dict(e["/pef/l_leg_hip_knee"])[17]
     lmap = np.frombuffer(bytes(lk["DepthImage:buffer"][0]), np.float32).reshape(16, 16)
@@ -760,6 +772,11 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
     assert lmap.max() == 1.0
     assert np.allclose([lmap[0, 0], lmap[3, 11], lmap[15, 2]], np.exp(lp - lp[0]) * lmap[0, 0], rtol=1e-3)
     assert "/pef/r_leg_hip_knee" in e
+    plain = RerunSink(tmp_path / "plain.rrd", pef_maps=False)   # the legs' maps cost time
+    plain.add(results[17])
+    plain.close()
+    ep = rrd_rows(tmp_path / "plain.rrd")
+    assert "/pef/global_xy" in ep and not any(k.endswith("_hip_knee") for k in ep)
     # gait events: the track's own detector, at their frames, strikes on the heels
     kp_all = np.where(np.isin(np.arange(n), [5])[:, None, None], np.nan, kps)
     want = events_from_keypoints(kp_all, np.full(n, d), fps)
@@ -774,6 +791,95 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
         heel = foot_sole(kps[w.frame][None], shape, d, w.side)[0][0]
         assert np.allclose(row["Points2D:positions"][0], heel, atol=1e-3)
         assert row["Points2D:labels"] == [f"{w.side} strike"]
+
+
+def test_rerun_sink_on_a_later_stretch_of_a_walk_to_the_left(tmp_path, assets):
+    """A walk to the left tracked from frame 20 to 94, lost at 50-52, its video time
+    0.3 s ahead of frame / fps: every row sits at its own frame and video time (the
+    ``time`` timeline), the gait events are the track's own detector's on that stretch
+    at their frames and times, each strike's marker on the heel of a leftward body (in
+    its side's colour, as RGB), the cones' outlines closed strips and the head a circle
+    of 24 points from angle 0; the layout and the recording under the app id
+    "mocap-bench"; a truth of keypoints alone logs keypoints and no angles; no live
+    viewer unless asked, and a sink with neither file nor viewer writes nothing."""
+    import datetime
+
+    from mocap_bench.body import BodyShape, foot_sole, project
+    from mocap_bench.draw import SIDE_COLOURS
+    from mocap_bench.io.rerun_log import RerunSink
+    from mocap_bench.motion.gait import events_from_keypoints
+    from mocap_bench.tracking.results import FrameResult
+
+    fps, lo, n = 25.0, 20, 75
+    shape = BodyShape.from_height(300.0)
+    _, post, kps = _left_walk(assets, fps, n, 600.0)
+    lost = {50, 51, 52}
+    t = lambda i: 0.3 + i / fps  # noqa: E731
+    from mocap_bench.io.tables import write_joints_csv
+
+    gtd = tmp_path / "gt"   # a truth of keypoints only (no gt_posture.csv)
+    gtd.mkdir()
+    write_joints_csv(gtd / "gt_joints2d.csv", np.arange(lo, lo + n), kps + 1.0)
+    path = tmp_path / "left.rrd"
+    sink = RerunSink(path, gt_dir=gtd)
+    for k in range(n):
+        i = lo + k
+        if i in lost:
+            sink.add(FrameResult.unknown(i, t(i)))
+            continue
+        sink.add(FrameResult(i, t(i), "tracking", post[k], 0.0, kps[k], direction=-1,
+                             shape=shape))
+    assert sink.server is None and sink.url is None   # no live viewer unless asked
+    sink.close()
+    sink.stop()                                        # nothing to stop: no error
+    from rerun.chunk import RrdReader
+
+    rd = RrdReader(path)   # the layout travels with the file, for the viewer's app id
+    assert [b.application_id for b in rd.blueprints()] == ["mocap-bench"]
+    assert [x.application_id for x in rd.recordings()] == ["mocap-bench"]
+    e, et = rrd_rows(path), rrd_rows(path, "time")
+    sec = lambda v: v / datetime.timedelta(seconds=1) if isinstance(v, datetime.timedelta) else v / 1e9  # noqa: E731
+    st = [(f, sec(tt)) for (f, _), (tt, _) in zip(e["/status"], et["/status"])]
+    assert [f for f, _ in st] == list(range(lo, lo + n))
+    assert np.allclose([tt for _, tt in st], [t(f) for f, _ in st], atol=1e-6)
+    kp = kps.copy()
+    kp[[i - lo for i in lost]] = np.nan
+    want = events_from_keypoints(kp, np.full(n, -1), fps)
+    assert len([w for w in want if w.event == "foot_strike"]) >= 2
+    info = [(f, r) for f, r in e["/events"] if r["TextLog:level"] == ["INFO"]]
+    info_t = [sec(tt) for tt, r in et["/events"] if r["TextLog:level"] == ["INFO"]]
+    assert [r["TextLog:text"][0] for _, r in info] == [
+        f"frame {lo + w.frame}: {'left' if w.side == 'l' else 'right'} {w.event.replace('_', ' ')}"
+        for w in want]
+    assert [f for f, _ in info] == [lo + w.frame for w in want]
+    assert np.allclose(info_t, [t(lo + w.frame) for w in want], atol=1e-6)
+    strikes = [w for w in want if w.event == "foot_strike"]
+    fsk = e["/video/foot_strike"]
+    assert [f for f, _ in fsk] == [lo + w.frame for w in strikes]
+    for (f, row), w in zip(fsk, strikes):
+        heel = foot_sole(kps[w.frame][None], shape, -1, w.side)[0][0]
+        assert np.allclose(row["Points2D:positions"][0], heel, atol=1e-3)
+        b, g, r_ = (int(c) for c in SIDE_COLOURS[w.side])
+        assert row["Points2D:colors"] == [(r_ << 24) | (g << 16) | (b << 8) | 255]
+        assert row["Points2D:radii"] == [4.0]
+    # the outlines: each cone's quad closed on its first corner, the head a 24-point circle
+    out = dict(e["/video/outline"])[lo + 7]
+    pr = project(post[7][None], shape, -1)
+    strips = [np.asarray(q) for q in out["LineStrips2D:strips"]]
+    for q, quad in zip(strips[:-1], pr.quads[0]):
+        assert np.allclose(q, np.vstack([quad, quad[:1]]), atol=1e-3)
+    head = strips[-1]
+    assert len(head) == 24 and np.allclose(head[0], pr.head_center[0] + [pr.head_radius, 0], atol=1e-3)
+    assert np.allclose(head[6], pr.head_center[0] + pr.head_radius * np.array(
+        [np.cos(12 * np.pi / 23), np.sin(12 * np.pi / 23)]), atol=1e-3)
+    assert np.allclose(out["LineStrips2D:radii"], [0.6])
+    assert not any(k.startswith("/pef/") for k in e)
+    assert len(e["/video/gt"]) == n and not any(k.endswith("/gt") and k.startswith("/angles") for k in e)
+    # neither a file nor a viewer: the results are taken and nothing is written
+    quiet = RerunSink()
+    quiet.add(FrameResult(lo, t(lo), "tracking", post[0], 0.0, kps[0], direction=-1, shape=shape))
+    quiet.close()
+    assert quiet.path is None and quiet.frames == 1 and not list(tmp_path.glob("*.part"))
 
 
 def test_rerun_blueprint_shows_every_logged_angle_and_entity(drawn, tmp_path):
@@ -869,6 +975,9 @@ def test_record_from_folder_logs_the_folder_and_its_video(tmp_path):
     g = dict((f, r["Scalars:scalars"][0]) for f, r in e["/angles/l_knee/gt"])
     assert abs(g[9] - ang[9, 3] - 1.0) < 2e-3 and 4 not in g
     assert [f for f, _ in e["/video/frame"]] == list(range(n))
+    fr = dict(e["/video/frame"])[3]   # the video's own frame at its own size
+    img = cv2.imdecode(np.asarray(fr["EncodedImage:blob"][0], np.uint8), cv2.IMREAD_COLOR)
+    assert img.shape == (48, 64, 3) and abs(float(img.mean()) - 60.0) < 4
     mod = dict(e["/video/model"])
     assert sorted(mod) == [i for i in range(n) if i != 4]
     assert np.allclose(mod[7]["Points2D:positions"], kps[7], atol=0.01)
