@@ -370,6 +370,66 @@ def test_exposure_gain_and_compensation_against_the_median_ratio():
     assert compensate_exposure(np.zeros_like(bg), bg) is not None   # gain 0: left as is
 
 
+def test_discs_and_the_texture_correlations_own_properties():
+    """``_disc(r)``: a (2r+1)-square disc, mirror-symmetric.  ``texture_correlation``: the same
+    after the images are transposed (every filter is isotropic), 1 where the frame is a
+    darkened copy of a faint floor (a shadow: cov / sqrt(var f var b) of a scaled copy,
+    however small the variances), the background's local spread exactly that of a box
+    window, and a high-pass of any sigma changes it."""
+    import cv2
+
+    from mocap_bench.vision.silhouette import _disc, texture_correlation
+
+    for r in (1, 2, 3, 5):
+        d = _disc(r)
+        assert d.shape == (2 * r + 1, 2 * r + 1)   # (OpenCV's ellipse is not its transpose)
+        assert np.array_equal(d, d[::-1]) and np.array_equal(d, d[:, ::-1])
+        assert d[r].all() and d[:, r].all()
+        assert d[0, 0] == 0 or r == 1   # an ellipse, not the square
+    rng = np.random.default_rng(4)
+    bg = (100.0 + 6.0 * rng.standard_normal((40, 56))).astype(np.float32)
+    bg = cv2.GaussianBlur(bg, (0, 0), 1.0)
+    fr = (0.8 * bg + 5.0 * rng.standard_normal(bg.shape)).astype(np.float32)
+    for hp in (0.0, 1.5):
+        n1, s1 = texture_correlation(fr, bg, 7, hp)
+        n2, s2 = texture_correlation(fr.T.copy(), bg.T.copy(), 7, hp)
+        np.testing.assert_allclose(n1, n2.T, atol=1e-4)
+        np.testing.assert_allclose(s1, s2.T, atol=1e-4)
+    # the background's spread: a 7x7 window's population std, away from the border
+    i, j = 20, 30
+    np.testing.assert_allclose(s1[i, j], bg[i - 3:i + 4, j - 3:j + 4].std(), rtol=1e-3)
+    n0, _ = texture_correlation(fr, bg, 7, 0.0)
+    n08, _ = texture_correlation(fr, bg, 7, 0.8)
+    assert np.abs(n08 - n0)[5:-5, 5:-5].mean() > 0.01      # a narrow high-pass too
+    for sd in (1.0, 0.5):                                  # faint floors, dark shadows on them
+        b = (100.0 + sd * rng.standard_normal((30, 30))).astype(np.float32)
+        for g in (0.3, 0.9):
+            nc, _ = texture_correlation(g * b, b, 7)
+            assert nc[5:-5, 5:-5].min() > 0.99    # (float32 moments: not exactly 1)
+
+
+def test_the_thresholds_are_strict_at_their_grey_level():
+    """A difference of exactly ``min_thr`` grey levels is not foreground and one of
+    exactly ``weak_thr`` is not weak (both tests are ``>``; differences are whole grey
+    levels, so the boundary is met), with and without a per-pixel noise map: a square
+    12 levels brighter stays out, a square 13 levels brighter is in, and a wide band 6
+    levels brighter joined to it stays out (7 levels: joined)."""
+    from mocap_bench.vision.silhouette import SilhouetteParams, foreground_mask
+
+    p = SilhouetteParams()
+    assert p.min_thr == 12.0 and p.weak_thr == 6.0
+    bg = np.full((60, 80, 3), 100, np.uint8)
+    for band in (6, 7):
+        fr = bg.copy()
+        fr[10:30, 5:25] += 12        # at the threshold: out
+        fr[10:30, 45:65] += 13       # above it: in
+        fr[30:44, 45:65] += band     # at / above the weak threshold, joined to it
+        for noise in (None, np.zeros((60, 80), np.float32)):
+            m = foreground_mask(fr, bg, p, noise)
+            assert m[12:28, 47:63].all() and m[12:28, 7:23].sum() == 0
+            assert (m[33:41, 48:62].all() if band == 7 else m[31:44, 45:65].sum() == 0)
+
+
 def test_difference_sigma_hysteresis_and_holes():
     """The pieces of the foreground mask against direct computations."""
     from mocap_bench.vision.silhouette import _fill_holes, _hysteresis, _robust_sigma, difference
@@ -749,6 +809,13 @@ def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
         assert [(a["id"], a["label"]) for a in cd["keypoint_annotations"]] == list(enumerate(KEYPOINT_NAMES))
         assert [(k["keypoint0"], k["keypoint1"]) for k in cd["keypoint_connections"]] == [
             (KP[a], KP[b]) for a, b in SKELETON_EDGES]
+    assert [c["class_description"]["info"]["color"] for c in sc] == [
+        255, (200 << 16 | 80 << 8) | 255]      # background black, the walker green (RGBA)
+    from rerun.chunk import RrdReader
+
+    ctx_chunks = [c for c in RrdReader(path).stream() if c.entity_path in ("/video", "/evidence/silhouette")
+                  and "AnnotationContext:context" in c.to_record_batch().schema.names]
+    assert len(ctx_chunks) == 2 and all(c.is_static for c in ctx_chunks)   # for every frame
     assert vc[0]["class_description"]["info"]["color"] >> 8 == (255 << 16 | 120 << 8)
     assert vc[1]["class_description"]["info"]["color"] >> 8 == (200 << 16 | 200 << 8 | 200)
     gx = dict(e["/pef/global_xy"])[17]
@@ -875,6 +942,15 @@ def test_rerun_sink_on_a_later_stretch_of_a_walk_to_the_left(tmp_path, assets):
     assert np.allclose(out["LineStrips2D:radii"], [0.6])
     assert not any(k.startswith("/pef/") for k in e)
     assert len(e["/video/gt"]) == n and not any(k.endswith("/gt") and k.startswith("/angles") for k in e)
+    # three tracked frames are enough for the detector to find a strike: it is logged
+    short = RerunSink(tmp_path / "short.rrd")
+    for k in (29, 30, 31):
+        short.add(FrameResult(lo + k, t(lo + k), "tracking", post[k], 0.0, kps[k], direction=-1,
+                              shape=shape))
+    short.close()
+    want3 = events_from_keypoints(kps[29:32], np.full(3, -1), fps)
+    es = rrd_rows(tmp_path / "short.rrd")
+    assert len(want3) == 1 and [f for f, _ in es["/events"]] == [lo + 29 + w.frame for w in want3]
     # neither a file nor a viewer: the results are taken and nothing is written
     quiet = RerunSink()
     quiet.add(FrameResult(lo, t(lo), "tracking", post[0], 0.0, kps[0], direction=-1, shape=shape))
@@ -1923,3 +1999,32 @@ def test_the_high_passed_shadow_test_speaks_where_the_floor_is_grey():
     m = foreground_mask(both, both_bg, SilhouetteParams(**P))
     np.testing.assert_array_equal(m[:, :60], out["grey"][0])
     np.testing.assert_array_equal(m[:, 60:], out["green"][0])
+
+
+def test_the_listed_survivors_carry_known_reasons(tmp_path):
+    """tests/mutation_survivors.csv: every row names a mutant of a configured core module
+    and one of the report's reason kinds with its own why; a file with an unknown kind is
+    refused with its name and the mutant."""
+    import importlib.util
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("mutation_report", root / "scripts/mutation_report.py")
+    mr = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mr)
+    listed = mr.read_listed()
+    assert len(listed) >= 100
+    cfg = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["mutmut"]["only_mutate"]
+    mods = [c.removesuffix(".py").removesuffix("/*").replace("/", ".") for c in cfg]
+    for name, (kind, _) in listed.items():
+        assert kind in mr.REASONS and "__mutmut_" in name
+        assert any(name.startswith(m + ".") for m in mods), name
+    import csv
+
+    with (root / "tests/mutation_survivors.csv").open(newline="") as f:
+        assert all(len(r["why"]) > 10 for r in csv.DictReader(f))
+    bad = tmp_path / "s.csv"
+    bad.write_text("mutant,reason,why,change\nmocap_bench.body.x_f__mutmut_1,fine,because,x\n")
+    with pytest.raises(ValueError, match="mocap_bench.body.x_f__mutmut_1.*'fine'"):
+        mr.read_listed(bad)
