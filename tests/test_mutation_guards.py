@@ -427,6 +427,9 @@ def test_the_thresholds_are_strict_at_their_grey_level():
         for noise in (None, np.zeros((60, 80), np.float32)):
             m = foreground_mask(fr, bg, p, noise)
             assert m[12:28, 47:63].all() and m[12:28, 7:23].sum() == 0
+            # the opening keeps the square to its edge (it rounds only the corners' 2 px)
+            assert m[10:30, 47:63].all() and m[11:29, 45:65].all()
+            assert band == 7 or m.sum() == 392
             assert (m[33:41, 48:62].all() if band == 7 else m[31:44, 45:65].sum() == 0)
 
 
