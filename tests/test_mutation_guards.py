@@ -406,6 +406,26 @@ def test_discs_and_the_texture_correlations_own_properties():
         for g in (0.3, 0.9):
             nc, _ = texture_correlation(g * b, b, 7)
             assert nc[5:-5, 5:-5].min() > 0.99    # (float32 moments: not exactly 1)
+    b = bg.copy()                                          # high-passed: still a scaled copy
+    nh, _ = texture_correlation(0.5 * b, b, 7, 1.5)
+    assert nh[10:-10, 10:-10].min() > 0.99
+
+
+def test_the_threshold_follows_the_frames_noise():
+    """With a noisy frame (every pixel +-6 grey levels off the background) the threshold
+    is ``k_noise`` times the robust spread of the difference, above ``min_thr``: a square
+    15 levels brighter is lost in the noise, one 30 levels brighter is found."""
+    from mocap_bench.vision.silhouette import SilhouetteParams, _robust_sigma, difference, foreground_mask
+
+    rng = np.random.default_rng(2)
+    bg = np.full((60, 80, 3), 100, np.uint8)
+    fr = (bg.astype(int) + rng.integers(-6, 7, (60, 80, 1))).astype(np.uint8)
+    fr[10:30, 5:25] += 15
+    fr[10:30, 45:65] += 30
+    p = SilhouetteParams()
+    assert p.k_noise * _robust_sigma(difference(fr, bg)) > p.min_thr + 3
+    m = foreground_mask(fr, bg, p)
+    assert m[12:28, 47:63].all() and m[12:28, 7:23].mean() < 0.2
 
 
 def test_the_thresholds_are_strict_at_their_grey_level():
