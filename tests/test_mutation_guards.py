@@ -61,6 +61,9 @@ def test_condensation_weights_resampling_and_mean():
     assert len(systematic_resample(w, rng)) == 4
     p = np.array([[0.0, 1.0], [1.0, 3.0], [2.0, 5.0], [3.0, 7.0]])
     assert np.allclose(weighted_mean(p, w), [w @ p[:, 0], w @ p[:, 1]])
+    # collapsed weights (a particle set far off the image: log-weights all near -800)
+    # normalize by their largest, not to zeros over zero
+    assert np.allclose(normalize(np.log([0.25, 0.75]) - 800.0), [0.25, 0.75])
 
 
 def test_eq6_mean_is_the_deviation_decaying_by_g():
@@ -73,6 +76,10 @@ def test_eq6_mean_is_the_deviation_decaying_by_g():
     assert arm.g == p.g_arm and abs(arm.a + arm.b + arm.g - 1.0) < 1e-12
     assert p.for_limb(("l_hip", "l_knee", "l_ankle")) is p
     assert np.allclose(predict_mean(q_prev, u_t, u_prev, DynamicsParams(random_walk=True)), q_prev)
+    # the arm's own q, also where its g is the legs' (nothing else to change)
+    same_g = DynamicsParams(g_arm=p.g, q_arm=0.5, q_near_arm=0.3)
+    assert same_g.for_limb(("l_shoulder", "l_elbow")).q == 0.5
+    assert same_g.for_limb(("r_shoulder", "r_elbow"), near=True).q == 0.3
 
 
 import json  # noqa: E402

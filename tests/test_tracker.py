@@ -188,6 +188,22 @@ def test_dynamics_follow_the_model_and_stay_in_the_intervals(assets):
     assert 0.5 * 8 < dev < 0.9 * 8
     wild = propagate(parts + 100.0, names, m, 11.0, 10.0, DynamicsParams(), rng)
     assert np.all(wild <= m.intervals[2:5, 1])  # clamped (paper §2.2)
+    # the random-walk ablation has no motion constraint either: every knee and ankle a
+    # random step from where it was, whatever q (the conditional would pull them to the
+    # training walk's, 8 deg away)
+    rw = propagate(parts, names, m, 11.0, 10.0, DynamicsParams(random_walk=True, q=0.0), rng)
+    assert np.all(np.abs(np.median(rw - parts, axis=0)) < 0.5)
+    # eq. 6's spread: l (s_t + s_{t-1}), at least min_std, per joint (q = 1: eq. 6 alone)
+    from mocap_bench.tracking.dynamics import predict_mean
+
+    p1 = DynamicsParams(q=1.0)
+    one = np.tile(m.mean[10, 2:5], (4000, 1))
+    out1 = propagate(one, names, m, 11.0, 10.0, p1, rng, intervals=np.c_[np.full(10, -1e3), np.full(10, 1e3)])
+    u_t, s_t = m.at_phase(np.array(11.0))
+    u_p, s_p = m.at_phase(np.array(10.0))
+    want = np.maximum(p1.l * (s_t[2:5] + s_p[2:5]), p1.min_std)
+    resid = out1 - predict_mean(one, u_t[2:5], u_p[2:5], p1)
+    np.testing.assert_allclose(resid.std(axis=0), want, rtol=0.06)
 
 
 def test_the_elbows_motion_constraint_has_its_own_q(assets):
