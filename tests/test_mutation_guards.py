@@ -2058,3 +2058,39 @@ def test_the_listed_survivors_carry_known_reasons(tmp_path):
     bad.write_text("mutant,reason,why,change\nmocap_bench.body.x_f__mutmut_1,fine,because,x\n")
     with pytest.raises(ValueError, match="mocap_bench.body.x_f__mutmut_1.*'fine'"):
         mr.read_listed(bad)
+
+
+def test_gltf_reader_places_a_mesh_under_nodes_without_their_own_pose():
+    """gltf_read.world_triangles on a hand-made file: a root node with no translation or
+    rotation (glTF's defaults: none, identity) over a child whose rotation the animation
+    sets (90 deg about z at the keyframe) and a second child moved 1 m along x: the
+    triangle comes out rotated, the other moved, the root adding nothing, and the faces
+    as (F, 3) vertex indices."""
+    from types import SimpleNamespace as NS
+
+    from mocap_bench.io.gltf_read import world_triangles
+
+    tri = np.array([[1, 0, 0], [0, 2, 0], [0, 0, 3]], np.float32)
+    idx = np.array([0, 1, 2], np.uint16)
+    q = np.array([0, 0, np.sin(np.pi / 4), np.cos(np.pi / 4)], np.float32)
+    parts = [tri.tobytes(), idx.tobytes() + b"\x00\x00", q.tobytes()]
+    offs = np.cumsum([0] + [len(p) for p in parts])[:-1]
+    blob = b"".join(parts)
+    acc = [NS(bufferView=0, componentType=5126, count=3, type="VEC3", byteOffset=0),
+           NS(bufferView=1, componentType=5123, count=3, type="SCALAR", byteOffset=0),
+           NS(bufferView=2, componentType=5126, count=1, type="VEC4", byteOffset=0)]
+    views = [NS(byteOffset=int(o)) for o in offs]
+    prim = NS(attributes=NS(POSITION=0), indices=1, material=0)
+    nodes = [NS(translation=None, rotation=None, mesh=None, children=[1, 2]),
+             NS(translation=None, rotation=None, mesh=0, children=None),
+             NS(translation=[1.0, 0.0, 0.0], rotation=None, mesh=1, children=None)]
+    anim = NS(channels=[NS(sampler=0, target=NS(node=1, path="rotation"))],
+              samplers=[NS(output=2)])
+    gl = NS(nodes=nodes, meshes=[NS(primitives=[prim], name="a"), NS(primitives=[prim], name="b")],
+            animations=[anim], scenes=[NS(nodes=[0])], scene=0, accessors=acc, bufferViews=views)
+    out = world_triangles(gl, blob, 0)
+    assert [name for *_, name in out] == ["a", "b"]
+    (va, fa, ma, _), (vb, fb, _, _) = out
+    np.testing.assert_allclose(va, [[0, 1, 0], [-2, 0, 0], [0, 0, 3]], atol=1e-6)   # z by 90 deg
+    np.testing.assert_allclose(vb, tri + [1, 0, 0], atol=1e-6)
+    assert fa.shape == (1, 3) and fa.tolist() == [[0, 1, 2]] and ma == 0
