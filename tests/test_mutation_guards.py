@@ -208,7 +208,8 @@ def test_track_writer_writes_what_it_was_given(tmp_path, assets):
     ang, post, kps = _left_walk(assets, fps, n, 200.0)
     rng = np.random.default_rng(0)
     spread = {"l_arm": 1.0, "r_arm": 2.0, "l_leg": 3.0, "r_leg": 4.0}
-    w = TrackWriter(tmp_path / "t", fps)
+    out = tmp_path / "new" / "deeper" / "t"   # the folders are made as needed
+    w = TrackWriter(out, fps)
     lost = {72, 73}
     for i in range(n):
         if i in lost:
@@ -222,7 +223,7 @@ def test_track_writer_writes_what_it_was_given(tmp_path, assets):
         w.add(FrameResult(i, i / fps, "tracking", post[i], 10.0, kps[i], limbs=limbs,
                           direction=-1))
     s = w.close({"body_height_px": 300.0, "fps": fps, "direction": -1})
-    t = read_posture_csv(tmp_path / "t" / "posture.csv")
+    t = read_posture_csv(out / "posture.csv")
     ok = np.array([i not in lost for i in range(n)])
     assert np.allclose(t.angles[ok], ang[ok], atol=0.01) and np.isnan(t.angles[~ok]).all()
     assert t.status[72] == "lost" and t.status[0] == "tracking"
@@ -232,14 +233,14 @@ def test_track_writer_writes_what_it_was_given(tmp_path, assets):
     assert scale > 20.0                                      # a real motion, not zeros
     # (a 5-frame smoothed slope against a 3-frame one: close, not equal)
     assert np.nanmedian(np.abs(t.velocities[inner] - fd[inner])) < 0.1 * scale
-    jf, jk = read_joints_csv(tmp_path / "t" / "joints2d.csv")
+    jf, jk = read_joints_csv(out / "joints2d.csv")
     assert np.allclose(jk[ok], kps[ok], atol=0.01) and np.isnan(jk[~ok]).all()
-    sf, sd, es = read_sd_csv(tmp_path / "t" / "posture_sd.csv")
+    sf, sd, es = read_sd_csv(out / "posture_sd.csv")
     for limb, v in spread.items():
         cols = [ANGLE_IDX[x] for x in LIMBS[limb]]
         assert abs(np.nanmedian(sd[ok][:, cols]) - v) < 0.15 * v, limb
     assert np.allclose(es[ok], 400.0) and np.isnan(es[~ok]).all()
-    ev = [e for e in read_events_csv(tmp_path / "t" / "gait_events.csv") if e.event == "foot_strike"]
+    ev = [e for e in read_events_csv(out / "gait_events.csv") if e.event == "foot_strike"]
     assert len(ev) >= 4 and all(a.side != b.side for a, b in zip(ev, ev[1:]) if b.frame - a.frame < 25)
     assert s["passes"][0] == {"first": 0, "last": 71, "direction": -1} and s["direction"] == -1
     assert s["gait"]["cadence_spm"] > 60
