@@ -12,8 +12,8 @@ of those a test reached.  ``--survivors MODULE`` (e.g. ``vision/pef``) also list
 module's surviving mutant names; ``mutmut show NAME`` prints one as a diff.
 
 Survivors looked at and left, each with the reason no test kills it, are listed in
-``tests/mutation_survivors.csv`` (``mutant,reason,change``; the reasons' kinds in
-:data:`REASONS`).  The table's ``listed`` column counts a module's survivors found
+``tests/mutation_survivors.csv`` (``mutant,reason,why,change``: the reason's kind, one of
+:data:`REASONS`, why it holds for that mutant, and the mutated line).  The table's ``listed`` column counts a module's survivors found
 there; ``--unlisted MODULE`` prints the ones not yet looked at.  mutmut numbers a
 function's mutants in order, so an edit to a function renames its mutants: a listed
 name that is no longer a survivor is reported as stale.
@@ -43,17 +43,20 @@ REASONS = {
 
 
 def read_listed(path: Path = LISTED) -> dict[str, tuple[str, str]]:
-    """{mutant name: (reason kind, the change)} of the survivors looked at and left."""
+    """{mutant name: (reason kind, why)} of the survivors looked at and left."""
     import csv
 
     if not path.is_file():
         return {}
     out = {}
     with path.open(newline="") as f:
-        for row in csv.DictReader(f):
+        rows = csv.DictReader(f)
+        if not {"mutant", "reason", "why"} <= set(rows.fieldnames or ()):
+            raise ValueError(f"{path}: needs the columns mutant, reason, why")
+        for row in rows:
             if row["reason"] not in REASONS:
                 raise ValueError(f"{path}: {row['mutant']}: unknown reason {row['reason']!r}")
-            out[row["mutant"]] = (row["reason"], row.get("change", ""))
+            out[row["mutant"]] = (row["reason"], row["why"])
     return out
 
 
@@ -114,6 +117,7 @@ def main() -> int:
     print(f"{'module':34s} {'mutants':>7s} {'killed':>6s} {'survived':>8s} {'no tests':>8s} "
           f"{'timeout':>7s} {'killed %':>8s} {'listed':>6s}")
     tot = Counter()
+    n_listed_all = 0
     alive: set[str] = set()
     for mod, c in res.items():
         tot.update(c)
@@ -122,14 +126,13 @@ def main() -> int:
         surv = survivors(ROOT / "mutants", mod)
         alive.update(surv)
         n_listed = sum(1 for m in surv if m in listed)
-        tot["listed"] += n_listed
+        n_listed_all += n_listed
         print(f"{mod:34s} {sum(c.values()):7d} {c['killed']:6d} {c['survived']:8d} "
               f"{c['no tests']:8d} {c['timeout']:7d} {frac:8.1f} {n_listed:6d}")
     reached = tot["killed"] + tot["survived"] + tot["timeout"]
-    n_all = sum(v for k, v in tot.items() if k != "listed")
-    print(f"{'all':34s} {n_all:7d} {tot['killed']:6d} {tot['survived']:8d} "
+    print(f"{'all':34s} {sum(tot.values()):7d} {tot['killed']:6d} {tot['survived']:8d} "
           f"{tot['no tests']:8d} {tot['timeout']:7d} "
-          f"{100.0 * (tot['killed'] + tot['timeout']) / max(reached, 1):8.1f} {tot['listed']:6d}")
+          f"{100.0 * (tot['killed'] + tot['timeout']) / max(reached, 1):8.1f} {n_listed_all:6d}")
     print("(killed % of the mutants a fast test reached; a timeout counts as killed; listed: "
           "survivors in tests/mutation_survivors.csv with their reason)")
     stale = sorted(m for m in listed if m not in alive
