@@ -82,3 +82,71 @@ def test_projection_quads_and_depth_order():
     assert order.index("l_thigh") < order.index("trunk") < order.index("r_thigh")
     assert depth_order(-1).index("r_upper_arm") < depth_order(-1).index("trunk")
     assert set(order) == set(SEGMENT_NAMES) | {"head"}
+
+
+def test_body_shape_scales_each_segment_and_every_radius():
+    """``scales`` multiplies the named segment's length (``thigh``) or its radii
+    (``thigh_r``) and nothing else; ``width`` every radius; ``scaled`` every length and
+    both ends of every radius."""
+    base = BodyShape.from_height(200.0)
+    b = BodyShape.from_height(200.0, scales={"thigh": 1.1, "shank_r": 1.2}, width=1.3)
+    assert np.isclose(b.thigh, 1.1 * base.thigh) and np.isclose(b.shank, base.shank)
+    assert np.isclose(b.thigh, 1.1 * 0.245 * 200.0)
+    for k, (r0, r1) in base.radii.items():
+        f = 1.3 * (1.2 if k == "shank" else 1.0)
+        assert np.allclose(b.radii[k], (f * r0, f * r1)), k
+    assert np.allclose(base.radii["shank"], (0.036 * 200.0, 0.024 * 200.0))
+    s = base.scaled(0.5)
+    assert s.height == 100.0 and np.isclose(s.thigh, 0.5 * base.thigh)
+    for k, (r0, r1) in base.radii.items():
+        assert np.allclose(s.radii[k], (0.5 * r0, 0.5 * r1)), k
+
+
+def test_body_shape_refuses_a_height_that_is_no_height():
+    import pytest
+
+    for h in (0.0, -3.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match=f"body height must be positive, got {h}"):
+            BodyShape.from_height(h)
+
+
+def test_projection_holds_its_ends_and_radii_at_any_size():
+    """Projection's ``ends`` are the cones' own centres (cone_ends), ``radii`` each
+    segment's (proximal, distal) radius, every quad as wide as them; a body a few pixels
+    tall (cones under a pixel long) projects as the same body scaled down."""
+    from mocap_bench.body import SEGMENTS, cone_ends
+
+    p = np.array([[100.0, 80.0, 20, 30, 15, 10, 5, -10, 15, -20, 30, -8]])
+    big = BodyShape.from_height(300.0)
+    pr = project(p, big, 1)
+    p0, p1 = cone_ends(forward_keypoints(p, big, 1), big, 1)
+    assert pr.ends.shape == (1, len(SEGMENTS), 2, 2)
+    assert np.allclose(pr.ends[:, :, 0], p0) and np.allclose(pr.ends[:, :, 1], p1)
+    assert np.allclose(pr.radii, [big.radii[r] for *_, r in SEGMENTS])
+    width0 = np.linalg.norm(pr.quads[0, :, 0] - pr.quads[0, :, 3], axis=-1)
+    assert np.allclose(width0, 2 * pr.radii[:, 0])
+    tiny = project(p * np.r_[0.01, 0.01, np.ones(10)], big.scaled(0.01), 1)
+    assert np.allclose(tiny.quads, 0.01 * pr.quads, atol=1e-9)
+
+
+def test_one_frames_keypoints_are_one_posture():
+    p = np.array([[100.0, 80.0, 20, 30, 15, 10, 5, -10, 15, -20, 30, -8]])
+    k = forward_keypoints(p, BodyShape.from_height(300.0), -1)
+    assert np.allclose(keypoints_to_posture(k[0], -1), keypoints_to_posture(k, -1))
+    assert np.allclose(keypoints_to_posture(k[0], -1)[0], p[0])
+
+
+def test_integer_postures_and_keypoints_give_the_floats_answers():
+    """Whole-number input (a posture typed by hand, keypoints from a labelling tool in
+    whole pixels) is read as floats: the same answers as its float copy."""
+    from mocap_bench.body import segment_angles
+
+    shape = BodyShape.from_height(300.0)
+    p = np.array([[100, 80, 20, 30, 15, 10, 5, -10, 15, -20, 30, -8]])
+    assert np.allclose(forward_keypoints(p, shape, 1), forward_keypoints(p.astype(float), shape, 1))
+    assert np.allclose(segment_angles(p), segment_angles(p.astype(float)))
+    k = np.round(forward_keypoints(p, shape, 1)).astype(int)
+    assert np.allclose(keypoints_to_posture(k, 1), keypoints_to_posture(k.astype(float), 1))
+    for side in "lr":
+        a, b = foot_sole(k, shape, 1, side), foot_sole(k.astype(float), shape, 1, side)
+        assert np.allclose(a[0], b[0]) and np.allclose(a[1], b[1])

@@ -198,3 +198,52 @@ def test_the_truth_cadence_is_counted_where_the_track_has_strikes():
     want = cadence_between([e for e in truth], lo, hi, fps)
     assert want != cadence_between(truth, lo + 2 / fps, hi, fps)   # the edge matters here
     assert abs(score_gait(truth, mid, ang, fps)["cadence"]["true_spm"] - want) < 1e-9
+
+
+def test_score_gait_on_frame_numbers_spans_and_a_late_first_frame():
+    """Events without instants are timed by their frame at the video's rate; a span the
+    truth has fewer than two strikes in gives no cadence (not a half-made one); the
+    truth's instants move with ``first_frame`` (default 0), so on a walk that speeds up
+    (no two strides alike) a strike at the span's edge leaves it when the walk starts a
+    frame later, and one at its start comes in when it starts a frame earlier."""
+    from mocap_bench.motion.gait import strikes_from_angles
+    from mocap_bench.pose import ANGLE_IDX
+
+    fps, n = 25.0, 150
+    t = np.arange(n) / fps
+    phi = 2 * np.pi * (0.7 * t + 0.08 * t ** 2)          # 84 -> 140 steps/min
+    ang = np.zeros((n, 10))
+    ang[:, ANGLE_IDX["l_hip"]] = 25 * np.sin(phi)
+    ang[:, ANGLE_IDX["r_hip"]] = 25 * np.sin(phi + np.pi)
+    truth = strikes_from_angles(ang, fps)
+    whole = [GaitEvent(e.frame, e.side, e.event) for e in truth]   # frames only
+    g = score_gait(whole, whole, ang, fps)
+    assert g["foot_strike"]["recall"] == 1.0 and abs(g["cadence"]["error_pct"]) < 2.0
+    assert "cadence" not in score_gait(whole, whole, ang, fps, est_cadence=100.0,
+                                       span_s=(0.0, 0.1))
+    lo, hi = min(e.time_s for e in truth), max(e.time_s for e in truth)
+    span = (lo + 0.5 / fps, hi + 0.5 / fps)   # the first strike out, the last in
+
+    def true_spm(first_frame: int | None) -> float:
+        kw = {} if first_frame is None else {"first_frame": first_frame}
+        return score_gait(whole, whole, ang, fps, est_cadence=100.0, span_s=span,
+                          **kw)["cadence"]["true_spm"]
+
+    def moved(k: int) -> float:
+        return cadence_between([GaitEvent(e.frame + k, e.side, e.event, e.time_s + k / fps)
+                                for e in truth], *span, fps)
+
+    assert true_spm(None) == true_spm(0) == pytest.approx(moved(0))
+    assert true_spm(1) == pytest.approx(moved(1))       # the last strike out
+    assert abs(true_spm(1) - true_spm(0)) > 1.0
+    assert abs(moved(-1) - moved(1)) > 1.0              # a frame earlier: the first in
+
+
+def test_gait_table_lines_for_each_kind():
+    from mocap_bench.evaluate import gait_table
+
+    g = {"foot_strike": {"n": 4, "recall": 0.5, "mean_offset": 1.25},
+         "foot_off": {"n": 3, "recall": 1.0, "mean_offset": -0.5}}
+    assert gait_table(g).splitlines() == [
+        "foot_strike  4 true events, 50 % within 2 frames, mean offset +1.25 frames",
+        "foot_off     3 true events, 100 % within 2 frames, mean offset -0.50 frames"]

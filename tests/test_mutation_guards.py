@@ -2095,3 +2095,44 @@ def test_gltf_reader_places_a_mesh_under_nodes_without_their_own_pose():
     np.testing.assert_allclose(va, [[0, 1, 0], [-2, 0, 0], [0, 0, 3]], atol=1e-6)   # z by 90 deg
     np.testing.assert_allclose(vb, tri + [1, 0, 0], atol=1e-6)
     assert fa.shape == (1, 3) and fa.tolist() == [[0, 1, 2]] and ma == 0
+
+
+def test_evaluate_where_truth_or_keypoints_are_partial(tmp_path):
+    """A frame the truth does not know is left out (not every frame); keypoints need
+    both sides (one side alone: no keypoint error); each frame's keypoint error is over
+    its own body height (a walker going down a slope); frames a joints file lacks are
+    unknown there, on either side; the table's overall line is the overall error."""
+    import pytest
+
+    from mocap_bench.evaluate import evaluate_arrays, evaluate_files
+    from mocap_bench.io.tables import PostureTable, write_joints_csv, write_posture_csv
+
+    rng = np.random.default_rng(4)
+    gt = rng.normal(0, 15, (6, 10))
+    est = gt + 2.0
+    gt[2, 4] = np.nan                         # the truth's ankle unknown in one frame
+    r = evaluate_arrays(gt, est)
+    assert r.legs == pytest.approx(2.0) and r.overall == pytest.approx(2.0)
+    gk = np.zeros((6, 17, 2))
+    gk[..., 1] = np.linspace(10, 190, 17)[None] + 50.0 * np.arange(6)[:, None]  # lower each frame
+    ek = gk + np.array([6.0, 8.0])            # 10 px off in every frame
+    assert np.isnan(evaluate_arrays(gt, est, gk, None).kp_error_pct)
+    assert np.isnan(evaluate_arrays(gt, est, None, ek).kp_error_pct)
+    assert evaluate_arrays(gt, est, gk, ek).kp_error_pct == pytest.approx(100 * 10 / (180 / 0.9))
+
+    def table(a):
+        n = len(a)
+        return PostureTable(np.arange(n), np.arange(n) / 25.0, ["tracking"] * n,
+                            np.zeros((n, 2)), np.zeros(n), a, np.zeros_like(a))
+
+    write_posture_csv(tmp_path / "gt.csv", table(np.nan_to_num(gt)))
+    write_posture_csv(tmp_path / "est.csv", table(est))
+    write_joints_csv(tmp_path / "gj.csv", np.arange(1, 6), gk[1:])   # frame 0 missing
+    write_joints_csv(tmp_path / "ej.csv", np.arange(5), ek[:5])      # frame 5 missing
+    r = evaluate_files(tmp_path / "gt.csv", tmp_path / "est.csv", tmp_path / "gj.csv",
+                       tmp_path / "ej.csv")
+    assert r.kp_error_pct == pytest.approx(100 * 10 / (180 / 0.9))
+    r1 = evaluate_files(tmp_path / "gt.csv", tmp_path / "est.csv", tmp_path / "gj.csv", None)
+    assert np.isnan(r1.kp_error_pct)
+    line = [ln for ln in r.table().splitlines() if ln.startswith("overall")]
+    assert line == [f"{'overall':12s} {r.overall:9.2f}"]

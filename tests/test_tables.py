@@ -10,8 +10,6 @@ values, ``\\n`` line ends.  A bad file is one line naming the file and the probl
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
