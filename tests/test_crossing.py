@@ -81,3 +81,55 @@ def test_the_cost_is_one_minus_the_alignment_with_each_axis():
     assert c[0] < c[1]
     assert c[1] <= c[2] * far_costs.max() + 1e-6
     assert c[1] >= c[2] * far_costs.min() - 1e-6
+
+
+def test_the_weight_counts_the_padded_overlaps_inside_the_eroded_silhouette():
+    """The weight, recomputed here: every near-far pair of leg segments' overlap, each
+    cone 2 px wider at both ends, inside the silhouette eroded by a 5x5 square and off
+    the trunk and arms, times min(4 |g|, 1) -- 0.4 per pixel for a gradient of 0.1, 1
+    for 0.5 (the cap) -- on the whole silhouette and on one cut to a small box through
+    the overlaps (its edges cross them on every side, so the erosion's reach shows).
+    Without gradients: three zeros."""
+    from dataclasses import replace
+
+    import cv2
+
+    from mocap_bench.body import forward_keypoints, near_side
+    from mocap_bench.vision.pef import LIMB_SEGMENTS, _raster, to_working
+
+    post = _post(1)
+    f = _draw(post, SHAPE, 1).feats
+    sw = SHAPE.scaled(f.scale)
+    wide = replace(sw, radii={k: (a + 2.0, b + 2.0) for k, (a, b) in sw.radii.items()})
+    kps = forward_keypoints(to_working(post[None], f), sw, 1)[0]
+    near = near_side(1)
+    far = "l" if near == "r" else "r"
+    legs = [f"{near}_thigh", f"{near}_shank", f"{far}_thigh", f"{far}_shank"]
+    cover = ["trunk", *LIMB_SEGMENTS["l_arm"], *LIMB_SEGMENTS["r_arm"]]
+    bits = _raster(f.shape, kps, wide, 1, legs + cover, bits=True)
+    ys, xs = np.nonzero((bits & 0b0011 > 0) & (bits & 0b1100 > 0))
+    xm, ym = int(np.median(xs)), int(np.median(ys))
+    box = np.zeros_like(f.sil)
+    box[ym - 4:ym + 4, xm - 4:xm + 4] = f.sil[ym - 4:ym + 4, xm - 4:xm + 4]
+    for sil in (f.sil.copy(), box):
+        f.sil = sil
+        inner = cv2.erode((sil > 0.5).astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+        inner &= (bits >> 4) == 0
+        n = sum(int(np.sum(inner & ((bits >> i) & 1 > 0) & ((bits >> j) & 1 > 0)))
+                for i in (0, 1) for j in (2, 3))
+        assert n > 3
+        for mag, w in ((0.1, 0.4), (0.5, 1.0)):
+            f.grad = np.zeros(f.sil.shape + (2,), np.float32)
+            f.grad[..., 0] = mag
+            assert crossing_costs(f, post, SHAPE, 1)[2] == pytest.approx(w * n, rel=1e-5)
+    f.grad = None
+    c = crossing_costs(f, post, SHAPE, 1)
+    assert c.shape == (3,) and not c.any()
+
+
+def test_the_log_ratio_needs_weight_and_both_costs():
+    assert crossing_log_ratio(np.array([0.2, 0.4, 0.5])) == pytest.approx(np.log(0.5))
+    assert crossing_log_ratio(np.array([0.5, 2.0, 3.0])) == pytest.approx(np.log(0.25))
+    assert crossing_log_ratio(np.array([4.0, 0.5, 5.0])) == pytest.approx(np.log(8.0))
+    for costs in ([0.0, 1.0, 1.0], [1.0, 0.0, 1.0], [2.0, 1.0, 0.0]):
+        assert crossing_log_ratio(np.array(costs)) == 0.0

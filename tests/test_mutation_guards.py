@@ -2136,3 +2136,25 @@ def test_evaluate_where_truth_or_keypoints_are_partial(tmp_path):
     assert np.isnan(r1.kp_error_pct)
     line = [ln for ln in r.table().splitlines() if ln.startswith("overall")]
     assert line == [f"{'overall':12s} {r.overall:9.2f}"]
+
+
+def test_bvh_default_style_and_the_motion_rows(tmp_path):
+    """bvh_text's default naming is CMU's, write_bvh writes the style it is given, and
+    the MOTION rows are fixed four-decimal numbers (not exponents)."""
+    import re
+
+    from mocap_bench.body import BodyShape
+    from mocap_bench.io.bvh import bvh_text, write_bvh
+
+    shape = BodyShape.from_height(1.7)
+    ang = np.linspace(-20, 40, 30).reshape(3, 10)
+    root = np.array([[0.1, 0.9, 0.0], [0.2, 0.91, 0.01], [0.3, 0.9, 0.0]])
+    text = bvh_text(ang, root, 25.0, shape)
+    assert text == bvh_text(ang, root, 25.0, shape, style="cmu")
+    write_bvh(tmp_path / "s.bvh", ang, root, 25.0, shape, style="snake")
+    snake = (tmp_path / "s.bvh").read_text()
+    assert "ROOT pelvis" in snake and "JOINT left_thigh" in snake and "Hips" not in snake
+    rows = text.split("Frame Time: 0.040000\n")[1].splitlines()
+    assert len(rows) == 3
+    for r in rows:
+        assert all(re.fullmatch(r"-?\d+\.\d{4}", v) for v in r.split()), r
