@@ -2158,3 +2158,64 @@ def test_bvh_default_style_and_the_motion_rows(tmp_path):
     assert len(rows) == 3
     for r in rows:
         assert all(re.fullmatch(r"-?\d+\.\d{4}", v) for v in r.split()), r
+
+
+def test_avatar_summary_fields_each_on_their_own(tmp_path):
+    """Each summary.json field is used when present whatever the others: a direction
+    without a height, a height without a direction, a width without either; a width
+    outside 0.5-2 is no width (1), 0.5 and 2 are; without a direction the path decides,
+    from the first known frame to the last (a step back at either end or equal ends
+    still walk the way the ends say); an untimed track plays at 25 fps."""
+    import json
+
+    from mocap_bench.avatar import AVATAR_HEIGHT, _fill, avatar_segments, motion_from_posture
+    from mocap_bench.body import BodyShape
+    from mocap_bench.io.tables import PostureTable, write_posture_csv
+
+    def walk(x, y=None, timed=True):
+        n = len(x)
+        d = tmp_path / f"w{len(list(tmp_path.iterdir()))}"
+        d.mkdir()
+        xy = np.c_[np.asarray(x, float), np.full(n, 200.0) if y is None else y]
+        t = np.arange(n) / 25.0 if timed else np.full(n, np.nan)
+        write_posture_csv(d / "posture.csv", PostureTable(
+            np.arange(n), t, ["tracking"] * n, xy, np.zeros(n), np.full((n, 10), 5.0),
+            np.zeros((n, 10))))
+        return d
+
+    def with_summary(d, **s):
+        (d / "summary.json").write_text(json.dumps(s))
+        return motion_from_posture(d)
+
+    right = [500.0 + 6 * i for i in range(8)]
+    d = walk(right)
+    m = with_summary(d, direction=-1)                 # no height: the rough guess, her direction
+    assert m.direction == -1
+    m = with_summary(d, body_height_px=170.0)         # no direction: the path's; her height
+    assert m.direction == 1 and np.isclose(m.root[-1, 2], 42.0 * AVATAR_HEIGHT / 170.0)
+    d_left = walk(right[::-1])
+    assert with_summary(d_left, body_height_px=170.0).direction == -1
+    trunk = BodyShape.from_height(AVATAR_HEIGHT).radii["trunk"]
+    for w, used in ((0.5, 0.5), (2.0, 2.0), (3.0, 1.0), (0.4, 1.0), (float("nan"), 1.0)):
+        m = with_summary(d, body_height_px=170.0, direction=1, body_width_scale=w)
+        assert np.allclose(m.shape.radii["trunk"], np.multiply(trunk, used)), w
+    m = with_summary(d, body_height_px=170.0, direction=1)
+    assert np.allclose(m.shape.radii["trunk"], trunk)
+    # the path's direction from its ends: a step back after the first frame and before
+    # the last, a y far below the x, equal ends
+    for x, want in (([500, 499, 503, 506, 509, 512, 499.5, 501], 1),
+                    ([500, 503, 506, 509, 512, 515, 503, 500], 1),
+                    ([500, 497, 494, 491, 488, 485, 488, 499], -1)):
+        (walk(x) / "summary.json").write_text("{}")
+        assert motion_from_posture(tmp_path / f"w{len(list(tmp_path.iterdir())) - 1}").direction == want, x
+    assert motion_from_posture(walk(right, timed=False)).fps == 25.0
+    # a column with no known value is held at 0; the others are still filled
+    a = np.array([[np.nan, 1.0], [np.nan, np.nan], [np.nan, 3.0]])
+    assert np.array_equal(_fill(a), [[0.0, 1.0], [0.0, 1.0], [0.0, 3.0]])
+    # the root at the pelvis with no cone; the head and the feet in the body's planes
+    segs = {s.name: s for s in avatar_segments(BodyShape.from_height(1.7))}
+    p = segs["pelvis"]
+    assert p.offset == (0, 0, 0) and p.length == 0.0 and (p.r0, p.r1) == (0, 0)
+    assert segs["head"].offset[0] == 0 and segs["trunk"].offset[0] == 0
+    for s in "lr":
+        assert segs[f"{s}_foot"].start[0] == 0.0 and segs[f"{s}_foot"].axis[0] == 0.0
