@@ -56,3 +56,27 @@ def test_the_mirror_exchanges_the_sides_and_keeps_the_position():
     np.testing.assert_array_equal(m[:2], post[:2])
     np.testing.assert_array_equal(m[2:], np.r_[6, 7, 8, 9, 10, 1, 2, 3, 4, 5])
     np.testing.assert_array_equal(mirrored(m), post)
+
+
+def test_a_single_point_or_frame_is_evidence():
+    """One contour point, one arm frame, a crossing weight under 1: each counts as
+    evidence (the thresholds are "any", not "more than one")."""
+    from mocap_bench.tracking.leftright import hypothesis_costs, log_ratio, lr_parts
+
+    a = np.zeros(10)
+    b = np.zeros(10)
+    a[0], a[1] = 0.2, 0.5          # A: cost 0.2 over half a point; B's mirror: 0.4 over half
+    b[2], b[3] = 0.4, 0.5
+    b[0], b[1], a[2], a[3] = 0.6, 0.5, 0.3, 0.5
+    a[4], b[5], a[6] = 0.1, 0.05, 0.5   # arm errors over one frame in all (k = 1)
+    b[4], a[5], b[6] = 0.3, 0.1, 0.5
+    own = np.array([0.2 + 0.4, 0.6 + 0.3])       # per point, n = 1 each
+    arm = np.array([0.1 + 0.05, 0.3 + 0.1])      # per frame, k = 1
+    assert np.allclose(hypothesis_costs(a, b, 1.0), own + arm)
+    contour, arm_lr, _, frames = lr_parts(a, b)
+    assert contour == pytest.approx(np.log(own[0] / own[1]))
+    assert arm_lr == pytest.approx(np.log(arm[0] / arm[1])) and frames == 0.5
+    a[7:10] = (0.2, 0.8, 1.0)
+    b[7:10] = (0.6, 0.4, 1.0)     # A's order with B's mirror: 0.2 + 0.4 against 0.6 + 0.8
+    cross = np.log(0.6 / 1.4)
+    assert log_ratio(a, b, 1.0, 0.5) == pytest.approx(contour + arm_lr + 0.5 * cross)

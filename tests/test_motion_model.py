@@ -288,3 +288,55 @@ def test_learned_constraints_against_a_known_linear_relation():
     assert 5.0 < bc.mean[-1] < 9.0 and bc.std[-1] > 1.0      # widened: mixes both groups
     with pytest.raises(MocapError, match="too few samples"):
         _binned_conditional(np.arange(5.0), np.arange(5.0), 5.0, 10, 1.0)
+
+
+def test_model_file_refusals_name_the_problem_and_a_round_trip_keeps_everything(tmp_path, assets):
+    """MotionModel.load: every field back after save (periods, cycle counts, the
+    conditionals' counts, extras); a pickle is refused (no pickle for data files), as
+    is a file without a format version, with one array of the wrong shape, a NaN in the
+    spreads or the angles in another order -- each one line naming the file and what is
+    wrong. clamp holds angles to both ends of their intervals; the phase conditional is
+    the child's mean plus the slope times the parent's deviation."""
+    import pickle
+
+    m = MotionModel.load(assets / "model_default.npz")
+    m.extras = {"note": np.array([1.5, 2.5])}
+    m.save(tmp_path / "m.npz")
+    b = MotionModel.load(tmp_path / "m.npz")
+    assert np.array_equal(b.periods, m.periods) and np.array_equal(b.n_cycles, m.n_cycles)
+    for k, c in m.conditionals.items():
+        assert np.array_equal(b.conditionals[k].count, c.count), k
+    assert np.array_equal(b.extras["note"], [1.5, 2.5])
+
+    def refused(name, says, arrays=None, raw=None):
+        p = tmp_path / name
+        if raw is not None:
+            p.write_bytes(raw)
+        else:
+            np.savez(p, **arrays)
+        with pytest.raises(MocapError) as e:
+            MotionModel.load(p)
+        assert str(e.value) == f"{p}: {says}", str(e.value)
+
+    refused("pickled.npz", "not a readable .npz motion model (ValueError)",
+            raw=pickle.dumps({"kind": "mocap-bench motion model"}))
+    good = m.to_arrays()
+    refused("nover.npz", "model has no valid format version",
+            {k: v for k, v in good.items() if k != "format_version"})
+    assert FORMAT_VERSION >= 1
+    refused("iv.npz", "model arrays have the wrong shapes", dict(good, intervals=np.zeros((10, 3))))
+    refused("std.npz", "model arrays have the wrong shapes", dict(good, stds=good["stds"][:, :9]))
+    bad = good["stds"].copy()
+    bad[3, 2] = np.nan
+    refused("nan.npz", "model contains NaN or infinite values", dict(good, stds=bad))
+    refused("names.npz", "model angle names differ from the contract order",
+            dict(good, names=good["names"][::-1]))
+    refused("nofield.npz", "model is missing the field 'phase_beta'",
+            {k: v for k, v in good.items() if k != "phase_beta"})
+    refused("badT.npz", "model fields are malformed (ValueError)", dict(good, T=np.array("x")))
+    lo, hi = m.intervals[:, 0], m.intervals[:, 1]
+    assert np.array_equal(m.clamp(np.stack([lo - 5, hi + 5])), np.stack([lo, hi]))
+    u, _ = m.at_phase(np.array(30.0))
+    beta, res = m.phase_regression(1, 0, np.array(30.0))
+    mu, sd = m.conditional_phase(1, 0, np.array(u[2] + 4.0), np.array(30.0))
+    assert mu == pytest.approx(u[3] + 4.0 * beta) and sd == pytest.approx(res)

@@ -2219,3 +2219,86 @@ def test_avatar_summary_fields_each_on_their_own(tmp_path):
     assert segs["head"].offset[0] == 0 and segs["trunk"].offset[0] == 0
     for s in "lr":
         assert segs[f"{s}_foot"].start[0] == 0.0 and segs[f"{s}_foot"].axis[0] == 0.0
+
+
+def test_track_writer_untimed_rows_unknown_directions_and_no_height(tmp_path, assets):
+    """Rows without times (an untimed source): velocities from the frame rate and a
+    cadence all the same; rows whose direction is unknown (0) are no pass, and their
+    events are found as a rightward walk's when the summary has no direction (or 0); a
+    summary without a body height writes no gait parameters rather than NaN ones."""
+    import json
+
+    from mocap_bench.body import BodyShape, forward_keypoints
+    from mocap_bench.io.track_writer import TrackWriter
+    from mocap_bench.tracking.results import FrameResult
+
+    fps, n = 25.0, 75
+    ang = _walk_angles(assets, fps, n)
+    post = np.c_[100.0 + 4.0 * np.arange(n), np.full(n, 250.0), ang]
+    kps = forward_keypoints(post, BodyShape.from_height(300.0), 1)
+
+    def write(out, summary, times):
+        w = TrackWriter(out, fps)
+        for i in range(n):
+            w.add(FrameResult(i, float(times[i]), "tracking", post[i], 2.0 * i, kps[i],
+                              direction=0))
+        return w.close(summary)
+
+    s = write(tmp_path / "a", {"body_height_px": 300.0, "fps": fps}, np.full(n, np.nan))
+    t = read_posture_csv(tmp_path / "a" / "posture.csv")
+    fd = np.gradient(ang, 1.0 / fps, axis=0)
+    inner = np.r_[5:n - 5]
+    assert np.nanmedian(np.abs(t.velocities[inner] - fd[inner])) < 0.1 * np.nanmedian(np.abs(fd[inner]))
+    assert s["passes"] == [] and s["gait"]["cadence_spm"] > 60   # rightward: her strikes
+    s0 = write(tmp_path / "b", {"body_height_px": 300.0, "fps": fps, "direction": 0},
+               np.arange(n) / fps)
+    assert s0["gait"]["cadence_spm"] == pytest.approx(s["gait"]["cadence_spm"])
+    s1 = write(tmp_path / "c", {"fps": fps, "direction": 1}, np.arange(n) / fps)
+    assert s1["gait"] == {}
+    assert json.loads((tmp_path / "c" / "summary.json").read_text())["gait"] == {}
+
+
+def test_eq7_conditional_by_side_floor_and_each_joint():
+    """Eq. 7's conditional draws with a stand-in model whose regressions are known: a
+    right leg's from side 1's regression (the left's from side 0's), its spread never
+    under 1 deg however small the residual, and the ankle still drawn when no knee
+    particle was (an rng whose first draw picks none and second all)."""
+    from mocap_bench.tracking.dynamics import DynamicsParams, propagate
+
+    class Model:
+        intervals = np.tile([-1e3, 1e3], (10, 1))
+
+        def at_phase(self, ph):
+            return np.zeros(10), np.ones(10)
+
+        def phase_regression(self, k, side, phase):
+            return 0.0, 0.1   # a residual of 0.1 deg: the floor of 1 deg applies
+
+    class Shifted(Model):
+        def phase_regression(self, k, side, phase):
+            return {0: (0.0, 0.1), 1: (1.0, 0.1)}[side]
+
+    class Rng:
+        """standard_normal as NumPy's; random: nothing drawn, then everything."""
+
+        def __init__(self):
+            self.g, self.calls = np.random.default_rng(0), 0
+
+        def standard_normal(self, shape):
+            return self.g.standard_normal(shape)
+
+        def random(self, n):
+            self.calls += 1
+            return np.zeros(n) if self.calls == 1 else np.ones(n)
+
+    p = DynamicsParams(q=0.5, a=0.0, b=0.0, g=1.0, l=0.0, min_std=1e-6)   # eq. 6: q_{t-1}
+    parts = np.full((4000, 3), 10.0)
+    out = propagate(parts, ("l_hip", "l_knee", "l_ankle"), Model(), 0.0, 0.0, p, Rng())
+    assert np.allclose(out[:, 1], 10.0, atol=1e-3)           # the knee: none drawn
+    assert abs(out[:, 2].mean()) < 0.1 and abs(out[:, 2].std() - 1.0) < 0.05   # the ankle: all
+    # every particle conditional: the right knee's mean follows side 1's slope (1 x the hip)
+    rng = np.random.default_rng(1)
+    p0 = DynamicsParams(q=0.0, a=0.0, b=0.0, g=1.0, l=0.0, min_std=1e-6)
+    r = propagate(parts, ("r_hip", "r_knee", "r_ankle"), Shifted(), 0.0, 0.0, p0, rng)
+    lft = propagate(parts, ("l_hip", "l_knee", "l_ankle"), Shifted(), 0.0, 0.0, p0, rng)
+    assert abs(r[:, 1].mean() - 10.0) < 0.1 and abs(lft[:, 1].mean()) < 0.1
