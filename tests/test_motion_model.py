@@ -141,8 +141,12 @@ def test_arms_from_partial_sources():
     full = walk(1.1, 0.3, seconds=5)
     m = learn_model([legs, full])
     assert np.isfinite(m.mean).all()
-    with pytest.raises(MocapError, match="covers"):
+    with pytest.raises(MocapError) as e:
         learn_model([legs])
+    assert str(e.value) == "no training motion covers l_shoulder, l_elbow, r_shoulder, r_elbow"
+    with pytest.raises(MocapError) as e:
+        learn_model([])
+    assert str(e.value) == "no training motion given"
 
 
 def test_default_model_and_normative_report(assets):
@@ -340,3 +344,75 @@ def test_model_file_refusals_name_the_problem_and_a_round_trip_keeps_everything(
     beta, res = m.phase_regression(1, 0, np.array(30.0))
     mu, sd = m.conditional_phase(1, 0, np.array(u[2] + 4.0), np.array(30.0))
     assert mu == pytest.approx(u[3] + 4.0 * beta) and sd == pytest.approx(res)
+
+
+def _binned_by_hand(x, y, width, min_count, floor):
+    """Paper §2.2's binned Gaussians, written out here loop by loop: bins of ``width``
+    from the floor of the smallest parent to the ceiling of the largest; in each, the
+    samples within half a width -- the window grown by half again until it holds
+    ``min_count`` or spans the range --, Gaussian-weighted by their distance to the
+    centre (sigma = the window's half width)."""
+    keep = [(a, b) for a, b in zip(x, y) if np.isfinite(a) and np.isfinite(b)]
+    xs = np.array([a for a, _ in keep])
+    ys = np.array([b for _, b in keep])
+    lo = np.floor(xs.min() / width) * width
+    hi = np.ceil(xs.max() / width) * width
+    rows = []
+    c = lo
+    while c <= hi + 1e-9:
+        h = width / 2
+        while np.sum(np.abs(xs - c) <= h) < min_count and h <= hi - lo:
+            h *= 1.5
+        sel = np.abs(xs - c) <= h
+        w = np.exp(-0.5 * ((xs[sel] - c) / h) ** 2)
+        m = np.sum(w * ys[sel]) / np.sum(w)
+        sd = max(floor, float(np.sqrt(np.sum(w * (ys[sel] - m) ** 2) / np.sum(w))))
+        rows.append((c, m, sd, int(np.sum(np.abs(xs - c) <= width / 2))))
+        c += width
+    return np.array(rows)
+
+
+def test_the_motion_constraint_is_the_binned_gaussians_computed_by_hand():
+    """_binned_conditional against the loop above: on a noisy relation with a gap wider
+    than the range's far end (bins that must grow across it), unknown children, half-
+    degree bins; on whole-degree parents with 2-degree bins, where samples sit exactly on
+    a window's edge (counted in); the std floor reached in some bins; exactly
+    ``min_count`` samples are enough, fewer are one clear error."""
+    from mocap_bench.motion.model import _binned_conditional
+
+    rng = np.random.default_rng(5)
+    x = np.r_[rng.uniform(-20.3, -2.0, 300), rng.uniform(10.0, 21.6, 40)]
+    y = 0.5 * x + np.where(x > 0, 3.0, 0.2) * rng.standard_normal(len(x))
+    y[::9] = np.nan
+    xi = rng.integers(-6, 7, 80).astype(float)
+    yi = 2.0 * xi + rng.standard_normal(80)
+    for px, py, width in ((x, y, 0.5), (xi, yi, 2.0)):
+        c = _binned_conditional(px, py, width, 5, 0.8)
+        want = _binned_by_hand(px, py, width, 5, 0.8)
+        assert len(c.centres) == len(want)
+        assert np.allclose(c.centres, want[:, 0]) and np.allclose(c.mean, want[:, 1])
+        assert np.allclose(c.std, want[:, 2]) and np.array_equal(c.count, want[:, 3])
+    c = _binned_conditional(x, y, 0.5, 5, 0.8)
+    assert (c.std == 0.8).any() and (c.std > 0.8).any() and (c.count < 5).any()
+    _binned_conditional(np.arange(5.0), np.arange(5.0), 1.0, 5, 0.5)
+    with pytest.raises(MocapError) as e:
+        _binned_conditional(np.arange(4.0), np.arange(4.0), 1.0, 5, 0.5)
+    assert str(e.value) == "too few samples to learn a motion constraint"
+
+
+def test_training_errors_name_their_source_and_one_sample_is_a_mean():
+    """A training walk's error line starts with its own name (a long gap, a constant
+    signal), and the per-phase mean of a column known in a single cycle is that value."""
+    from mocap_bench.motion.model import _nanmean0
+
+    s = walk(1.0, 0.0)
+    a = s.angles.copy()
+    a[200:260, 2] = np.nan
+    with pytest.raises(MocapError, match=r"^gappy: .*gap of 60"):
+        learn_model([MotionSequence(a, 100.0, "gappy")])
+    with pytest.raises(MocapError, match=r"^flat: the joint angles are constant"):
+        learn_model([MotionSequence(np.full((500, 10), 12.0), 100.0, "flat")])
+    x = np.array([[np.nan, 1.0], [4.0, 3.0], [np.nan, np.nan]])
+    m = _nanmean0(x)
+    assert m[0] == 4.0 and m[1] == 2.0
+    assert np.isnan(_nanmean0(np.full((2, 1), np.nan))[0])
