@@ -2302,3 +2302,52 @@ def test_eq7_conditional_by_side_floor_and_each_joint():
     r = propagate(parts, ("r_hip", "r_knee", "r_ankle"), Shifted(), 0.0, 0.0, p0, rng)
     lft = propagate(parts, ("l_hip", "l_knee", "l_ankle"), Shifted(), 0.0, 0.0, p0, rng)
     assert abs(r[:, 1].mean() - 10.0) < 0.1 and abs(lft[:, 1].mean()) < 0.1
+
+
+def test_raster_cones_with_their_distal_discs_and_the_head(drawn):
+    """_raster against geometry done here in plain NumPy: each segment fills its cone
+    (within the axis' span, inside the radius interpolated along it) and a disc of its
+    distal radius on its distal end; the head a disc of the head radius.  Pixels far
+    from every outline (more than 1.5 px) must agree."""
+    from mocap_bench.body import SEGMENTS, cone_ends, forward_keypoints
+    from mocap_bench.pose import KP
+    from mocap_bench.vision.pef import _raster, to_working
+
+    o, post, shape, d = drawn
+    f = o.feats
+    kps = forward_keypoints(to_working(post[None], f), shape, d)[0]
+    yy, xx = np.mgrid[:f.shape[0], :f.shape[1]]
+    P = np.stack([xx + 0.0, yy + 0.0], -1)
+    disc_only = 0
+    for i, (name, *_, rkey) in enumerate(SEGMENTS):
+        p0, p1 = (v[0, 0] for v in cone_ends(kps[None], shape, d, [i]))
+        r0, r1 = shape.radii[rkey]
+        ax = p1 - p0
+        L = np.hypot(*ax)
+        u = ax / L
+        t = (P - p0) @ u
+        perp = np.abs((P - p0) @ np.array([-u[1], u[0]]))
+        rad = r0 + np.clip(t / L, 0, 1) * (r1 - r0)
+        inside_cone = (t >= 0) & (t <= L) & (perp <= rad)
+        disc = np.hypot(*(P - p1).transpose(2, 0, 1)) <= r1
+        want = inside_cone | disc
+        # the cone's sides are straight from r0 to r1, the disc round: judge away from edges
+        edge = (np.abs(perp - rad) < 1.5) & (t > -1.5) & (t < L + 1.5)
+        edge |= np.abs(np.hypot(*(P - p1).transpose(2, 0, 1)) - r1) < 1.5
+        edge |= (np.abs(t) < 1.5) | (np.abs(t - L) < 1.5)
+        got = _raster(f.shape, kps, shape, d, [name]) > 0
+        assert np.array_equal(got[~edge], want[~edge]), name
+        assert want.sum() > 10, name
+        disc_only += int((disc & ~inside_cone & ~edge).sum())
+    assert disc_only > 20      # the discs' own pixels (beyond the cones' ends) were judged
+    hc = kps[KP["head"]]
+    head = np.hypot(xx - hc[0], yy - hc[1])
+    got = _raster(f.shape, kps, shape, d, ["head"]) > 0
+    far = np.abs(head - shape.head_radius) >= 1.5
+    assert np.array_equal(got[far], (head <= shape.head_radius)[far])
+    # its size: OpenCV fills the edge pixels a little generously (+6 % here), a radius
+    # 1/16 larger would add 13 %
+    assert abs(got.sum() / (np.pi * shape.head_radius ** 2) - 1) < 0.1
+    # a union is 0/1 whatever the number of segments (the occluding-contour cost
+    # interpolates it: a 2 or a 4 would move its half-way line)
+    assert set(np.unique(_raster(f.shape, kps, shape, d, [n for n, *_ in SEGMENTS]))) == {0, 1}
