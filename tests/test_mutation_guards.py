@@ -2351,3 +2351,4 @@ def test_raster_cones_with_their_distal_discs_and_the_head(drawn):
     # a union is 0/1 whatever the number of segments (the occluding-contour cost
     # interpolates it: a 2 or a 4 would move its half-way line)
     assert set(np.unique(_raster(f.shape, kps, shape, d, [n for n, *_ in SEGMENTS]))) == {0, 1}
+
