@@ -2352,3 +2352,72 @@ def test_raster_cones_with_their_distal_discs_and_the_head(drawn):
     # interpolates it: a 2 or a 4 would move its half-way line)
     assert set(np.unique(_raster(f.shape, kps, shape, d, [n for n, *_ in SEGMENTS]))) == {0, 1}
 
+
+
+def test_pef_geometry_pieces_against_their_definitions(drawn):
+    """The pieces the PEF is built from, each against its definition: the sample
+    coefficients (interior points at v times the radius interpolated along the cone;
+    side points on the radius, at no offset along; the distal cap's points at r1 (cos,
+    sin) of their angle; the oriented chamfer's doubled normal angle, pi for the sides);
+    a leg chain's foot the heel -> toe cone of body.foot_cone; the whole-body context
+    with the near arm (not the far one); a limb's residual area R over its window
+    floor(root -+ reach) in the crop, and 0 when that window is off the crop."""
+    from mocap_bench.body import SEGMENT_NAMES, cone_ends, forward_keypoints
+    from mocap_bench.pose import KP, LIMBS
+    from mocap_bench.vision.pef import (PefParams, _chain_axes, _make_coefficients, _template,
+                                        body_context, frame_contexts, to_working)
+
+    t = _template(("l_thigh", "l_shank"), PefParams())
+    radii = np.array([[6.0, 4.0], [4.0, 2.5]])
+    c = _make_coefficients(t, radii, 0.6)
+    ki = c.ki
+    r_at = radii[:, :1] + t.iu[None] * (radii[:, 1:] - radii[:, :1])
+    assert np.allclose(c.B[:, :ki], t.iv[None] * r_at) and np.allclose(c.A[:, :ki], 0)
+    side = np.isnan(t.cap)
+    rc = radii[:, :1] + t.cu[None] * (radii[:, 1:] - radii[:, :1])
+    assert np.allclose(c.A[:, ki:][:, side], 0) and np.allclose(c.B[:, ki:][:, side], (t.cv * rc)[:, side])
+    cap = t.cap[~side]
+    assert np.allclose(c.A[:, ki:][:, ~side], radii[:, 1:] * np.cos(cap))
+    assert np.allclose(c.B[:, ki:][:, ~side], radii[:, 1:] * np.sin(cap))
+    theta = np.where(side, np.pi / 2 * t.cv, np.nan_to_num(t.cap))
+    assert np.allclose(c.k_cos, 0.3 * np.cos(2 * theta)[None], atol=1e-6)
+    assert np.allclose(c.k_sin, 0.3 * np.sin(2 * theta)[None], atol=1e-6)
+
+    o, post, shape, d = drawn
+    f = o.feats
+    pw = to_working(post[None], f)
+    kps = forward_keypoints(pw, shape, d)[0]
+    for s in "lr":
+        x0, y0, ex, ey, L = _chain_axes(pw, shape, d, f"{s}_leg")
+        a, b = (v[0, 0] for v in cone_ends(kps[None], shape, d, [SEGMENT_NAMES.index(f"{s}_foot")]))
+        assert np.allclose([x0[0, 2], y0[0, 2]], a, atol=1e-3)
+        assert np.allclose([x0[0, 2] + L[2] * ex[0, 2], y0[0, 2] + L[2] * ey[0, 2]], b, atol=1e-3)
+        assert np.allclose(np.hypot(ex, ey), 1.0, atol=1e-5)   # unit axes: radii and caps to scale
+    for dd, near, far in ((1, "r", "l"), (-1, "l", "r")):
+        segs = {SEGMENT_NAMES[i] for i in body_context(f, dd).template.seg}
+        assert f"{near}_upper_arm" in segs and f"{near}_forearm" in segs
+        assert f"{far}_upper_arm" not in segs and {"l_thigh", "r_thigh", "trunk"} <= segs
+    # on the crop filled (windows cut by its edges), and on a crop much larger than the
+    # body, filled (every window's own edges inside it)
+    from dataclasses import replace
+
+    crops = [replace(f, sil=np.ones(f.shape, np.float32), grad=None)]
+    py, px = 200, 250
+    big = np.ones((f.shape[0] + 2 * py, f.shape[1] + 2 * px), np.float32)
+    grow = lambda a: np.pad(a, ((py, py), (px, px)))  # noqa: E731
+    crops.append(replace(f, sil=big, edges=grow(f.edges), dt=grow(f.dt), c2=grow(f.c2),
+                         s2=grow(f.s2), origin=f.origin - np.array([px, py]), grad=None))
+    for f in crops:
+        kps = forward_keypoints(to_working(post[None], f), shape, d)[0]
+        h, w = f.shape
+        for limb, ctx in frame_contexts(f, post, shape, d).items():
+            root = kps[KP[LIMBS[limb][0]]]
+            reach = 1.1 * (shape.upper_arm + shape.forearm if limb.endswith("arm")
+                           else shape.thigh + shape.shank + shape.foot)
+            xs, ys = np.arange(w), np.arange(h)
+            inx = (xs >= np.floor(max(0.0, root[0] - reach))) & (xs <= np.floor(root[0] + reach))
+            iny = (ys >= np.floor(max(0.0, root[1] - reach))) & (ys <= np.floor(root[1] + reach))
+            assert ctx.R == pytest.approx(float(ctx.residual[np.ix_(iny, inx)].sum())), limb
+    off = post.copy()
+    off[0] -= 10 * h / f.scale          # the whole body far to the crop's left
+    assert all(c.R == 0.0 for c in frame_contexts(f, off, shape, d).values())
