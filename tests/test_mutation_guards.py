@@ -2206,8 +2206,9 @@ def test_avatar_summary_fields_each_on_their_own(tmp_path):
     for x, want in (([500, 499, 503, 506, 509, 512, 499.5, 501], 1),
                     ([500, 503, 506, 509, 512, 515, 503, 500], 1),
                     ([500, 497, 494, 491, 488, 485, 488, 499], -1)):
-        (walk(x) / "summary.json").write_text("{}")
-        assert motion_from_posture(tmp_path / f"w{len(list(tmp_path.iterdir())) - 1}").direction == want, x
+        dx = walk(x)
+        (dx / "summary.json").write_text("{}")
+        assert motion_from_posture(dx).direction == want, x
     assert motion_from_posture(walk(right, timed=False)).fps == 25.0
     # a column with no known value is held at 0; the others are still filled
     a = np.array([[np.nan, 1.0], [np.nan, np.nan], [np.nan, 3.0]])
