@@ -5,12 +5,13 @@ two references and by several slope estimators (issue 13).
     python scripts/cadence_reference.py DIR [DIR ...]
 
 DIR: an ``eval_heldout.py --out`` folder (sequence folders and their ``*_track``
-folders).  Per walk: the track's cadence (summary.json, the least-squares slope of its
-step phase) against the truth as ``eval`` takes it (the walker's whole steps between its
-strikes over the tracked span) and against the true phase's slope over the same frames;
-and the track's phase slope by robust estimators (median of the per-frame increments,
-25 %-trimmed mean, Theil-Sen over all frame pairs).  Last lines: how many walks are
-within 2 % by each.
+folders).  Per walk: the track's cadence (summary.json: the slope of its step phase
+as ``track`` took it) against the truth as ``eval`` takes it (the walker's strides
+between its strikes over the tracked span) and against the true phase's slope over the
+same frames; and the track's phase slope by other estimators (median of the per-frame
+increments, 25 %-trimmed mean, Theil-Sen over all frame pairs -- what ``track`` uses
+since this session --, one least-squares line per pass -- what it used before --, and
+whole strides only).  Last lines: how many walks are within 2 % by each.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from mocap_bench.motion.gait import _directed_runs, cadence_from_phase  # noqa: 
 
 def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float) -> dict:
     """Cadence (steps/min) from the step phase by robust slopes, over each pass."""
-    incs, slopes = [], []
+    incs, slopes, sxx, sxy = [], [], 0.0, 0.0
     for a, b, _ in _directed_runs(ok, direction):
         if b - a < 3:
             continue
@@ -38,13 +39,44 @@ def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float) -> dict:
         incs.append(np.diff(y))
         i, j = np.triu_indices(b - a, 1)
         slopes.append((y[j] - y[i]) / (j - i))
+        t = np.arange(b - a) - (b - a - 1) / 2.0
+        sxx, sxy = sxx + float(t @ t), sxy + float(t @ (y - y.mean()))
     if not incs:
         return {}
     inc = np.sort(np.concatenate(incs))
     k = len(inc) // 4
     spm = lambda s: 60.0 * s * fps / 50.0  # noqa: E731
-    return {"median_inc": spm(np.median(inc)), "trim25": spm(inc[k:len(inc) - k].mean()),
-            "theil_sen": spm(np.median(np.concatenate(slopes)))}
+    out = {"median_inc": spm(np.median(inc)), "trim25": spm(inc[k:len(inc) - k].mean()),
+           "theil_sen": spm(np.median(np.concatenate(slopes))), "lsq": spm(sxy / sxx)}
+    w = whole_strides(ph, ok, direction, fps)
+    if w:
+        out["whole_strides"] = w
+    return out
+
+
+def whole_strides(ph: np.ndarray, ok: np.ndarray, direction, fps: float) -> float | None:
+    """Cadence (steps/min) from the phase over whole strides only: for each frame of a
+    pass's first stride, the time the (unwrapped) phase takes to advance by the most
+    whole strides the pass holds; the mean of those rates, passes weighted by strides.
+    A least-squares slope over a span that is not whole strides weighs a walker's
+    uneven left and right steps unevenly; this does not."""
+    num = den = 0.0
+    for a, b, _ in _directed_runs(ok, direction):
+        if b - a < 3:
+            continue
+        y = np.maximum.accumulate(np.unwrap(ph[a:b] % 50.0, period=50.0))
+        t = np.arange(b - a, dtype=float) / fps
+        n = int((y[-1] - y[0]) // 100.0)
+        if n < 1:
+            continue
+        starts = np.flatnonzero(y + 100.0 * n <= y[-1])
+        t_end = np.interp(y[starts] + 100.0 * n, y, t)
+        dt = t_end - t[starts]
+        rates = 100.0 * n / dt[dt > 0]
+        if rates.size:
+            num += n * float(rates.mean())
+            den += n
+    return 60.0 * (num / den) / 50.0 if den else None
 
 
 def main() -> int:

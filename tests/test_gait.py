@@ -26,6 +26,22 @@ def test_cadence_from_phase_is_the_walker_cadence():
     assert abs(cadence_from_phase(ph % 100, ok, 1, fps) / spm - 1) < 0.01
 
 
+def test_a_lagging_stretch_does_not_pull_the_cadence():
+    """Behind an occluder the last quarter of a pass advances 15 % slowly: a least-squares
+    line through the phase says 2.3 % slow, the median of pairwise slopes her cadence."""
+    fps, spm, n = 25.0, 100.0, 100
+    rate = np.full(n, spm / 120.0 * 100.0 / fps)
+    rate[75:] *= 0.85
+    ph = np.r_[0.0, np.cumsum(rate[:-1])] % 100.0
+    assert abs(cadence_from_phase(ph, np.ones(n, bool), 1, fps) / spm - 1) < 1e-6
+    y = np.unwrap(ph % 50.0, period=50.0)
+    line = 60.0 * np.polyfit(np.arange(n) / fps, y, 1)[0] / 50.0
+    assert line / spm - 1 < -0.02
+    # a long pass: pairs of 400 frames spread over it, the same cadence
+    ph = _step_phase(3000, fps, spm)
+    assert abs(cadence_from_phase(ph, np.ones(3000, bool), 1, fps) / spm - 1) < 1e-6
+
+
 def test_a_half_cycle_swap_repair_is_not_a_step():
     """A left/right repair moves the phase by half a cycle: the step phase does not see it."""
     fps, spm = 30.0, 110.0

@@ -154,23 +154,33 @@ def sole_sliding(points: np.ndarray, fps: float, speed: float, frac: float = 0.5
     return ~np.stack([slow[:, 0] | slow[:, 1], slow[:, 2] | slow[:, 3]], 1)
 
 
+THEIL_SEN_FRAMES = 400
+"""At most this many frames of a pass (evenly spread) enter the slope's pairs."""
+
+
 def cadence_from_phase(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
                        min_s: float = 1.0, time_s: np.ndarray | None = None) -> float | None:
     """Cadence (steps/min) from the tracker's gait phase (0-100 per cycle): the slope of
-    the *step* phase (phase mod 50, unwrapped) over every tracked frame, one least-squares
-    line per pass with a common slope.
+    the *step* phase (phase mod 50, unwrapped) over every tracked frame, by Theil-Sen --
+    the median of the slopes between every pair of frames of a pass, all passes pooled.
 
     Why: a short walk has 3-5 strikes, and the cadence of strikes rests on the timing of
     the first and the last alone (one frame off over a 45-frame span is 2.2 %); the phase
     is estimated at every frame by the motion model's filter (paper eq. 6) and its slope
-    averages them all.  Modulo a step, a left/right swap repair (a half-cycle jump of the
-    phase) does not count as a step.  None when the passes span less than ``min_s``.
-    ``time_s`` (N,): the frames' own times (a phone's variable frame rate, a container
-    whose frame rate is not its clock's); else frame / ``fps``.
+    averages them all.  The median of pairwise slopes, not one least-squares line: a
+    stretch where the phase lags (behind an occluder) or catches up (a nudge toward the
+    legs' best-matching pose) pulls a least-squares line by its length times its lag, and
+    a median hardly at all.  Chosen on tuning walks 221-226 (`scripts/cadence_reference.py`,
+    71 walks): within 2 % of the walker's own cadence in 69 against the line's 66.
+    Modulo a step, a left/right swap repair (a half-cycle jump of the phase) does not
+    count as a step.  None when the passes span less than ``min_s``.  ``time_s`` (N,):
+    the frames' own times (a phone's variable frame rate, a container whose frame rate
+    is not its clock's); else frame / ``fps``.  A pass longer than
+    :data:`THEIL_SEN_FRAMES` frames gives pairs of that many frames spread over it.
     """
     ph = np.asarray(phase, float)
     ok = np.asarray(ok, bool) & np.isfinite(ph)
-    sxx = sxy = 0.0
+    slopes = []
     span = 0.0
     for a, b, _ in _directed_runs(ok, direction):
         if b - a < 3:
@@ -179,12 +189,14 @@ def cadence_from_phase(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
         t = (np.arange(b - a, dtype=float) / fps if time_s is None
              else np.asarray(time_s[a:b], float) - float(time_s[a]))
         span += float(t[-1] - t[0])
-        t = t - t.mean()
-        sxx += float(t @ t)
-        sxy += float(t @ (y - y.mean()))
-    if span < min_s * (1.0 - 1e-9) or sxx <= 0:
+        k = np.unique(np.linspace(0, b - a - 1, min(b - a, THEIL_SEN_FRAMES)).round().astype(int))
+        i, j = np.triu_indices(len(k), 1)
+        dt = t[k[j]] - t[k[i]]
+        good = dt > 0
+        slopes.append((y[k[j]] - y[k[i]])[good] / dt[good])
+    if span < min_s * (1.0 - 1e-9) or not slopes or not sum(map(len, slopes)):
         return None
-    slope = sxy / sxx   # step-phase units (50 per step) per second
+    slope = float(np.median(np.concatenate(slopes)))   # step-phase units (50 a step) per s
     return 60.0 * slope / 50.0 if slope > 0 else None
 
 
