@@ -2250,7 +2250,8 @@ def test_track_writer_untimed_rows_unknown_directions_and_no_height(tmp_path, as
     fd = np.gradient(ang, 1.0 / fps, axis=0)
     inner = np.r_[5:n - 5]
     assert np.nanmedian(np.abs(t.velocities[inner] - fd[inner])) < 0.1 * np.nanmedian(np.abs(fd[inner]))
-    assert s["passes"] == [] and s["gait"]["cadence_spm"] > 60   # rightward: her strikes
+    # the phase's 2 units a frame at 25 fps: one step (50 units) a second, on the rate's clock
+    assert s["passes"] == [] and s["gait"]["cadence_spm"] == pytest.approx(60.0)
     s0 = write(tmp_path / "b", {"body_height_px": 300.0, "fps": fps, "direction": 0},
                np.arange(n) / fps)
     assert s0["gait"]["cadence_spm"] == pytest.approx(s["gait"]["cadence_spm"])

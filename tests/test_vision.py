@@ -274,6 +274,37 @@ def test_low_contrast_shirt_joined_to_strong_parts_is_kept():
     assert m[22:38, 112:128].mean() < 0.05
 
 
+def test_a_forearm_the_silhouette_lost_is_in_the_edges():
+    """A forearm held out, 3 px wide and 18 grey levels off a plain wall, outside the
+    walker's silhouette (it fell apart there): with the background its outline is in
+    the edge map (the difference image's edges beyond the band), without it not; the
+    wall's own texture, in the background, gives no edges; inside the band the edges
+    are the image's alone."""
+    from mocap_bench.vision.features import extract_features
+
+    rng = np.random.default_rng(3)
+    wall = np.clip(150 + cv2.GaussianBlur(rng.normal(0, 30, (120, 160)), (0, 0), 1.2), 0, 255)
+    bg = np.repeat(wall[..., None], 3, 2).astype(np.uint8)
+    f = bg.copy()
+    f[20:110, 40:60] = 60                                # the body
+    f[50:53, 66:90] = np.clip(bg[50:53, 66:90].astype(int) + 18, 0, 255)   # the forearm
+    sil = np.zeros((120, 160), np.uint8)
+    sil[20:110, 40:60] = 1                               # the silhouette: the body only
+    box = (0, 0, 160, 120)
+    with_bg = extract_features(f, sil, box, 1.0, bg_w=bg)
+    plain = extract_features(f, sil, box, 1.0)
+    rows = with_bg.edges[46:57, 70:88]                   # the forearm: rows 50-52
+    assert rows[:2].sum() + rows[-2:].sum() == 0         # nothing off the forearm
+    assert rows[3:5].any(0).mean() > 0.9 and rows[6:8].any(0).mean() > 0.9   # its two sides
+    assert plain.edges[47:56, 70:88].sum() == 0
+    assert with_bg.dt[51, 70:88].max() <= 2.0 and plain.dt[51, 70:88].min() > 5.0
+    far = np.ones((120, 160), bool)
+    far[10:120, 30:100] = False                          # away from the walker and arm
+    assert with_bg.edges[far].sum() == 0
+    band = cv2.dilate(sil, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (9, 9))) > 0
+    assert np.array_equal(with_bg.edges[band], plain.edges[band])
+
+
 def test_the_box_follows_her_own_blob_when_she_turns():
     """She walks left, turns on the spot and walks right, her stride wide (a blob 1.4 times
     her median width).  While her own blob walks back the follower must look where it

@@ -8,8 +8,9 @@ pixels maps to crop pixels as ``p * s - origin``.
 Features: the walker's silhouette (its blob only), Sobel edges thinned by non-maximum
 suppression with hysteresis (OpenCV's Canny on our Sobel gradients) in a band around
 the silhouette (clutter far from the walker cannot be the walker's edges), plus
-the silhouette's own boundary, and the distance transform of that edge map for chamfer
-matching (paper §3.3).
+the silhouette's own boundary, plus beyond that band the edges of the difference from
+the background (a limb the silhouette lost: issue 12), and the distance transform of
+that edge map for chamfer matching (paper §3.3).
 """
 
 from __future__ import annotations
@@ -85,11 +86,15 @@ def crop_box(bbox: tuple[int, int, int, int], size: tuple[int, int], margin: flo
 
 def extract_features(frame_w: np.ndarray, sil: np.ndarray,
                      box: tuple[int, int, int, int], scale: float,
-                     band_px: int = 4, edge_frac: float = 0.4, min_edge: float = 40.0
-                     ) -> FrameFeatures:
+                     band_px: int = 4, edge_frac: float = 0.4, min_edge: float = 40.0,
+                     bg_w: np.ndarray | None = None, diff_lo: float = 20.0,
+                     diff_hi: float = 50.0) -> FrameFeatures:
     """Features of a working-scale frame inside ``box`` (working-scale pixels).
 
     ``sil`` is the 0/1 mask of the walker's blob only, already cropped to ``box``.
+    ``bg_w``: the working-scale background (the whole frame's); with it, Canny edges
+    (thresholds ``diff_lo``, ``diff_hi`` on the Sobel gradient) of the difference image
+    join the edge map outside the silhouette's band.
     """
     x0, y0, x1, y1 = box
     gray = cv2.cvtColor(frame_w[y0:y1, x0:x1], cv2.COLOR_BGR2GRAY)
@@ -106,6 +111,23 @@ def extract_features(frame_w: np.ndarray, sil: np.ndarray,
         hi = min_edge
     # Sobel gradients, thinned by non-maximum suppression with hysteresis (Canny)
     canny = (cv2.Canny(gx, gy, 0.4 * hi, hi, L2gradient=False) > 0) & (band > 0)
+    if bg_w is not None:
+        # the foreground's own edges beyond the band: Canny on the difference image
+        # (largest channel difference from the background, blurred like the grey
+        # image).  A forearm held out, 2-3 px wide and a few grey levels off the wall,
+        # falls apart in the silhouette (and the band follows the silhouette), but its
+        # difference from the background is one coherent ridge; the static background's
+        # own texture is not in the difference image at all.  Inside the band the
+        # image's edges and the silhouette's boundary stand as before.
+        d = cv2.absdiff(frame_w[y0:y1, x0:x1], bg_w[y0:y1, x0:x1])
+        d = cv2.GaussianBlur(cv2.max(cv2.max(d[..., 0], d[..., 1]), d[..., 2]), (3, 3), 0)
+        dx = cv2.Sobel(d, cv2.CV_16S, 1, 0, ksize=3)
+        dy = cv2.Sobel(d, cv2.CV_16S, 0, 1, ksize=3)
+        de = (cv2.Canny(dx, dy, diff_lo, diff_hi, L2gradient=False) > 0) & (band == 0)
+        canny |= de
+        ox, oy = np.where(de, dx, gx), np.where(de, dy, gy)   # orientation of either
+    else:
+        ox, oy = gx, gy
     boundary = sil - cv2.erode(sil, np.ones((3, 3), np.uint8))
     edges = (canny | (boundary > 0)).astype(np.uint8)
     dt = cv2.distanceTransform((1 - edges).astype(np.uint8), cv2.DIST_L2, 3)
@@ -113,8 +135,8 @@ def extract_features(frame_w: np.ndarray, sil: np.ndarray,
     # (image gradient on Canny edges, the silhouette's gradient on its boundary),
     # spread by a Gaussian and normalized -- a smooth field, cheap to build
     sb = cv2.GaussianBlur(sil.astype(np.float32), (5, 5), 0)
-    ex = np.where(canny, gx.astype(np.float32), cv2.Sobel(sb, cv2.CV_32F, 1, 0, ksize=3))
-    ey = np.where(canny, gy.astype(np.float32), cv2.Sobel(sb, cv2.CV_32F, 0, 1, ksize=3))
+    ex = np.where(canny, ox.astype(np.float32), cv2.Sobel(sb, cv2.CV_32F, 1, 0, ksize=3))
+    ey = np.where(canny, oy.astype(np.float32), cv2.Sobel(sb, cv2.CV_32F, 0, 1, ksize=3))
     on = edges.astype(np.float32)
     n2 = ex * ex + ey * ey + 1e-9
     c = cv2.GaussianBlur(on * (ex * ex - ey * ey) / n2, (0, 0), 1.5)

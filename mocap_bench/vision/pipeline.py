@@ -254,7 +254,8 @@ class FramePipeline:
             if crop and not (box[0] >= rx0 and box[1] >= ry0 and box[2] <= rx1
                              and box[3] <= ry1):
                 fw[box[1]:box[3], box[0]:box[2]] = scale_region(frame, self.size_w, box)
-            feats = extract_features(fw, lab.mask_of(blob, mask, box), box, self.scale)
+            feats = extract_features(fw, lab.mask_of(blob, mask, box), box, self.scale,
+                                     bg_w=self.bg)
         full = None
         if self.keep_mask:
             full = np.zeros((H, W), np.uint8)
