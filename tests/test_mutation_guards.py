@@ -270,6 +270,19 @@ def test_texture_correlation_is_the_local_normalized_cross_correlation():
     g_ncc, g_sd = texture_correlation(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY),
                                       cv2.cvtColor(bg, cv2.COLOR_BGR2GRAY), 7)
     assert np.allclose(g_ncc, ncc, atol=1e-4) and np.allclose(g_sd, sd, atol=1e-4)
+    for arr in (ncc, sd, g_ncc, g_sd):
+        assert arr.dtype == np.float32               # "both float32", colour or grey
+    # high-passed: both images less their Gaussian blur (sigma 1.5), the same formula
+    hn, hsd = texture_correlation(frame, bg, 7, 1.5)
+    fh = f - cv2.GaussianBlur(f.astype(np.float32), (0, 0), 1.5)
+    bh = b - cv2.GaussianBlur(b.astype(np.float32), (0, 0), 1.5)
+    for y, x in ((10, 10), (20, 15), (30, 45)):
+        wf, wb = fh[y - 3:y + 4, x - 3:x + 4], bh[y - 3:y + 4, x - 3:x + 4]
+        cov = np.mean((wf - wf.mean()) * (wb - wb.mean()))
+        assert abs(hn[y, x] - cov / np.sqrt(wf.var() * wb.var())) < 1e-3
+    assert np.allclose(hsd, sd, atol=1e-4)        # the spread stays the plain background's
+    flat = np.full((20, 20, 3), 90, np.uint8)
+    assert np.all(texture_correlation(flat, flat, 7)[1] == 0.0)    # no spread: 0, not a floor
 
 
 @pytest.mark.parametrize("conditional", ["phase", "binned"])
@@ -2423,3 +2436,150 @@ def test_pef_geometry_pieces_against_their_definitions(drawn):
     off = post.copy()
     off[0] -= 10 * h / f.scale          # the whole body far to the crop's left
     assert all(c.R == 0.0 for c in frame_contexts(f, off, shape, d).values())
+
+
+def test_exposure_gain_thresholds_and_the_pixels_it_counts():
+    """The gain is the median ratio over grid pixels brighter than 16 a channel in the
+    background (48 for a colour sum, 16 for grey), and needs 50 of them."""
+    from mocap_bench.vision.silhouette import exposure_gain
+
+    bg = np.full((40, 40, 3), 16, np.uint8)           # every channel sum exactly 48
+    assert exposure_gain(bg * 2, bg) == 1.0           # none counts: no gain
+    bg[..., 2] = 17                                   # sums 49 (> 48, not > 51)
+    assert exposure_gain((bg * 2).astype(np.uint8), bg) == pytest.approx(2.0)
+    g = np.full((40, 40), 20, np.uint8)               # grey: 20 > 16 (not > 32)
+    assert exposure_gain((g * 1.5).astype(np.uint8), g) == pytest.approx(1.5)
+    small = np.full((40, 20, 3), 100, np.uint8)       # a 10 x 5 grid: 50 pixels, enough
+    assert exposure_gain(np.full_like(small, 150), small) == pytest.approx(1.5)
+    assert exposure_gain(np.full((36, 20, 3), 150, np.uint8),
+                         np.full((36, 20, 3), 100, np.uint8)) == 1.0   # 45: too few
+
+
+def test_shadow_brightness_ratio_is_one_plus_sums():
+    """On a flat coloured background a shadow is decided by the brightness ratio
+    (F + 1) / (B + 1) of channel sums within (0.35, 0.95) and the chromaticities f / (F +
+    1) and b / (B + 1) within 0.045: three patches whose call turns on the +1s."""
+    from mocap_bench.vision.silhouette import foreground_mask
+
+    bg = np.zeros((60, 200, 3), np.uint8)
+    bg[:] = (60, 30, 30)
+    f = bg.copy()
+    f[18:42, 10:40] = (21, 10, 10)      # ratio 42/121 = 0.347: not a shadow
+    f[18:42, 80:110] = (21, 10, 11)     # 43/121 = 0.355: a shadow
+    f[18:42, 150:180] = (23, 12, 13)    # chromaticity 0.046: not a shadow
+    m = foreground_mask(f, bg)
+    assert m[22:38, 14:36].mean() > 0.95
+    assert m[18:42, 80:110].max() == 0
+    assert m[22:38, 154:176].mean() > 0.95
+
+
+def _textured_floor(h, w, seed=1):
+    import cv2
+
+    rng = np.random.default_rng(seed)
+    g = np.clip(150 + cv2.GaussianBlur(rng.normal(0, 25, (h, w)), (0, 0), 1.0), 0, 255)
+    return np.repeat(g[..., None], 3, 2).astype(np.uint8)
+
+
+def test_a_shadow_on_the_crops_border_is_tested_to_its_edge():
+    """A textured shadow touching the window's top-left corner, and one at the bottom of
+    a window taller than it is wide: the texture test covers every candidate pixel, up
+    to the first row and column and down to the last rows."""
+    from mocap_bench.vision.silhouette import foreground_mask
+
+    bg = _textured_floor(80, 120)
+    f = bg.astype(float)
+    f[0:12, 0:50] *= 0.55
+    f[30:60, 80:100] = 50.0                          # something dark and flat
+    m = foreground_mask(np.clip(f, 0, 255).astype(np.uint8), bg)
+    assert m[0:12, 0:50].sum() == 0 and m[33:57, 83:97].mean() > 0.95
+    tall = _textured_floor(200, 80, seed=2)
+    f = tall.astype(float)
+    f[150:165, 10:70] *= 0.55                        # below row 80 = the width
+    f[20:60, 30:50] = 50.0
+    m = foreground_mask(np.clip(f, 0, 255).astype(np.uint8), tall)
+    assert m[150:165, 10:70].sum() == 0 and m[23:57, 33:47].mean() > 0.95
+
+
+def test_the_threshold_follows_the_frames_own_noise():
+    """Without a noise map the threshold is max(12, 4 robust sigmas of the difference):
+    in a frame with noise of sd 4 a patch 16 levels off stays under it, in a clean frame
+    it is foreground."""
+    from mocap_bench.vision.silhouette import foreground_mask
+
+    rng = np.random.default_rng(4)
+    bg = np.full((100, 140, 3), 120, np.uint8)
+    clean = bg.copy()
+    clean[30:70, 50:90] = 136
+    assert foreground_mask(clean, bg)[35:65, 55:85].mean() > 0.95
+    noisy = np.clip(clean + rng.normal(0, 4, clean.shape), 0, 255).astype(np.uint8)
+    assert foreground_mask(noisy, bg)[30:70, 50:90].mean() < 0.05
+
+
+def test_the_closing_bridges_gaps_and_weak_rims_are_opened_by_a_5px_disc():
+    """The closing (a disc of radius 3) joins parts 5 px apart; weak-only pixels join a
+    strong region where they are at least 5 px thick (the rim opening's disc of radius 2),
+    a 4-px weak rim does not, a 6-px weak band does."""
+    from mocap_bench.vision.silhouette import foreground_mask
+
+    bg = np.full((120, 160, 3), 120, np.uint8)
+    f = bg.copy()
+    f[20:100, 30:50] = 40
+    f[20:100, 55:75] = 40                     # 5 px of background between two parts
+    m = foreground_mask(f, bg)
+    assert m[30:90, 50:55].mean() > 0.95
+    g = bg.copy()
+    g[20:100, 100:120] = 40                   # strong
+    g[20:100, 120:124] = 128                  # weak (8 levels), 4 px: a rim
+    g[40:46, 60:100] = 128                    # weak, 6 px thick, joined to the strong part
+    m = foreground_mask(g, bg)
+    assert m[25:95, 121:124].max() == 0
+    assert m[41:45, 62:96].mean() > 0.95
+
+
+def test_the_shadow_texture_test_sees_each_candidate_as_the_whole_frame_would(monkeypatch):
+    """The texture test runs on the candidates' box padded by the window: at every
+    candidate its correlation is the whole frame's (the box holds the candidate's whole
+    7x7 window, and a box clipped at the frame's edge keeps the frame's own border
+    rule), for a shadow at the frame's top-left corner and one inside it."""
+    from mocap_bench.vision import silhouette as S
+
+    bg = _textured_floor(90, 130, seed=7)
+    f = bg.astype(float)
+    f[0:10, 0:30] *= 0.55
+    f[40:55, 60:90] *= 0.55
+    f = np.clip(f, 0, 255).astype(np.uint8)
+    calls = []
+    real = S.texture_correlation
+
+    def spy(fr, b, win=7, highpass=0.0):
+        out = real(fr, b, win, highpass)
+        calls.append((fr, win, highpass, out[0]))
+        return out
+
+    monkeypatch.setattr(S, "texture_correlation", spy)
+    S.foreground_mask(f, bg)
+    fr, win, hp, ncc = calls[0]
+    assert hp == 0.0 and win == 7
+    off = fr.__array_interface__["data"][0] - f.__array_interface__["data"][0]
+    y0, x0 = divmod(off // f.strides[1], f.shape[1])
+    whole, _ = real(f, bg, win, 0.0)
+    for ys, xs in ((slice(0, 10), slice(0, 30)), (slice(40, 55), slice(60, 90))):
+        yy, xx = np.mgrid[ys, xs]
+        assert np.allclose(ncc[yy - y0, xx - x0], whole[yy, xx], atol=1e-4)
+    calls.clear()
+    S.foreground_mask(f, bg, S.SilhouetteParams(ncc_win=9))
+    assert calls and all(c[1] == 9 for c in calls)     # the window asked for, every call
+    # a soft shadow (a ramp over 8 px) fails the plain test at its edge: the high-passed
+    # one is asked there, at any positive sigma
+    g = bg.astype(float)
+    ramp = np.clip((np.arange(130) - 40) / 8.0, 0, 1)
+    g[50:80] *= (1.0 - 0.45 * ramp)[:, None]
+    g = np.clip(g, 0, 255).astype(np.uint8)
+    for sigma in (1.5, 0.8):
+        calls.clear()
+        S.foreground_mask(g, bg, S.SilhouetteParams(ncc_highpass=sigma))
+        assert [c[2] for c in calls] == [0.0, sigma]
+    calls.clear()
+    S.foreground_mask(g, bg, S.SilhouetteParams(ncc_highpass=0.0))
+    assert [c[2] for c in calls] == [0.0]

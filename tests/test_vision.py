@@ -12,7 +12,7 @@ from mocap_bench.vision.background import median_background
 from mocap_bench.vision.blobs import BlobFollower, find_blobs
 from mocap_bench.vision.pef import LIMB_SEGMENTS, limb_context, log_pef
 from mocap_bench.vision.pipeline import FramePipeline
-from mocap_bench.vision.silhouette import foreground_mask
+from mocap_bench.vision.silhouette import SilhouetteParams, foreground_mask
 
 
 @pytest.fixture(scope="module")
@@ -272,6 +272,11 @@ def test_low_contrast_shirt_joined_to_strong_parts_is_kept():
     m = foreground_mask(f, bg)
     assert m[15:55, 44:56].mean() > 0.9 and m[65:105, 45:55].mean() > 0.95
     assert m[22:38, 112:128].mean() < 0.05
+    # any positive k_weak joins them (a weak threshold of max(6, k_weak sigma))
+    m = foreground_mask(f, bg, SilhouetteParams(k_weak=0.8))
+    assert m[15:55, 44:56].mean() > 0.9
+    m = foreground_mask(f, bg, SilhouetteParams(k_weak=0.0))     # off: the shirt is lost
+    assert m[15:55, 44:56].mean() < 0.05
 
 
 def test_a_forearm_the_silhouette_lost_is_in_the_edges():
