@@ -416,3 +416,102 @@ def test_training_errors_name_their_source_and_one_sample_is_a_mean():
     m = _nanmean0(x)
     assert m[0] == 4.0 and m[1] == 2.0
     assert np.isnan(_nanmean0(np.full((2, 1), np.nan))[0])
+
+
+def test_per_phase_regression_is_ridged_by_one_square_degree():
+    """The knee exactly 0.5 x hip + 30 plus noise of 0.5 deg, the hip varying stride to
+    stride with variance v across cycles at each phase: eq. 7's per-phase slope is the
+    ridge estimate cov / (var + 1) = 0.5 v / (v + 1), and its residual sqrt(sigma^2 +
+    0.25 v / (v + 1)) (here under the default 1-deg floor, so a lower floor is asked);
+    both sides, one (2, T) table per pair."""
+    from mocap_bench.motion.model import PAIRS
+
+    rng = np.random.default_rng(4)
+    fps, sig = 100.0, 0.5
+    t = np.arange(3000) / fps
+    a = template(t % 1.0)
+    for s in "lr":
+        h = ANGLE_IDX[f"{s}_hip"]
+        a[:, h] += 5.0 * np.sin(2 * np.pi * t / 7.3)
+        a[:, ANGLE_IDX[f"{s}_knee"]] = 0.5 * a[:, h] + 30.0 + sig * rng.standard_normal(len(t))
+    m = learn_model([MotionSequence(a, fps, "linear")], std_floor=0.05)
+    assert m.n_cycles.tolist() == [29]
+    assert m.phase_beta.shape == m.phase_resid.shape == (len(PAIRS), 2, m.T)
+    v = np.var(5.0 * np.sin(2 * np.pi * (np.arange(29) + 0.5) / 7.3))   # across cycles
+    k = PAIRS.index(("hip", "knee"))
+    for side in (0, 1):
+        assert abs(np.median(m.phase_beta[k, side]) - 0.5 * v / (v + 1.0)) < 0.015
+        assert abs(np.median(m.phase_resid[k, side]) - np.sqrt(sig ** 2 + 0.25 * v / (v + 1.0))) < 0.1
+
+
+def test_whole_cycles_counted_exactly_and_a_coarser_cycle():
+    """Whole cycles only, counted exactly: this walk holds one in 301 frames and two in
+    302; in 201 none, an error named by its source; a model of T = 50 samples per cycle
+    is learned at that resolution (resampled, folded and aligned at 50, not 100)."""
+    assert learn_model([walk(1.0, 0.0, seconds=3.015)]).n_cycles.tolist() == [1]   # 301
+    assert learn_model([walk(1.0, 0.0, seconds=3.025)]).n_cycles.tolist() == [2]   # 302
+    with pytest.raises(MocapError, match=r"^short: no whole gait cycle after phase alignment"):
+        learn_model([walk(1.0, 0.0, seconds=2.015, source="short")])
+    m = learn_model([walk(1.0, 0.0)], T=50)
+    full = learn_model([walk(1.0, 0.0)])
+    assert m.T == 50 and m.mean.shape == (50, 10) and m.phase_beta.shape[-1] == 50
+    # the same cycle at half the samples (its phase 0 rounded to the coarser grid): each
+    # joint's range and mean over the cycle, and the shape within a sample's shift
+    assert np.allclose(np.ptp(m.mean, 0), np.ptp(full.mean, 0), atol=1.0)
+    assert np.allclose(m.mean.mean(0), full.mean.mean(0), atol=0.5)
+    assert min(np.abs(np.roll(m.mean, k, 0) - full.mean[::2]).max() for k in (-1, 0, 1)) < 3.0
+
+
+def test_cycles_are_aligned_on_the_joints_both_sources_have():
+    """A legs-only first source (the phase reference) and a whole walk whose pace drifts
+    +-6 %: each of the second walk's cycles is re-aligned on the legs the two share, so
+    its arms (known from it alone) keep their full swing in the mean: the shoulder's 16
+    deg and the hip's 40 within 0.2."""
+    fps = 100.0
+    t = np.arange(1200) / fps
+    legs = template(t % 1.0)
+    legs[:, [ANGLE_IDX[k] for k in ("l_shoulder", "l_elbow", "r_shoulder", "r_elbow")]] = np.nan
+    ph = np.cumsum(1.0 / (1.0 + 0.06 * np.sin(2 * np.pi * t / 5.0))) / fps
+    full = template((ph + 0.3) % 1.0)
+    m = learn_model([MotionSequence(legs, fps, "legs"), MotionSequence(full, fps, "full")])
+    assert m.n_cycles.tolist() == [10, 10]
+    assert np.ptp(m.mean[:, ANGLE_IDX["l_shoulder"]]) > 15.8
+    assert np.ptp(m.mean[:, ANGLE_IDX["l_hip"]]) > 39.8
+    # and the other way round: a whole first walk, a drifting legs-only one
+    drift = template((ph + 0.3) % 1.0)
+    drift[:, [ANGLE_IDX[k] for k in ("l_shoulder", "l_elbow", "r_shoulder", "r_elbow")]] = np.nan
+    m = learn_model([MotionSequence(template(t % 1.0), fps, "full"), MotionSequence(drift, fps, "legs")])
+    assert np.ptp(m.mean[:, ANGLE_IDX["l_hip"]]) > 39.8
+
+
+def test_gap_limit_and_the_regression_on_few_cycles():
+    """A gap of 10 frames is filled, one of 11 stops the source (the default max_gap).
+    With two cycles (four with the mirrored copies) eq. 7's per-phase regression is fitted
+    (a knee that follows the hip exactly: a small residual); with one (two samples a
+    phase) the residual is the child's own spread."""
+    from mocap_bench.motion.model import PAIRS
+
+    s = walk(1.0, 0.0)
+    a = s.angles.copy()
+    a[300:310, 3] = np.nan
+    learn_model([MotionSequence(a, 100.0, "ten")])
+    a[300:311, 3] = np.nan
+    with pytest.raises(MocapError, match=r"^eleven: .*gap of 11"):
+        learn_model([MotionSequence(a, 100.0, "eleven")])
+    k = PAIRS.index(("hip", "knee"))
+    for n, regressed in ((302, True), (250, False)):
+        t = np.arange(n) / 100.0
+        b = template(t % 1.0)
+        for sd in "lr":
+            h = ANGLE_IDX[f"{sd}_hip"]
+            b[:, h] += 4.0 * (t > 1.0)                   # the second cycle 4 deg higher
+            b[:, ANGLE_IDX[f"{sd}_knee"]] = 0.5 * b[:, h] + 30.0
+        m = learn_model([MotionSequence(b, 100.0, "few")], std_floor=0.01)
+        assert m.n_cycles.tolist() == [2 if regressed else 1]
+        res = m.phase_resid[k, 0]
+        knee_sd = np.maximum(m.std[:, ANGLE_IDX["l_knee"]], 0.01)
+        assert np.all(np.isfinite(res))
+        if regressed:
+            assert np.median(res) < 0.5 * np.median(knee_sd)
+        else:
+            assert np.allclose(res, knee_sd)

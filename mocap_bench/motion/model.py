@@ -304,9 +304,8 @@ def learn_model(seqs: list[MotionSequence], T: int = 100, bin_width: float = 5.0
     lim = angle_limits()
     lo = np.maximum(np.nanmin(raw, axis=0) - margin, lim[:, 0])
     hi = np.minimum(np.nanmax(raw, axis=0) + margin, lim[:, 1])
+    # (no column is all NaN here: the mean's check above has stopped any such source)
     intervals = np.stack([lo, hi], 1)
-    intervals[np.isnan(intervals[:, 0]), 0] = lim[np.isnan(intervals[:, 0]), 0]
-    intervals[np.isnan(intervals[:, 1]), 1] = lim[np.isnan(intervals[:, 1]), 1]
     # the model is symmetric: share intervals between sides
     intervals = np.concatenate([np.minimum(intervals[:5, :1], intervals[5:, :1]),
                                 np.maximum(intervals[:5, 1:], intervals[5:, 1:])], 1)
