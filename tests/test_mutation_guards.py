@@ -2583,3 +2583,59 @@ def test_the_shadow_texture_test_sees_each_candidate_as_the_whole_frame_would(mo
     calls.clear()
     S.foreground_mask(g, bg, S.SilhouetteParams(ncc_highpass=0.0))
     assert [c[2] for c in calls] == [0.0]
+
+
+def test_pef_small_pieces_against_geometry(drawn):
+    """The contour normals of a straight cone are unit, perpendicular to its axis and
+    point away from it; the oriented chamfer at a diagonal normal agrees only with an
+    edge of that doubled angle; the scaled body is cached per body and per scale;
+    to_working takes integer postures as numbers; limb_context passes its weights on;
+    edge_support counts only visible points (a limb with nothing in front: all of them)
+    within its default 1.5 px."""
+    from mocap_bench.body import BodyShape
+    from mocap_bench.pose import ANGLE_IDX
+    from mocap_bench.vision.pef import (PefParams, _contour_cost, _contour_points, _scaled,
+                                        _template, edge_support, limb_context, to_working)
+
+    t = _template(("l_thigh",), PefParams())
+    p0 = np.array([[[10.0, 20.0]]], np.float32)
+    d = np.array([[[30.0, 40.0]]], np.float32)                # axis (0.6, 0.8), length 50
+    x, y, nx, ny = _contour_points(p0, d, t, np.array([[4.0, 4.0]], np.float32))
+    assert np.allclose(np.hypot(nx, ny), 1.0, atol=1e-5)
+    side = np.isfinite(t.cap[t.cap.size - nx.shape[-1]:]) == False   # noqa: E712 (side points)
+    ax = np.array([0.6, 0.8])
+    assert np.allclose((nx * ax[0] + ny * ax[1])[..., side], 0.0, atol=1e-5)
+    rel = np.stack([x - p0[..., :1, 0], y - p0[..., :1, 1]], -1)
+    off = rel - (rel @ ax)[..., None] * ax                     # from the axis to the point
+    assert np.all((off[..., 0] * nx + off[..., 1] * ny)[..., side] > 0)
+    n = np.array([np.sqrt(0.5)]), np.array([np.sqrt(0.5)])
+    g = np.array([[0.0, 0.0, 1.0]])                           # on an edge, doubled angle 90 deg
+    assert np.allclose(_contour_cost(g, *n, 4.0, 0.6), 0.0, atol=1e-6)
+    g = np.array([[0.0, 0.0, -1.0]])                          # the other diagonal
+    assert np.allclose(_contour_cost(g, *n, 4.0, 0.6), 0.6, atol=1e-6)
+    a, b = BodyShape.from_height(100.0), BodyShape.from_height(200.0)
+    assert _scaled(a, 0.5).height == 50.0 and _scaled(a, 0.25).height == 25.0
+    assert _scaled(b, 0.5).height == 100.0
+    o, post, shape, dr = drawn
+    f = o.feats
+    from dataclasses import replace
+
+    ints = np.array([[161, 113] + [0] * 10])
+    f37 = replace(f, scale=0.37)                               # crop pixels off the grid
+    assert np.allclose(to_working(ints, f37), to_working(ints.astype(float), f37))
+    assert not np.allclose(to_working(ints, f37)[0, :2], np.round(to_working(ints, f37)[0, :2]))
+    assert limb_context(f, post, shape, dr, "r_arm", PefParams(a_arm=0.3)).a == 0.3
+    f = _draw(post, shape, dr, shaded=True).feats              # the parts' own edges
+    near = limb_context(f, post, shape, dr, "r_arm")            # nothing in front of it
+    assert near.omap is None
+    assert 0.5 < edge_support(f, near, post, shape, dr) <= 1.0
+    moved = post.copy()
+    moved[0] += 2.0 / f.scale                                  # 2 px off its edges
+    assert edge_support(f, near, moved, shape, dr) < edge_support(f, near, moved, shape, dr, tol=2.5) - 0.2
+    # the near leg, the near arm in front of it: its points under the arm do not count
+    # (the arm over it hides part of its outline); all of them visible: at least as many
+    leg = limb_context(f, post, shape, dr, "r_leg")
+    assert leg.omap is not None and leg.omap.max() == 1.0
+    bare = type(leg)(**{**leg.__dict__, "omap": None})
+    assert edge_support(f, leg, post, shape, dr) != edge_support(f, bare, post, shape, dr)
+    assert 0.0 <= edge_support(f, leg, post, shape, dr) <= 1.0
