@@ -2639,3 +2639,69 @@ def test_pef_small_pieces_against_geometry(drawn):
     bare = type(leg)(**{**leg.__dict__, "omap": None})
     assert edge_support(f, leg, post, shape, dr) != edge_support(f, bare, post, shape, dr)
     assert 0.0 <= edge_support(f, leg, post, shape, dr) <= 1.0
+
+
+def test_occluding_contour_cost_against_its_formula(drawn):
+    """On the drawn walker with a known gradient field g = (0.0005 (x - cx), 0.00025 (y -
+    cy)) (bilinear lookups of it are exact; too weak to saturate) and part of the
+    silhouette cut away: the cost is, over the
+    near leg's outline points inside the far leg and the near arm's inside the trunk
+    (both in the silhouette), the sum of 1 - min(4 max_k |g(p + k n) . n|, 1), k = -2..2
+    working pixels along the dense template's unit normal n; the legs alone with
+    arm=False; a walker whose legs do not overlap still counts the arm."""
+    from dataclasses import replace
+
+    from mocap_bench.body import cone_ends, forward_keypoints, near_side
+    from mocap_bench.vision.pef import (LIMB_SEGMENTS, PefParams, _contour_points, _gather_xy,
+                                        _raster, _scaled, _seg_radii, _template,
+                                        occluding_contour_cost, to_working)
+
+    o, post, shape, dr = drawn
+    f0 = o.feats
+    hh, ww = f0.shape
+    yy, xx = np.mgrid[:hh, :ww].astype(np.float32)
+    sil = f0.sil.copy()
+    sil[:, : ww // 2 - 2] = 0.0                                # the back half cut away
+    def field(cx, cy):
+        return replace(f0, grad=np.dstack([0.0005 * (xx - cx), 0.00025 * (yy - cy)]), sil=sil)
+
+    def expected(feats, posture, arm=True):
+        shape_w = _scaled(shape, feats.scale)
+        kps = forward_keypoints(to_working(posture[None], feats), shape_w, dr)
+        ns = near_side(dr)
+        fs = "l" if ns == "r" else "r"
+        pairs = [(LIMB_SEGMENTS[f"{ns}_leg"], LIMB_SEGMENTS[f"{fs}_leg"]),
+                 (LIMB_SEGMENTS[f"{ns}_arm"], ("trunk",))][:2 if arm else 1]
+        tot = cnt = 0.0
+        for front, behind in pairs:
+            m = _raster(feats.shape, kps[0], shape_w, dr, list(behind)).astype(np.float32)
+            t = _template(front, PefParams(), dense=True)
+            p0, p1 = cone_ends(kps.astype(np.float32), shape_w, dr, t.seg)
+            x, y, nx, ny = _contour_points(p0, p1 - p0, t, _seg_radii(t, shape_w))
+            pad = np.zeros((hh + 2, ww + 2, 1), np.float32)
+            pad[1:-1, 1:-1, 0] = m * feats.sil
+            ins = _gather_xy(pad, x, y)[..., 0] > 0.5
+            x, y, nx, ny = x[ins], y[ins], nx[ins], ny[ins]
+            best = np.zeros(x.shape)
+            for k in (-2, -1, 0, 1, 2):
+                gx, gy = 0.0005 * (x + k * nx - cx), 0.00025 * (y + k * ny - cy)
+                best = np.maximum(best, np.abs(gx * nx + gy * ny))
+            tot += float(np.sum(1.0 - np.minimum(4.0 * best, 1.0)))
+            cnt += float(x.size)
+        return tot, cnt
+
+    for cx, cy in ((0.0, 0.0), (ww / 2.0, hh / 2.0)):         # a field of both signs too
+        f = field(cx, cy)
+        for arm in (True, False):
+            got = occluding_contour_cost(f, post, shape, dr, arm=arm)
+            want = expected(f, post, arm)
+            assert want[1] >= (10 if arm else 5) and got[1] == want[1], (got, want)
+            assert abs(got[0] - want[0]) < 2e-5 * want[1], (got, want)
+    # the legs hidden (the silhouette's lower half cut away): no leg point counts, the
+    # arm's still do
+    low = f.sil.copy()
+    low[int(0.45 * hh):] = 0.0
+    fl = replace(f, sil=low)
+    assert occluding_contour_cost(fl, post, shape, dr, arm=False)[1] == 0.0
+    got, want = occluding_contour_cost(fl, post, shape, dr), expected(fl, post)
+    assert got[1] == want[1] > 0 and abs(got[0] - want[0]) < 2e-5 * want[1]
