@@ -2705,3 +2705,27 @@ def test_occluding_contour_cost_against_its_formula(drawn):
     assert occluding_contour_cost(fl, post, shape, dr, arm=False)[1] == 0.0
     got, want = occluding_contour_cost(fl, post, shape, dr), expected(fl, post)
     assert got[1] == want[1] > 0 and abs(got[0] - want[0]) < 2e-5 * want[1]
+
+
+def test_limb_errors_edge_cases(drawn):
+    """Shifts need exactly one posture (one line saying so); a limb whose outline is all
+    hidden has no boundary evidence (E_b 0.5, neither good nor bad); the orientation
+    term counts at the default weight (0.6): E_b differs from the plain chamfer's."""
+    from dataclasses import replace
+
+    from mocap_bench.vision.pef import PefParams, limb_context, limb_errors
+
+    o, post, shape, dr = drawn
+    f = _draw(post, shape, dr, shaded=True).feats
+    ctx = limb_context(f, post, shape, dr, "r_leg")
+    with pytest.raises(ValueError, match=r"^shifts need exactly one posture$"):
+        limb_errors(f, ctx, np.stack([post, post]), shape, dr, shifts=np.zeros((3, 2)))
+    hidden = replace(ctx, omap=np.ones_like(ctx.omap))
+    eb, er = limb_errors(f, hidden, post[None], shape, dr)
+    assert eb.tolist() == [0.5] and eb.dtype == np.float64 and 0.0 <= er[0] <= 1.0
+    moved = post.copy()
+    moved[2 + 7] += 15.0                                       # r_hip: off its edges
+    P = np.stack([post, moved])
+    e6, _ = limb_errors(f, ctx, P, shape, dr, PefParams(orient=0.6))
+    e0, _ = limb_errors(f, ctx, P, shape, dr, PefParams(orient=0.0))
+    assert np.all(np.abs(e6 - e0) > 1e-3) and e6[0] < e6[1]
