@@ -31,14 +31,12 @@ from mocap_bench.motion.gait import _directed_runs, cadence_from_phase  # noqa: 
 
 def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float) -> dict:
     """Cadence (steps/min) from the step phase by robust slopes, over each pass."""
-    incs, slopes, sxx, sxy = [], [], 0.0, 0.0
+    incs, sxx, sxy = [], 0.0, 0.0
     for a, b, _ in _directed_runs(ok, direction):
         if b - a < 3:
             continue
         y = np.unwrap(ph[a:b] % 50.0, period=50.0)
         incs.append(np.diff(y))
-        i, j = np.triu_indices(b - a, 1)
-        slopes.append((y[j] - y[i]) / (j - i))
         t = np.arange(b - a) - (b - a - 1) / 2.0
         sxx, sxy = sxx + float(t @ t), sxy + float(t @ (y - y.mean()))
     if not incs:
@@ -47,7 +45,10 @@ def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float) -> dict:
     k = len(inc) // 4
     spm = lambda s: 60.0 * s * fps / 50.0  # noqa: E731
     out = {"median_inc": spm(np.median(inc)), "trim25": spm(inc[k:len(inc) - k].mean()),
-           "theil_sen": spm(np.median(np.concatenate(slopes))), "lsq": spm(sxy / sxx)}
+           "lsq": spm(sxy / sxx)}
+    ts = cadence_from_phase(ph, ok, direction, fps)   # Theil-Sen, as track takes it
+    if ts:
+        out["theil_sen"] = ts
     w = whole_strides(ph, ok, direction, fps)
     if w:
         out["whole_strides"] = w

@@ -2593,7 +2593,6 @@ def test_pef_small_pieces_against_geometry(drawn):
     edge_support counts only visible points (a limb with nothing in front: all of them)
     within its default 1.5 px."""
     from mocap_bench.body import BodyShape
-    from mocap_bench.pose import ANGLE_IDX
     from mocap_bench.vision.pef import (PefParams, _contour_cost, _contour_points, _scaled,
                                         _template, edge_support, limb_context, to_working)
 
@@ -2665,7 +2664,7 @@ def test_occluding_contour_cost_against_its_formula(drawn):
     def field(cx, cy):
         return replace(f0, grad=np.dstack([0.0005 * (xx - cx), 0.00025 * (yy - cy)]), sil=sil)
 
-    def expected(feats, posture, arm=True):
+    def expected(feats, posture, cx, cy, arm=True):
         shape_w = _scaled(shape, feats.scale)
         kps = forward_keypoints(to_working(posture[None], feats), shape_w, dr)
         ns = near_side(dr)
@@ -2694,16 +2693,17 @@ def test_occluding_contour_cost_against_its_formula(drawn):
         f = field(cx, cy)
         for arm in (True, False):
             got = occluding_contour_cost(f, post, shape, dr, arm=arm)
-            want = expected(f, post, arm)
+            want = expected(f, post, cx, cy, arm)
             assert want[1] >= (10 if arm else 5) and got[1] == want[1], (got, want)
             assert abs(got[0] - want[0]) < 2e-5 * want[1], (got, want)
     # the legs hidden (the silhouette's lower half cut away): no leg point counts, the
     # arm's still do
-    low = f.sil.copy()
+    low = sil.copy()
     low[int(0.45 * hh):] = 0.0
-    fl = replace(f, sil=low)
+    cx, cy = ww / 2.0, hh / 2.0
+    fl = replace(field(cx, cy), sil=low)
     assert occluding_contour_cost(fl, post, shape, dr, arm=False)[1] == 0.0
-    got, want = occluding_contour_cost(fl, post, shape, dr), expected(fl, post)
+    got, want = occluding_contour_cost(fl, post, shape, dr), expected(fl, post, cx, cy)
     assert got[1] == want[1] > 0 and abs(got[0] - want[0]) < 2e-5 * want[1]
 
 

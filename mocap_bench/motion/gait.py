@@ -194,9 +194,10 @@ def cadence_from_phase(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
         dt = t[k[j]] - t[k[i]]
         good = dt > 0
         slopes.append((y[k[j]] - y[k[i]])[good] / dt[good])
-    if span < min_s * (1.0 - 1e-9) or not slopes or not sum(map(len, slopes)):
+    slopes = np.concatenate(slopes) if slopes else np.empty(0)
+    if span < min_s * (1.0 - 1e-9) or slopes.size == 0:
         return None
-    slope = float(np.median(np.concatenate(slopes)))   # step-phase units (50 a step) per s
+    slope = float(np.median(slopes))   # step-phase units (50 a step) per second
     return 60.0 * slope / 50.0 if slope > 0 else None
 
 

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from .silhouette import difference
+
 WORK_HEIGHT = 128.0
 """Body height in working-scale pixels."""
 
@@ -119,8 +121,7 @@ def extract_features(frame_w: np.ndarray, sil: np.ndarray,
         # difference from the background is one coherent ridge; the static background's
         # own texture is not in the difference image at all.  Inside the band the
         # image's edges and the silhouette's boundary stand as before.
-        d = cv2.absdiff(frame_w[y0:y1, x0:x1], bg_w[y0:y1, x0:x1])
-        d = cv2.GaussianBlur(cv2.max(cv2.max(d[..., 0], d[..., 1]), d[..., 2]), (3, 3), 0)
+        d = cv2.GaussianBlur(difference(frame_w[y0:y1, x0:x1], bg_w[y0:y1, x0:x1]), (3, 3), 0)
         dx = cv2.Sobel(d, cv2.CV_16S, 1, 0, ksize=3)
         dy = cv2.Sobel(d, cv2.CV_16S, 0, 1, ksize=3)
         de = (cv2.Canny(dx, dy, diff_lo, diff_hi, L2gradient=False) > 0) & (band == 0)
