@@ -179,8 +179,12 @@ def velocities(angles: np.ndarray, fps: float, window: int = 5,
             if t is None:
                 out[r, j] = d(a[r, j]) * fps
             else:
+                # a clock that stands still: the fit's slope is 0 only to rounding
+                # (1e-17 s, which NumPy 2.4.6's polyfit gives), so "moving" means a
+                # millionth of a nominal frame interval or more
                 dt = d(t[r])
-                out[r, j] = np.where(dt > 0, d(a[r, j]) / np.where(dt > 0, dt, 1.0), np.nan)
+                run = dt >= 1e-6 / fps
+                out[r, j] = np.where(run, d(a[r, j]) / np.where(run, dt, 1.0), np.nan)
     return out
 
 
