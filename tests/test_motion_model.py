@@ -515,3 +515,59 @@ def test_gap_limit_and_the_regression_on_few_cycles():
             assert np.median(res) < 0.5 * np.median(knee_sd)
         else:
             assert np.allclose(res, knee_sd)
+
+
+def test_align_cycles_tries_every_shift_of_its_window():
+    """Each cycle's start is refined over every shift in +-refine (the last one included,
+    shifts that would leave the walk skipped, not ending the search), and a cycle is taken
+    while its window still fits: on a walk of whole copies of one cycle with repeated
+    samples put in (a pause), every cycle cut is the cycle itself exactly when the pause
+    is within the window, and one sample off when it is not."""
+    from mocap_bench.motion.model import align_cycles
+
+    t = np.arange(100) / 100.0
+    base = np.stack([40 * np.sin(2 * np.pi * t + k) + 10 * np.sin(6 * np.pi * t + 2 * k)
+                     for k in range(10)], -1)
+    base[:, 9] = np.nan                       # a joint the walk never has
+
+    def walk(first: int, n: int) -> np.ndarray:
+        return base[(np.arange(n) - first) % 100]
+
+    def paused(w: np.ndarray, at: int, k: int) -> np.ndarray:
+        return np.concatenate([w[:at], w[at - k:at], w[at:]])[:len(w)]
+
+    def exact(c: np.ndarray) -> bool:
+        return c.shape == base.shape and np.allclose(c, base, equal_nan=True, atol=1e-12)
+
+    w = walk(92, 600)                         # cycles at 92, ..., 492: the last ends at 592
+    c = align_cycles(w, base, 92)
+    assert len(c) == 5 and all(exact(x) for x in c)    # 492 + 100 + 8 == 600: still taken
+    assert len(align_cycles(w[:599], base, 92)) == 4
+    c = align_cycles(paused(w, 492, 8), base, 92)       # the last cycle 8 late: 500..600
+    assert len(c) == 5 and all(exact(x) for x in c)
+    c = align_cycles(paused(w, 392, 9), base, 92)       # 9 late: beyond the window
+    assert len(c) == 4 and all(exact(x) for x in c[:3]) and not exact(c[3])
+    assert np.allclose(c[3], paused(w, 392, 9)[400:500], equal_nan=True)  # the nearest allowed
+    c = align_cycles(paused(w, 392, 9), base, 92, refine=9)
+    assert all(exact(x) for x in c)
+    v = paused(walk(0, 600), 100, 4)                    # the first cycle 4 early
+    c = align_cycles(v, base, 4)                        # shifts below -4 leave the walk
+    assert len(c) == 5 and all(exact(x) for x in c)
+    assert align_cycles(w[:107], base, 0).shape == (0, 100, 10)
+
+
+def test_learn_model_refines_each_cycle_within_8_samples(monkeypatch):
+    """learn_model cuts a walk with align_cycles' window of +-8 samples (8 % of a cycle:
+    a real walker's pace wanders by less between strides), from the fold's phase."""
+    from mocap_bench.motion import model as M
+
+    seen = []
+    real = M.align_cycles
+
+    def spy(r, ref, start, refine=8):
+        seen.append(refine)
+        return real(r, ref, start, refine)
+
+    monkeypatch.setattr(M, "align_cycles", spy)
+    M.learn_model([walk(1.0, 0.0), walk(1.1, 0.4, seed=3)])
+    assert seen == [8, 8]

@@ -2729,3 +2729,177 @@ def test_limb_errors_edge_cases(drawn):
     e6, _ = limb_errors(f, ctx, P, shape, dr, PefParams(orient=0.6))
     e0, _ = limb_errors(f, ctx, P, shape, dr, PefParams(orient=0.0))
     assert np.all(np.abs(e6 - e0) > 1e-3) and e6[0] < e6[1]
+
+
+def test_the_whole_body_pefs_head_disc_against_its_definition(drawn):
+    """The head of the whole-body PEF (the global-position search's context) against the
+    disc it stands for: its region term the mean of 25 points (the centre and 12 at 0.45
+    and at 0.8 of the radius) over a disc of area pi r^2, its boundary term 12 points on
+    the circle, each with the circle's outward normal, and a shift moving the disc as it
+    moves the posture.  The rest of the body is reduced to the far foot, on maps that
+    give it no error, so each figure is the head's alone; the maps near the head are
+    smooth, lopsided patterns, and the expected values come from OpenCV's own bilinear
+    sampler at points placed here."""
+    import cv2
+    from dataclasses import replace
+
+    from mocap_bench.body import forward_keypoints
+    from mocap_bench.pose import KP
+    from mocap_bench.vision.pef import (PefParams, _scaled, body_context, limb_errors,
+                                        make_template, to_working)
+
+    o, post, shape, dr = drawn
+    f = o.feats
+    ctx = body_context(f, dr)
+    assert ctx.head and ctx.omap is None
+    hw = _scaled(shape, f.scale)
+    hr = float(hw.head_radius)
+    hc = forward_keypoints(to_working(post[None], f), hw, dr)[0][KP["head"]]
+    foot = replace(ctx, template=make_template(("l_foot",), 6, 4, 7), R=0.0)
+    n_c = 2 * 7 + 3                       # the foot's contour points: 7 a side, 3 on the cap
+    H, W = ctx.imaps.shape[:2]
+    X, Y = np.meshgrid(np.arange(W) - 1.0, np.arange(H) - 1.0)   # crop coordinates
+    rx, ry = (X - hc[0]) / hr, (Y - hc[1]) / hr
+    near_head = np.hypot(rx, ry) < 2.0
+    g = (np.exp(-((rx - 0.3) ** 2 + 2.0 * (ry + 0.2) ** 2)) * near_head).astype(np.float32)
+    assert g.max() > 0.9
+
+    def sample(m: np.ndarray, pts: np.ndarray) -> np.ndarray:
+        mx = (pts[:, 0] + 1.0).astype(np.float32)[None]
+        my = (pts[:, 1] + 1.0).astype(np.float32)[None]
+        return cv2.remap(m, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+
+    phi = 2.0 * np.pi * np.arange(12) / 12.0
+    circle = np.stack([np.cos(phi), np.sin(phi)], -1)
+    disc = np.concatenate([[[0.0, 0.0]], 0.45 * circle, 0.8 * circle]) * hr + hc
+    m = float(sample(g, disc).mean())
+    assert 0.2 < m < 0.9
+
+    def maps(sil, res, dt, c2=0.0, s2=0.0):
+        im = np.stack([sil, res], -1).astype(np.float32)
+        cm = np.stack(np.broadcast_arrays(dt, c2, s2), -1).astype(np.float32)
+        return im, cm
+
+    plain = PefParams(orient=0.0)
+    # region, the silhouette missing where g is high: E_r = pi r^2 m / (A_foot + pi r^2)
+    im, cm = maps(1.0 - g, 0.0 * g, 0.0 * g)
+    eb_a, er_a = limb_errors(f, replace(foot, imaps=im, cmaps=cm), post[None], shape, dr, plain)
+    # region, the residual there: E_r = (R - pi r^2 m) / (A_foot + pi r^2 + R)
+    R = 4.0 * np.pi * hr ** 2              # more than the head covers: not clipped
+    im, cm = maps(1.0 + 0.0 * g, g, 0.0 * g)
+    _, er_b = limb_errors(f, replace(foot, imaps=im, cmaps=cm, R=R), post[None], shape, dr, plain)
+    ea, eb = float(er_a[0]), float(er_b[0])
+    assert eb_a[0] == pytest.approx(0.0, abs=1e-6)          # edges everywhere: no boundary cost
+    ha = R * (1.0 - eb) / (eb * m / ea + m)                  # the two equations solved
+    assert ha == pytest.approx(np.pi * hr ** 2, rel=2e-3)
+    assert ha * m / ea - ha > 0.0                            # the foot's own area
+    # boundary, plain chamfer: the circle's 12 points at distance tau * g2 from an edge
+    tau = plain.tau_frac * hw.height
+    g2 = np.clip(1.2 * g, 0.0, 1.0)
+    im, cm = maps(1.0 + 0.0 * g, 0.0 * g, tau * g2)
+    eb_c, _ = limb_errors(f, replace(foot, imaps=im, cmaps=cm), post[None], shape, dr, plain)
+    ring = circle * hr + hc
+    want = np.minimum(sample((tau * g2).astype(np.float32), ring), tau) / tau
+    assert eb_c[0] == pytest.approx(want.sum() / (n_c + 12), abs=1e-5)
+    # boundary, oriented: the foot far from every edge (cost 1 whatever its normals), the
+    # head on edges whose orientation turns across it; each point's agreement is with the
+    # circle's outward normal (cos^2 of the angle between them, eq. 8's oriented chamfer)
+    o6 = PefParams(orient=0.6)
+    theta = (1.3 * rx + 0.4 * ry ** 2).astype(np.float32)
+    dt = np.where(near_head, 0.0, 1e3).astype(np.float32)
+    c2, s2 = np.cos(2 * theta), np.sin(2 * theta)
+    im, cm = maps(1.0 + 0.0 * g, 0.0 * g, dt, c2, s2)
+    eb_d, _ = limb_errors(f, replace(foot, imaps=im, cmaps=cm), post[None], shape, dr, o6)
+    sc2, ss2 = sample(c2.astype(np.float32), ring), sample(s2.astype(np.float32), ring)
+    agree = 0.5 * (1.0 + sc2 * np.cos(2 * phi) + ss2 * np.sin(2 * phi))
+    cost = 1.0 - ((1.0 - 0.6) + 0.6 * agree)
+    assert eb_d[0] == pytest.approx((n_c + cost.sum()) / (n_c + 12), abs=1e-5)
+    # a shift moves the head with the posture (the whole-body context, every term)
+    im, cm = maps(1.0 - g, g * g, tau * g2, c2, s2)
+    full = replace(ctx, imaps=im, cmaps=cm, R=0.0)
+    sh = np.array([[0.0, 0.0], [3.0, -2.0], [-1.5, 2.5]])
+    e_sh = limb_errors(f, full, post[None], shape, dr, o6, shifts=sh)
+    for k, s in enumerate(sh):
+        moved = post.copy()
+        moved[:2] += s
+        e_mv = limb_errors(f, full, moved[None], shape, dr, o6)
+        assert e_sh[0][k] == pytest.approx(e_mv[0][0], abs=2e-4)
+        assert e_sh[1][k] == pytest.approx(e_mv[1][0], abs=2e-4)
+    assert abs(e_sh[0][1] - e_sh[0][0]) > 1e-3 and abs(e_sh[1][1] - e_sh[1][0]) > 1e-3
+
+
+def test_the_oriented_chamfer_of_a_leg_is_cos_squared_to_each_points_normal(drawn):
+    """eq. 8's oriented chamfer on a leg (thigh, shank, foot), as limb_errors forms it
+    (each point's agreement from its cone's doubled axis angle and a fixed doubled normal
+    offset, no normals computed) against the plain definition: at every contour point
+    (``_contour_points``, with explicit unit outward normals) ``1 - (1 - min(d, tau) /
+    tau) ((1 - o) + o cos^2(normal - edge normal))``, averaged, on maps where the edge
+    distance and the edges' orientation turn across the leg.  The cap points at +-50
+    degrees are where the doubled offset's sine counts."""
+    import cv2
+    from dataclasses import replace
+
+    from mocap_bench.vision.pef import (PefParams, _chain_axes, _contour_points, _scaled,
+                                        _seg_radii, limb_context, limb_errors, to_working)
+
+    o, post, shape, dr = drawn
+    f = o.feats
+    ctx = replace(limb_context(f, post, shape, dr, "r_leg"), omap=None)
+    H, W = ctx.cmaps.shape[:2]
+    X, Y = np.meshgrid(np.arange(W) - 1.0, np.arange(H) - 1.0)
+    hw = _scaled(shape, f.scale)
+    p = PefParams(orient=0.6)
+    tau = p.tau_frac * hw.height
+    theta = (0.05 * X + 0.0007 * (Y - 60.0) ** 2).astype(np.float32)   # edge normal angle
+    dt = (0.5 * tau * (1.0 + np.sin(0.11 * X + 0.07 * Y))).astype(np.float32)
+    cm = np.stack([dt, np.cos(2 * theta), np.sin(2 * theta)], -1).astype(np.float32)
+    P = np.stack([post, post + np.r_[0, 0, 0, 0, 0, 0, 0, 0, 0, 12.0, -20.0, 10.0]])
+    e_b, _ = limb_errors(f, replace(ctx, cmaps=cm), P, shape, dr, p)
+    x0, y0, ex, ey, L = _chain_axes(to_working(P, f), hw, dr, "r_leg")
+    p0 = np.stack([x0, y0], -1)
+    d = np.stack([ex * L, ey * L], -1)          # L: (S,) or (N, S)
+    x, y, nx, ny = _contour_points(p0, d, ctx.template, _seg_radii(ctx.template, hw))
+    assert np.allclose(nx ** 2 + ny ** 2, 1.0, atol=1e-5)
+    for k in range(2):
+        mx = (x[k].ravel() + 1.0).astype(np.float32)[None]
+        my = (y[k].ravel() + 1.0).astype(np.float32)[None]
+        g = cv2.remap(cm, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+        dd, c2, s2 = g[:, 0], g[:, 1], g[:, 2]
+        n2c = nx[k].ravel() ** 2 - ny[k].ravel() ** 2          # cos of twice the normal's angle
+        n2s = 2.0 * nx[k].ravel() * ny[k].ravel()
+        cos_sq = 0.5 * (1.0 + c2 * n2c + s2 * n2s)
+        cost = 1.0 - (1.0 - np.minimum(dd, tau) / tau) * ((1.0 - 0.6) + 0.6 * cos_sq)
+        assert e_b[k] == pytest.approx(cost.mean(), abs=2e-5)
+    assert abs(e_b[1] - e_b[0]) > 1e-3
+
+
+def test_three_visible_contour_points_are_enough_boundary_evidence(drawn):
+    """E_b is the visible points' mean cost from three visible points on (fewer: no
+    evidence, 0.5): a leg sampled on its caps only (three points at the distal end of
+    each cone), everything hidden but a disc around the toe, leaves exactly the foot's
+    three cap points to judge it."""
+    from dataclasses import replace
+
+    from mocap_bench.body import forward_keypoints
+    from mocap_bench.pose import KP
+    from mocap_bench.vision.pef import (PefParams, _scaled, limb_context, limb_errors,
+                                        make_template, to_working)
+
+    o, post, shape, dr = drawn
+    f = o.feats
+    ctx = limb_context(f, post, shape, dr, "r_leg")
+    hw = _scaled(shape, f.scale)
+    toe = forward_keypoints(to_working(post[None], f), hw, dr)[0][KP["r_toe"]]
+    H, W = ctx.cmaps.shape[:2]
+    X, Y = np.meshgrid(np.arange(W) - 1.0, np.arange(H) - 1.0)
+    om = (np.hypot(X - toe[0], Y - toe[1]) > 9.0).astype(np.float32)[..., None]
+    caps = make_template(("r_thigh", "r_shank", "r_foot"), 6, 4, 0)
+    tau = PefParams().tau_frac * hw.height
+    cm = ctx.cmaps.copy()
+    cm[..., 0] = 0.4 * tau                     # every point 0.4 tau from an edge
+    c = replace(ctx, template=caps, omap=om, cmaps=cm)
+    e_b, _ = limb_errors(f, c, post[None], shape, dr, PefParams(orient=0.0))
+    assert e_b[0] == pytest.approx(0.4, abs=1e-5)
+    om2 = (np.hypot(X - toe[0], Y - toe[1]) > 0.5).astype(np.float32)[..., None]
+    e2, _ = limb_errors(f, replace(c, omap=om2), post[None], shape, dr, PefParams(orient=0.0))
+    assert e2.tolist() == [0.5]

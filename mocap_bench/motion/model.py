@@ -239,6 +239,36 @@ def _prepare(seq: MotionSequence, max_gap: int) -> tuple[np.ndarray, float]:
     return a, estimate_period(a, seq.fps, name=seq.source)
 
 
+def align_cycles(r: np.ndarray, ref: np.ndarray, start: int, refine: int = 8) -> np.ndarray:
+    """The whole cycles of a resampled walk ``r`` (n, J), each aligned on the reference
+    cycle ``ref`` (T, J): (k, T, J).
+
+    Paper §2.1 cuts the resampled walk into cycles at the phase of the predominant
+    cross-correlation peak (eq. 1, ``start``); a real walk's pace wanders, so each cycle's
+    start is refined within ``+-refine`` samples of where the last one ended, to the shift
+    with the largest covariance with ``ref`` over the joints both have.  A cycle is taken
+    while ``refine`` samples remain after it (its window can still move forward); shifts
+    that would leave the walk are not tried.
+    """
+    T = len(ref)
+    cyc = []
+    while start + T + refine <= len(r):
+        best, best_d = -np.inf, 0
+        for d in range(-refine, refine + 1):
+            s0 = start + d
+            if s0 < 0 or s0 + T > len(r):
+                continue
+            w = r[s0:s0 + T]
+            both = ~(np.all(np.isnan(w), 0) | np.all(np.isnan(ref), 0))
+            c = np.sum((w[:, both] - w[:, both].mean(0)) * (ref[:, both] - ref[:, both].mean(0)))
+            if c > best:
+                best, best_d = c, d
+        s0 = start + best_d
+        cyc.append(r[s0:s0 + T])
+        start = s0 + T
+    return np.stack(cyc) if cyc else np.empty((0, T, r.shape[1]))
+
+
 def learn_model(seqs: list[MotionSequence], T: int = 100, bin_width: float = 5.0,
                 min_count: int = 20, std_floor: float = 1.0, margin: float = 5.0,
                 max_gap: int = 10, refine: int = 8, balance: bool = False) -> MotionModel:
@@ -265,25 +295,9 @@ def learn_model(seqs: list[MotionSequence], T: int = 100, bin_width: float = 5.0
             cyc = np.roll(r, -b, axis=0)[None]
         else:
             b = circular_phase(fold_cycles(r, T).mean(axis=0), ref)
-            cyc = []
-            start = b
-            while start + T + refine <= len(r):
-                best, best_d = -np.inf, 0
-                for d in range(-refine, refine + 1):
-                    s0 = start + d
-                    if s0 < 0 or s0 + T > len(r):
-                        continue
-                    w = r[s0:s0 + T]
-                    both = ~(np.all(np.isnan(w), 0) | np.all(np.isnan(ref), 0))
-                    c = np.sum((w[:, both] - w[:, both].mean(0)) * (ref[:, both] - ref[:, both].mean(0)))
-                    if c > best:
-                        best, best_d = c, d
-                s0 = start + best_d
-                cyc.append(r[s0:s0 + T])
-                start = s0 + T
-            if not cyc:
+            cyc = align_cycles(r, ref, b, refine)
+            if not len(cyc):
                 raise MocapError(f"{s.source}: no whole gait cycle after phase alignment")
-            cyc = np.stack(cyc)
         cycles.append(cyc)
         n_cycles.append(len(cyc))
     if balance:
