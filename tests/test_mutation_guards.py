@@ -2903,3 +2903,40 @@ def test_three_visible_contour_points_are_enough_boundary_evidence(drawn):
     om2 = (np.hypot(X - toe[0], Y - toe[1]) > 0.5).astype(np.float32)[..., None]
     e2, _ = limb_errors(f, replace(c, omap=om2), post[None], shape, dr, PefParams(orient=0.0))
     assert e2.tolist() == [0.5]
+
+
+def test_the_near_arm_counts_when_the_far_leg_is_out_of_the_crop(drawn):
+    """occluding_contour_cost's pairs are independent: with the legs below the crop (no
+    far leg to pass in front of), the near arm over the trunk still gives evidence, and
+    the legs-only call none."""
+    from dataclasses import replace
+
+    from mocap_bench.vision.pef import occluding_contour_cost
+
+    o, post, shape, dr = drawn
+    f = replace(o.feats, sil=np.ones_like(o.feats.sil))
+    low = post.copy()
+    low[1] += 125.0                        # the pelvis below the crop's bottom row
+    t_arm, n_arm = occluding_contour_cost(f, low, shape, dr, arm=True)
+    t_leg, n_leg = occluding_contour_cost(f, low, shape, dr, arm=False)
+    assert n_leg == 0.0 and t_leg == 0.0
+    assert n_arm > 0 and 0.0 <= t_arm <= n_arm
+
+
+def test_edge_support_counts_only_what_nothing_hides(drawn):
+    """edge_support is the fraction of a limb's contour points that are visible and on
+    an edge: every point on an edge and all hidden gives 0, half hidden a half."""
+    from dataclasses import replace
+
+    from mocap_bench.vision.pef import edge_support, limb_context
+
+    o, post, shape, dr = drawn
+    f = o.feats
+    ctx = limb_context(f, post, shape, dr, "r_leg")
+    cm = ctx.cmaps.copy()
+    cm[..., 0] = 0.0                        # an edge under every point
+    on = replace(ctx, cmaps=cm)
+    assert edge_support(f, replace(on, omap=None), post, shape, dr) == pytest.approx(1.0)
+    assert edge_support(f, replace(on, omap=np.ones_like(ctx.omap)), post, shape, dr) == 0.0
+    half = np.full_like(ctx.omap, 0.5)
+    assert edge_support(f, replace(on, omap=half), post, shape, dr) == pytest.approx(0.5)
