@@ -564,10 +564,30 @@ def test_learn_model_refines_each_cycle_within_8_samples(monkeypatch):
     seen = []
     real = M.align_cycles
 
-    def spy(r, ref, start, refine=8):
+    def spy(r, ref, start, refine=None):  # None: learn_model left it to align_cycles
         seen.append(refine)
-        return real(r, ref, start, refine)
+        return real(r, ref, start, 8 if refine is None else refine)
 
     monkeypatch.setattr(M, "align_cycles", spy)
     M.learn_model([walk(1.0, 0.0), walk(1.1, 0.4, seed=3)])
     assert seen == [8, 8]
+    seen.clear()
+    M.learn_model([walk(1.0, 0.0), walk(1.1, 0.4, seed=3)], refine=3)
+    assert seen == [3, 3]
+
+
+def test_learn_model_bins_hold_20_samples_by_default(monkeypatch):
+    """eq. 7's binned Gaussians widen their kernel until a bin holds 20 samples (the
+    README's figure): learn_model passes that count to every conditional."""
+    from mocap_bench.motion import model as M
+
+    seen = []
+    real = M._binned_conditional
+
+    def spy(x, y, bin_width, min_count, std_floor):
+        seen.append(min_count)
+        return real(x, y, bin_width, min_count, std_floor)
+
+    monkeypatch.setattr(M, "_binned_conditional", spy)
+    M.learn_model([walk(1.0, 0.0), walk(1.1, 0.4, seed=3)])
+    assert seen and set(seen) == {20}

@@ -355,6 +355,11 @@ def test_velocities_runs_columns_windows_and_bad_timestamps():
     vt = velocities(a, 8.0, time_s=ts)
     assert np.isnan(vt[7:, 1]).all() and np.isfinite(vt[:3, 1]).all()
     np.testing.assert_allclose(vt[:3, 1], 6 * t[:3], atol=1e-9)
+    # a high-speed camera's clock (1000 frames/s, 1 ms apart) is a moving clock: the
+    # standing-clock bound is a millionth of a frame interval, which shrinks with fps
+    th = np.arange(12) / 1000.0
+    vh = velocities(np.tile((3.0 * th ** 2)[:, None], (1, 10)), 1000.0, time_s=th)
+    np.testing.assert_allclose(vh[:, 0], 6 * th, atol=1e-9)
 
 
 def test_exposure_gain_and_compensation_against_the_median_ratio():
