@@ -703,6 +703,46 @@ def drawn():
     return _draw(DRAWN_POST, shape, 1), DRAWN_POST.copy(), shape, 1
 
 
+def test_a_silhouette_without_legs_gives_the_lr_decision_no_evidence(drawn, assets):
+    """A frame whose blob is a trunk and shoes joined across a leg-length gap
+    (``Blob.legs_gap``) adds nothing to either L/R hypothesis; the same frame with a
+    whole blob adds its contour, arm and crossing evidence (``lr_skip_legs_gap=False``
+    counts the gapped frame too)."""
+    from dataclasses import replace
+
+    from mocap_bench.motion.model import MotionModel
+    from mocap_bench.tracking.leftright import N_EVIDENCE
+    from mocap_bench.tracking.tracker import Tracker, TrackerSettings, _State
+    from mocap_bench.vision.blobs import Blob
+
+    o, post, shape, d = drawn
+    model = MotionModel.load(assets / "model_default.npz")
+    s = _State(shape, d, 10.0, 2.0, post, {})
+    whole = Blob(100, 20, 220, 250, 9000, 160.0, 120.0, 1)
+    o.blob, o.occluded = whole, False
+    tr = Tracker(model, TrackerSettings())
+    ev = tr._lr_score(o, s)
+    assert ev.shape == (N_EVIDENCE,) and np.count_nonzero(ev) >= 4
+    o.blob = replace(whole, legs_gap=True)
+    assert not np.any(tr._lr_score(o, s))
+    tr = Tracker(model, TrackerSettings(lr_skip_legs_gap=False))
+    np.testing.assert_allclose(tr._lr_score(o, s), ev)
+    # nor do such frames count toward the early stop: a clear lead after 30 frames
+    # ends the decision only when 30 of them showed her legs; 60 frames end it anyway
+    tr = Tracker(model, TrackerSettings())
+    tr._k = 1
+    a = np.r_[1.0, 10.0, 2.0, 10.0, np.zeros(6)]     # A's own contours cheaper than B's
+    b = np.r_[2.0, 10.0, 1.0, 10.0, np.zeros(6)]
+
+    def hyps(n: int) -> list:
+        return [[None, [None] * n, a], [None, [None] * n, b]]
+
+    for n, gaps, decided in ((29, 0, False), (30, 0, True), (30, 1, False), (40, 10, True),
+                             (59, 59, False), (60, 60, True)):
+        tr._gap_frames = gaps
+        assert bool(tr._decided(hyps(n))) == decided, (n, gaps)
+
+
 def test_rerun_sink_logs_what_it_was_given(drawn, tmp_path, assets):
     """A FrameResult stream of a walk (one real frame's evidence behind every result)
     logged to an .rrd and read back: every entity holds the values it was given -- the

@@ -57,6 +57,7 @@ def test_track_folder_follows_the_contract(held_out):
                                                + st["lr_arm_weight"] * d["arm_log_ratio"]
                                                + st["lr_cross_weight"] * d["crossing_log_ratio"])
         assert 1 <= d["evidence_frames"] <= d["frames"] <= s["settings"]["decide_frames"]
+        assert 0 <= d["frames_without_legs"] <= d["frames"]
         assert d["clear"] == (d["log_ratio"] < np.log(s["settings"]["decide_margin"]))
     t = read_posture_csv(out / "posture.csv")
     assert len(t.frame) == meta["frames"] and set(t.status) <= {"init", "tracking", "lost"}

@@ -118,6 +118,52 @@ def test_fragments_join_and_follower_prefers_the_walker():
     assert chosen is not None and chosen.cx < 200 and follower.direction == 1
 
 
+def test_a_trunk_and_shoes_a_leg_apart_are_one_person_of_the_expected_height():
+    """Trousers of the wall's and the floor's grey leave a trunk and a pair of shoes 45 px
+    apart (tuning walk 226 low_contrast: nobody was ever tracked).  With the expected
+    height (150 px) they are one blob of the union's height, and the follower takes it;
+    without it, or when the union would be taller than 1.2 x the expected height, or
+    when the parts stand side by side, they stay apart."""
+    H, W = 220, 400
+
+    def frame(x: int, dx_shoes: int = 0) -> np.ndarray:
+        m = np.zeros((H, W), np.uint8)
+        m[30:48, x + 2:x + 16] = 1                       # head
+        m[50:140, x - 2:x + 20] = 1                      # trunk and arms
+        m[185:196, x - 12 + dx_shoes:x + 34 + dx_shoes] = 1  # the shoes, heel to toe
+        return m
+
+    blobs, _ = find_blobs(frame(100), 50)
+    assert len(blobs) == 2                               # the old gap rule: apart
+    blobs, _ = find_blobs(frame(100), 50, person_h=150.0)
+    assert len(blobs) == 1 and blobs[0].y0 == 30 and blobs[0].y1 == 196
+    assert blobs[0].legs_gap                             # her legs are not in it
+    assert not find_blobs(frame(100)[:150], 50, person_h=150.0)[0][0].legs_gap
+    assert len(find_blobs(frame(100), 50, person_h=120.0)[0]) == 2   # 166 px > 1.2 x 120
+    assert len(find_blobs(frame(100, dx_shoes=70), 50, person_h=150.0)[0]) == 2  # beside
+    follower = BlobFollower((W, H))
+    chosen = [follower.update(find_blobs(frame(60 + 4 * t), 50, person_h=150.0)[0])
+              for t in range(20)]
+    assert any(b is not None and b.h >= 160 for b in chosen) and follower.direction == 1
+    follower = BlobFollower((W, H))
+    assert all(follower.update(find_blobs(frame(60 + 4 * t), 50)[0]) is None for t in range(20))
+
+
+def test_growing_steadily_is_walking_toward_the_camera():
+    """A blob 1 % taller every frame (or shorter: walking away) trends along a line of
+    log height; a side-view walker's height swings by 2 % over a step, or jumps where
+    her shoes join and leave the blob, and does not."""
+    from mocap_bench.vision.blobs import _grows_steadily
+
+    k = np.arange(15)
+    assert _grows_steadily(120.0 * 1.01 ** k) and _grows_steadily(140.0 * 0.99 ** k)
+    assert not _grows_steadily(120.0 * 1.003 ** k)                 # under 0.5 % a frame
+    assert not _grows_steadily(128.0 * (1 + 0.02 * np.sin(2 * np.pi * k / 18)))
+    jumps = np.where(np.random.default_rng(3).random(15) < 0.5, 110.0, 130.0)
+    assert not _grows_steadily(jumps)
+    assert not _grows_steadily(120.0 * 1.01 ** k[:9])             # too few frames
+
+
 def test_a_panel_carried_past_is_not_the_walker():
     """A tall striped panel moving steadily (the renderer's occluder in grey) passes
     every other test of a walker; its top is as wide as the rest of it."""

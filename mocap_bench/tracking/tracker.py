@@ -95,6 +95,9 @@ class TrackerSettings:
     # 5.3 / 1.1 / 0.0 %, legs 3.39 / 2.60 / 2.42 deg; 224-226: 6.9 / 2.4 / 2.4 %
     lr_cross_weight: float = 2.0
     lr_combine: str = "log"    # "log": the sum of each source's log-ratio; "sum": of the costs
+    # frames whose blob is a trunk and shoes joined across a leg-length gap (no legs in
+    # the silhouette) give the L/R decision no evidence
+    lr_skip_legs_gap: bool = True
     lr_contour_arm: bool = True  # the near arm's outline over the trunk in the contour evidence
     person: int = 1            # several walkers at once: follow the person-th tallest
     # the L/R evidence on every n-th frame of the decision: 2 is ~7 % faster on the
@@ -325,6 +328,7 @@ class Tracker:
                 yield _lost(obs, fps)
                 continue
             if hyps is not None:  # both half-cycle hypotheses run until one wins
+                self._gap_frames += int(self._no_legs(obs))
                 for h in hyps:
                     r = self._step(obs, h[0], fps, "tracking", deciding=True)
                     h[1].append(r)
@@ -347,6 +351,7 @@ class Tracker:
                 if len(buffer) < self.st.init_frames * self._k:
                     continue
                 hyps = self._initialize(buffer, follower, fps)
+                self._gap_frames = 0
                 if initialized_once:
                     self.reinitializations += 1
                     for h in hyps:
@@ -501,7 +506,8 @@ class Tracker:
     def _choose(self, hyps: list[list]) -> list:
         """The winning L/R hypothesis; its evidence is kept for summary.json
         ``lr_decisions``: how many frames both ran, each source's log-ratio of the
-        winner's cost to the loser's (negative), and whether the margin was clear."""
+        winner's cost to the loser's (negative), whether the margin was clear, and how
+        many frames had no legs in the silhouette (no evidence, see ``_no_legs``)."""
         st = self.st
         ev = (hyps[0][2], hyps[1][2])
         total = log_ratio(*ev, st.lr_arm_weight, st.lr_cross_weight)
@@ -516,7 +522,8 @@ class Tracker:
             "evidence_frames": frames, "contour_log_ratio": sign * contour,
             "arm_log_ratio": sign * arm, "crossing_log_ratio": sign * cross,
             "log_ratio": sign * total,
-            "clear": self._clear(hyps)})
+            "clear": self._clear(hyps),
+            "frames_without_legs": int(getattr(self, "_gap_frames", 0))})
         return best
 
     def _clear(self, hyps: list[list]) -> bool:
@@ -540,9 +547,15 @@ class Tracker:
         n = len(hyps[0][1])
         if n >= self.st.decide_frames * self._k:
             return True
-        if n < self.st.decide_early * self._k:
+        # frames without her legs in the silhouette bring no evidence: they do not
+        # count toward the early stop either
+        if n - getattr(self, "_gap_frames", 0) < self.st.decide_early * self._k:
             return False
         return self._clear(hyps)
+
+    def _no_legs(self, o: Observation) -> bool:
+        """The frame's blob is a trunk and shoes joined across a leg-length gap."""
+        return bool(self.st.lr_skip_legs_gap and o.blob is not None and o.blob.legs_gap)
 
     def _lr_score(self, o: Observation, s: _State) -> np.ndarray:
         """Evidence about a hypothesis's depth order: (cost, points) on the occluding
@@ -554,6 +567,11 @@ class Tracker:
         """
         if o.feats is None or (self._follower is not None and self._follower.occluded):
             return np.zeros(N_EVIDENCE)  # something in front of her: no evidence about her depth order
+        if self._no_legs(o):
+            # her silhouette is a trunk over a pair of shoes: the legs' crossing and
+            # contours are not in it, and a decision over such frames was wrong (tuning
+            # walk 226 low_sun, found there since such parts are joined)
+            return np.zeros(N_EVIDENCE)
         arm = self._arm_evidence(o, s) if self.st.lr_arm_weight > 0 else np.zeros(3)
         cross = (crossing_costs(o.feats, s.posture, s.shape, s.direction)
                  if self.st.lr_cross_weight > 0 else np.zeros(3))

@@ -31,6 +31,7 @@ class Blob:
     cy: float
     label: int | tuple[int, ...]
     head_frac: float = float("nan")  # see :func:`head_fraction`
+    legs_gap: bool = False  # parts joined across a leg-length gap (:func:`join_stacked`)
 
     @property
     def w(self) -> int:
@@ -42,15 +43,17 @@ class Blob:
 
 
 def find_blobs(mask: np.ndarray, min_area: int, join_px: int = 4,
-               offset: tuple[int, int] = (0, 0), stacked: bool = True
-               ) -> tuple[list[Blob], "BlobLabels"]:
+               offset: tuple[int, int] = (0, 0), stacked: bool = True,
+               person_h: float | None = None) -> tuple[list[Blob], "BlobLabels"]:
     """Foreground groups of a 0/1 mask with at least ``min_area`` pixels, and their labels.
 
     Grouping runs at half resolution (a 2x2 max-pool of the mask, dilated vertically by
     ``join_px`` so that a head or hand split from the body joins it); each group's
     area and centroid count the original pixels of the pooled mask.  ``offset`` (x, y)
     is where ``mask`` sits in the frame: blob coordinates are frame coordinates.
-    ``stacked``: groups one above the other are then joined (:func:`join_stacked`).
+    ``stacked``: groups one above the other are then joined (:func:`join_stacked`;
+    ``person_h``, the walker's expected height in these pixels, lets parts whose union
+    is person-sized join across a wider gap).
     """
     ox, oy = offset
     H, W = mask.shape
@@ -86,7 +89,7 @@ def find_blobs(mask: np.ndarray, min_area: int, join_px: int = 4,
                           float(2 * sx[L] / c + 0.5) + ox, float(2 * sy[L] / c + 0.5) + oy, int(L),
                           hf))
     if stacked and len(blobs) > 1:
-        blobs = join_stacked(blobs)
+        blobs = join_stacked(blobs, person_h=person_h)
         for k, b in enumerate(blobs):
             if isinstance(b.label, tuple):   # its shape, as for one group
                 box = ((b.x0 - ox) // 2, (b.y0 - oy) // 2, (b.x1 - ox + 1) // 2,
@@ -103,8 +106,9 @@ def _group_head_fraction(lab: np.ndarray, small: np.ndarray, labels: tuple[int, 
     return head_fraction(np.isin(lab[y0:y1, x0:x1], labels) & (small[y0:y1, x0:x1] > 0))
 
 
-def join_stacked(blobs: list[Blob], max_gap: float = 0.35, min_overlap: float = 0.3
-                 ) -> list[Blob]:
+def join_stacked(blobs: list[Blob], max_gap: float = 0.35, min_overlap: float = 0.3,
+                 person_h: float | None = None, person_gap: float = 0.5,
+                 person_max: float = 1.2) -> list[Blob]:
     """Groups one above the other joined into one blob: a person whose trousers (or
     shorts, or shirt) match the background falls apart into a trunk and a pair of legs,
     with a gap of up to a third of either part's height between them, and the trunk
@@ -112,6 +116,15 @@ def join_stacked(blobs: list[Blob], max_gap: float = 0.35, min_overlap: float = 
     the ``matched`` look).  Joined when they overlap along x by ``min_overlap`` of the
     narrower and the vertical gap is under ``max_gap`` times the taller part's height.
     Side by side (two people, a person and a pole) is never joined.
+
+    ``person_h``: the walker's expected height (the set-up's estimate, or the followed
+    walker's).  Trousers that match both the wall and the floor leave only a trunk and
+    a pair of shoes, a leg's length apart (a quarter to half of her height: tuning walk
+    226 low_contrast, where no blob was ever person-shaped and nobody was tracked); two
+    such parts are joined too when the gap is under ``person_gap`` of that height and
+    their union is no taller than ``person_max`` of it -- the union is then the size of
+    the person being looked for, which a trunk over an unrelated blob seldom is.  Such a
+    blob is marked ``legs_gap``: its silhouette does not show her legs.
     """
     out = sorted(blobs, key=lambda b: b.y0)
     merged = True
@@ -124,14 +137,35 @@ def join_stacked(blobs: list[Blob], max_gap: float = 0.35, min_overlap: float = 
                     continue
                 ox = min(a.x1, b.x1) - max(a.x0, b.x0)
                 gap = b.y0 - a.y1
-                if ox >= min_overlap * min(a.w, b.w) and gap <= max_gap * max(a.h, b.h) \
-                        and b.y1 > a.y1:
-                    out = [x for k, x in enumerate(out) if k not in (i, j)] + [_union([a, b])]
+                close = gap <= max_gap * max(a.h, b.h)
+                apart = (not close and person_h is not None and gap <= person_gap * person_h
+                         and max(a.y1, b.y1) - min(a.y0, b.y0) <= person_max * person_h)
+                if ox >= min_overlap * min(a.w, b.w) and (close or apart) and b.y1 > a.y1:
+                    u = _union([a, b])
+                    if apart or a.legs_gap or b.legs_gap:
+                        u = replace(u, legs_gap=True)
+                    out = [x for k, x in enumerate(out) if k not in (i, j)] + [u]
                     merged = True
                     break
             if merged:
                 break
     return sorted(out, key=lambda b: b.y0)
+
+
+def _grows_steadily(h: np.ndarray, rate: float = 0.005, r2: float = 0.8) -> bool:
+    """Whether blob heights ``h`` (one per frame, at least 10) grow or shrink by more
+    than ``rate`` per frame along a straight line of log height that explains ``r2``
+    of their variance: someone walking toward or away from the camera.  A side-view
+    walker's height swings by ~2 % over a step and jumps where parts join the blob, so
+    it neither trends nor fits a line."""
+    if len(h) < 10 or np.any(h <= 0):
+        return False
+    y = np.log(h)
+    t = np.arange(len(y)) - (len(y) - 1) / 2.0
+    slope = float(t @ (y - y.mean()) / (t @ t))
+    ss = float(np.sum((y - y.mean()) ** 2))
+    fit = slope * slope * float(t @ t)
+    return abs(slope) > rate and ss > 0 and fit / ss >= r2
 
 
 def head_fraction(m: np.ndarray, top: float = 0.1) -> float:
@@ -321,6 +355,12 @@ class BlobFollower:
             return 0.0  # ... at a steady pace (arms waved on the spot are not)
         if abs(bs[-1].cy - bs[0].cy) > 0.06 * hs.mean():
             return 0.0  # ... and at a steady height (jumping or crouching is not walking)
+        if _grows_steadily(np.array([b.h for b in t.blobs[-3 * n:]], float)):
+            # ... and the same size: one who grows by ~1 % a frame, steadily, walks toward
+            # the camera, whatever her centroid does (parts of her joining and leaving
+            # the blob move it sideways)
+            self.frontal += 1
+            return 0.0
         if self.memory is not None and self.frame - self.lost_frame > self.memory_frames:
             self.memory = None  # long gone: whoever walks next is the walker
         if self.memory is not None:  # re-finding a lost walker: same way, similar pace ...

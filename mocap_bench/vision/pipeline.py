@@ -246,7 +246,10 @@ class FramePipeline:
         region = compensate_exposure(fw[ry0:ry1, rx0:rx1], self.bg[ry0:ry1, rx0:rx1])
         mask = foreground_mask(region, self.bg[ry0:ry1, rx0:rx1], self.sil_params,
                                self.noise[ry0:ry1, rx0:rx1])
-        blobs, lab = find_blobs(mask, self.min_area, offset=(rx0, ry0))
+        # the height of the person looked for: the followed walker's, else the set-up's
+        person_h = (follower.height if follower.walker is not None and follower.height
+                    else self.body_height_guess * self.scale)
+        blobs, lab = find_blobs(mask, self.min_area, offset=(rx0, ry0), person_h=person_h)
         blob = follower.update(blobs)
         feats = None
         if blob is not None:
