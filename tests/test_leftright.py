@@ -80,3 +80,24 @@ def test_a_single_point_or_frame_is_evidence():
     b[7:10] = (0.6, 0.4, 1.0)     # A's order with B's mirror: 0.2 + 0.4 against 0.6 + 0.8
     cross = np.log(0.6 / 1.4)
     assert log_ratio(a, b, 1.0, 0.5) == pytest.approx(contour + arm_lr + 0.5 * cross)
+
+
+def test_the_crossing_edges_break_a_tie_and_do_not_overrule_two_outline_cues():
+    """With ``cross_tiebreak`` the crossing counts only where the contours and the near
+    arm disagree or one is silent; where both say A, a crossing that says B (as on the
+    real clip's grey copy) does not turn the verdict."""
+    a = _ev((2.0, 10.0, 6.0, 12.0), (3.0, 5.0, 8.0), (6.0, 1.0, 10.0))
+    b = _ev((4.0, 20.0, 1.0, 8.0), (6.0, 2.0, 8.0), (1.0, 6.0, 10.0))
+    contour, arm, cross, _ = lr_parts(a, b)
+    assert contour < 0 and arm < 0 and cross > 0          # both outlines say A, the crossing B
+    assert log_ratio(a, b, 1.0, 2.0) > 0                  # summed, the crossing wins
+    assert log_ratio(a, b, 1.0, 2.0, cross_tiebreak=True) == pytest.approx(contour + arm)
+    assert log_ratio(b, a, 1.0, 2.0, cross_tiebreak=True) == pytest.approx(-(contour + arm))
+    # the arm says B: the outlines disagree, the crossing breaks the tie
+    a2, b2 = a.copy(), b.copy()
+    a2[4:7], b2[4:7] = (6.0, 2.0, 8.0), (3.0, 5.0, 8.0)
+    c2, arm2, cross2, _ = lr_parts(a2, b2)
+    assert c2 < 0 < arm2
+    assert log_ratio(a2, b2, 1.0, 2.0, cross_tiebreak=True) == pytest.approx(c2 + arm2 + 2.0 * cross2)
+    # no arm evidence at all (weight 0): the crossing counts
+    assert log_ratio(a, b, 0.0, 2.0, cross_tiebreak=True) == pytest.approx(contour + 2.0 * cross)

@@ -53,9 +53,11 @@ def test_track_folder_follows_the_contract(held_out):
     for d in dec:
         assert d["log_ratio"] <= 0
         st = s["settings"]
-        assert d["log_ratio"] == pytest.approx(d["contour_log_ratio"]
-                                               + st["lr_arm_weight"] * d["arm_log_ratio"]
-                                               + st["lr_cross_weight"] * d["crossing_log_ratio"])
+        outlines = d["contour_log_ratio"] + st["lr_arm_weight"] * d["arm_log_ratio"]
+        # the crossing edges break a tie of the outline cues, they never overrule them
+        agree = d["contour_log_ratio"] * st["lr_arm_weight"] * d["arm_log_ratio"] > 0
+        cross = 0.0 if st["lr_cross_tiebreak"] and agree else st["lr_cross_weight"]
+        assert d["log_ratio"] == pytest.approx(outlines + cross * d["crossing_log_ratio"])
         assert 1 <= d["evidence_frames"] <= d["frames"] <= s["settings"]["decide_frames"]
         assert 0 <= d["frames_without_legs"] <= d["frames"]
         assert d["clear"] == (d["log_ratio"] < np.log(s["settings"]["decide_margin"]))
@@ -415,6 +417,50 @@ def test_real_video_walker_followed_until_she_leaves(tmp_path, assets):
     x = t.posture[:, 0]
     ok = np.flatnonzero(tracked & np.isfinite(x))
     assert np.all(np.diff(x[ok]) < 40)                   # never jumps back to the right
+
+
+@pytest.mark.slow
+def test_real_video_in_grey_has_her_right_foot_forward(tmp_path, assets):
+    """The real clip as a grey camera gives it: her legs the right way round, against
+    the independent reference (MediaPipe's keypoints, docs/reference).  The left/right
+    decision must rest on what any copy of the clip shows: in grey the crossing edges
+    read her jeans' creases the wrong way while the contours and the near arm say the
+    right order, and summed at weight 2 the crossing had the walk mirrored throughout
+    (the forward foot agreeing in 2 % of frames; ``lr_cross_tiebreak``)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "real_video_check", assets.parent / "scripts" / "real_video_check.py")
+    rvc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rvc)
+    from mocap_bench.io.tables import read_joints_csv
+
+    cap = cv2.VideoCapture(str(assets / "sports2d_demo.mp4"))
+    fps = cap.get(cv2.CAP_PROP_FPS)
+    w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+    grey = tmp_path / "grey.mp4"
+    vw = cv2.VideoWriter(str(grey), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+    while True:
+        ok, f = cap.read()
+        if not ok:
+            break
+        vw.write(cv2.cvtColor(cv2.cvtColor(f, cv2.COLOR_BGR2GRAY), cv2.COLOR_GRAY2BGR))
+    vw.release()
+    out = tmp_path / "track"
+    summary = track_video(grey, out, progress=False)
+    rf, rk, _ = rvc.read_reference(assets.parent / "docs/reference/sports2d_mediapipe_joints2d.csv")
+    jf, jk = read_joints_csv(out / "joints2d.csv")
+    frames = np.arange(59, 186)
+    assert np.all(rf[np.searchsorted(rf, frames)] == frames)
+    assert np.all(jf[np.searchsorted(jf, frames)] == frames)
+    ref = rk[np.searchsorted(rf, frames)]
+    est = jk[np.searchsorted(jf, frames)]
+    gap = 0.05 * summary["body_height_px"]
+    ff_e = rvc.forward_foot(est, summary["direction"], gap)
+    ff_r = rvc.forward_foot(ref, summary["direction"], gap)
+    apart = (ff_e != 0) & (ff_r != 0)
+    assert apart.sum() >= 80
+    assert np.mean(ff_e[apart] == ff_r[apart]) >= 0.9, np.mean(ff_e[apart] == ff_r[apart])
 
 
 @pytest.mark.slow

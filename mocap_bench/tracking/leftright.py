@@ -73,7 +73,7 @@ def lr_parts(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float, float]:
 
 
 def log_ratio(a: np.ndarray, b: np.ndarray, arm_weight: float = 1.0,
-              cross_weight: float = 0.0) -> float:
+              cross_weight: float = 0.0, cross_tiebreak: bool = False) -> float:
     """The evidence as one log-ratio: the occluding contours' plus ``arm_weight`` times
     the near arm's plus ``cross_weight`` times the crossing edges' (negative: A is
     better).
@@ -82,7 +82,18 @@ def log_ratio(a: np.ndarray, b: np.ndarray, arm_weight: float = 1.0,
     both hypotheses) does not dilute the contour evidence (~0.05 against ~0.12) the way
     a sum does: on the real clip the summed costs were 0.59 against 0.69 (ratio 0.85,
     undecided after 30 frames) while the contours alone said 0.08 against 0.13.
+
+    ``cross_tiebreak``: the crossing edges count only where the contours and the near
+    arm disagree (or one of them has nothing to say).  The contours and the arm look at
+    outlines; the crossing edges read the texture inside the legs, which real clothes
+    fill with creases and seams along either leg: on the real clip re-encoded grey, at
+    half size, darker or noisier (``scripts/real_variants.py``) the contours and the arm
+    both said the right order while the crossing, at weight 2, outweighed them and the
+    walk was tracked mirrored throughout.  When two outline cues agree, a texture cue
+    does not overrule them.
     """
     contour, arm, cross, _ = lr_parts(a, b)
-    return (contour + (arm_weight * arm if arm_weight > 0 else 0.0)
-            + (cross_weight * cross if cross_weight > 0 else 0.0))
+    armed = arm_weight * arm if arm_weight > 0 else 0.0
+    if cross_tiebreak and contour * armed > 0:
+        return contour + armed
+    return contour + armed + (cross_weight * cross if cross_weight > 0 else 0.0)

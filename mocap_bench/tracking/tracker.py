@@ -94,6 +94,10 @@ class TrackerSettings:
     # on tuning walks (221-223 + 227-229, every look) weight 0 / 1 / 2: mirrored frames
     # 5.3 / 1.1 / 0.0 %, legs 3.39 / 2.60 / 2.42 deg; 224-226: 6.9 / 2.4 / 2.4 %
     lr_cross_weight: float = 2.0
+    # the crossing edges only break a tie of the contours and the near arm (they do not
+    # overrule the two when these agree; leftright.log_ratio): the real clip's grey,
+    # half-size, darker, noisier and mirrored copies were tracked mirrored without it
+    lr_cross_tiebreak: bool = True
     lr_combine: str = "log"    # "log": the sum of each source's log-ratio; "sum": of the costs
     # frames whose blob is a trunk and shoes joined across a leg-length gap (no legs in
     # the silhouette) give the L/R decision no evidence
@@ -510,7 +514,7 @@ class Tracker:
         many frames had no legs in the silhouette (no evidence, see ``_no_legs``)."""
         st = self.st
         ev = (hyps[0][2], hyps[1][2])
-        total = log_ratio(*ev, st.lr_arm_weight, st.lr_cross_weight)
+        total = log_ratio(*ev, st.lr_arm_weight, st.lr_cross_weight, st.lr_cross_tiebreak)
         if st.lr_combine == "log":
             best = hyps[0] if total <= 0 else hyps[1]
         else:
@@ -530,8 +534,9 @@ class Tracker:
         """Whether one hypothesis leads by ``decide_margin`` (by the log-ratio, or by
         the summed costs with ``lr_combine="sum"``)."""
         if self.st.lr_combine == "log":
-            return abs(log_ratio(hyps[0][2], hyps[1][2], self.st.lr_arm_weight,
-                                 self.st.lr_cross_weight)) > -np.log(self.st.decide_margin)
+            lr = log_ratio(hyps[0][2], hyps[1][2], self.st.lr_arm_weight,
+                           self.st.lr_cross_weight, self.st.lr_cross_tiebreak)
+            return abs(lr) > -np.log(self.st.decide_margin)
         a, b = sorted(hypothesis_costs(hyps[0][2], hyps[1][2], self.st.lr_arm_weight))
         return bool(a < self.st.decide_margin * b)
 
