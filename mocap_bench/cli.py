@@ -25,7 +25,7 @@ def cmd_synth(a: argparse.Namespace) -> int:
     from .synth.sequence import SynthSettings, synthesize
 
     st = SynthSettings(seed=a.seed, direction=a.direction, size=a.size, fps=a.fps,
-                       occluder=a.occluder, cycles=a.cycles, max_frames=a.frames,
+                       occluder=a.occluder, pole=a.pole, cycles=a.cycles, max_frames=a.frames,
                        far_shade=a.far_shade, radius_scale=a.radius_scale, look=a.look)
     meta = synthesize(a.motion, a.out, st)
     print(f"wrote {a.out}: {meta['frames']} frames {meta['size'][0]}x{meta['size'][1]} "
@@ -357,6 +357,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=_size, default=(384, 288), help="WxH (default 384x288)")
     p.add_argument("--fps", type=float, default=25.0)
     p.add_argument("--occluder", action="store_true", help="something passes in front")
+    p.add_argument("--pole", action="store_true", help="a pole or tree stands in front of her path")
     p.add_argument("--cycles", type=int, default=None, help="loops of a one-cycle clip")
     p.add_argument("--frames", type=int, default=None, help="at most this many frames")
     p.add_argument("--far-shade", type=float, default=None,

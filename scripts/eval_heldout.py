@@ -2,7 +2,7 @@
 """Track held-out synthetic walks and print the eval table (issue 5's targets).
 
     python scripts/eval_heldout.py [--quick] [--seeds 1 2 ...] [--out DIR] [--far-shade K]
-        [--radius-scale R] [--fps F] [--height-frac H] [--looks colour gray ... | all]
+        [--radius-scale R] [--fps F] [--height-frac H] [--looks colour gray ... | all] [--pole]
 
 Sequences are rendered from motion the default model never saw (``0walk_forward`` and
 the last 4 s of the C3D, see scripts/build_default_model.py), with bodies the model never
@@ -90,6 +90,9 @@ def main() -> int:
     ap.add_argument("--looks", nargs="+", default=["colour"],
                     help=f"appearance classes ({', '.join(LOOKS)}, or all)")
     ap.add_argument("--model", default=None, help="motion model .npz (default: the shipped one)")
+    ap.add_argument("--pole", action="store_true",
+                    help="every walk passes behind a pole or tree standing in her path "
+                         "(synth's static occluder; the same walks otherwise)")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="tracker settings to change (TrackerSettings fields), e.g. swap_window=0")
     a = ap.parse_args()
@@ -109,10 +112,10 @@ def main() -> int:
         for motion, seed, size, direction, occ in cases(a.quick, a.seeds):
             name = (f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_"
                     f"{size[0]}_{direction}{'_occ' if occ else ''}"
-                    f"{'' if look == 'colour' else '_' + look}")
+                    f"{'' if look == 'colour' else '_' + look}{'_pole' if a.pole else ''}")
             seq = td / name
             synthesize(ROOT / "assets" / motion, seq,
-                       SynthSettings(seed=seed, size=size, direction=direction, occluder=occ,
+                       SynthSettings(seed=seed, size=size, direction=direction, occluder=occ, pole=a.pole,
                                      far_shade=a.far_shade, radius_scale=a.radius_scale,
                                      fps=a.fps, height_frac=a.height_frac, look=look))
             est = td / (name + "_track")

@@ -78,6 +78,34 @@ def test_occluder_frames_are_recorded(synth_left):
     assert 3 <= len(occ) <= 15 and occ == list(range(occ[0], occ[-1] + 1))
 
 
+def test_a_pole_stands_still_in_the_scene_and_changes_nothing_else(tmp_path, assets):
+    """``pole``: a static occluder in front of her path -- in every frame at the same
+    place, in background.png too (it is part of the scene), hiding her for a stretch of
+    the walk; the walk itself (truth, the rest of the image) is the one without it."""
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    src = assets / "deepmimic/0walk_forward.txt"
+    a = synthesize(src, tmp_path / "a", SynthSettings(seed=221))
+    b = synthesize(src, tmp_path / "b", SynthSettings(seed=221, pole=True))
+    assert a["occluder_frames"] == [] and 3 <= len(b["occluder_frames"]) < b["frames"]
+    occ = b["occluder_frames"]
+    assert occ == list(range(occ[0], occ[-1] + 1))          # she passes behind it once
+    assert (tmp_path / "a/gt_posture.csv").read_text() == (tmp_path / "b/gt_posture.csv").read_text()
+    fa = [f.astype(int) for _, f in iter_frames(tmp_path / "a/video.mp4")]
+    fb = [f.astype(int) for _, f in iter_frames(tmp_path / "b/video.mp4")]
+    diff = [np.abs(x - y).max(axis=2) > 40 for x, y in zip(fa, fb)]
+    cols = [np.flatnonzero(d.any(axis=0)) for d in diff]
+    lo, hi = cols[0].min(), cols[0].max()
+    H = b["body_height_px"]
+    assert 0.1 * H * 0.8 <= hi - lo <= 0.3 * H * 1.25         # 0.1-0.3 body heights wide
+    for c in cols:                                           # the same columns every frame
+        assert abs(c.min() - lo) <= 3 and abs(c.max() - hi) <= 3
+    bga = cv2.imread(str(tmp_path / "a/background.png")).astype(int)
+    bgb = cv2.imread(str(tmp_path / "b/background.png")).astype(int)
+    bcols = np.flatnonzero((np.abs(bga - bgb).max(axis=2) > 40).any(axis=0))
+    assert abs(bcols.min() - lo) <= 3 and abs(bcols.max() - hi) <= 3
+
+
 def test_proportions_differ_per_seed(tmp_path, assets):
     from mocap_bench.synth.sequence import SynthSettings, synthesize
 

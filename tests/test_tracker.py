@@ -464,6 +464,27 @@ def test_real_video_in_grey_has_her_right_foot_forward(tmp_path, assets):
 
 
 @pytest.mark.slow
+def test_a_walker_found_behind_a_pole_is_not_followed_as_a_ghost(tmp_path, assets):
+    """Tuning walk 223 (C3D, walking left) with a static pole: she is found while the
+    pole hides most of her, her blob is lost when she comes out of it faster than the
+    part that showed, and the tracker must say so and find her again where she is --
+    before, both L/R hypotheses coasted on the pole to the decision's end (20 frames a
+    quarter body height or more off her) and her too-slow remembered pace kept her from
+    being re-found for 15 more frames (``decide_fails``, ``BlobFollower.pace_known``)."""
+    seq = tmp_path / "seq"
+    synthesize(assets / "treadmill_events.c3d@8:", seq,
+               SynthSettings(seed=223, direction="left", pole=True))
+    track_video(seq / "video.mp4", tmp_path / "track", progress=False)
+    gt = read_posture_csv(seq / "gt_posture.csv")
+    t = read_posture_csv(tmp_path / "track" / "posture.csv")
+    H = json.loads((seq / "meta.json").read_text())["body_height_px"]
+    tracked = np.array([st != "lost" for st in t.status])
+    off = np.abs(t.posture[:, 0] - gt.posture[:, 0]) / H
+    assert tracked.sum() >= 0.8 * len(tracked), tracked.sum()
+    assert (off[tracked] > 0.25).sum() <= 5, np.flatnonzero(tracked & (off > 0.25))
+
+
+@pytest.mark.slow
 def test_track_folder_has_events_confidence_and_gait(held_out):
     """gait_events.csv, posture_sd.csv and summary.json ``gait`` follow DESIGN.md §3, and
     the detected foot strikes sit on the synthetic walker's own foot contacts."""

@@ -164,6 +164,42 @@ def test_growing_steadily_is_walking_toward_the_camera():
     assert not _grows_steadily(120.0 * 1.01 ** k[:9])             # too few frames
 
 
+def test_a_walker_lost_soon_after_she_was_found_is_refound_at_her_real_pace():
+    """Found half behind a pole, the part of her that shows moves at a fraction of her
+    pace; lost soon after, she must be re-found when she walks on at her own pace (a
+    static-pole tuning walk was lost for 26 frames).  A pace measured over a long clean
+    follow still rules out a candidate three times as fast."""
+    H, W = 200, 400
+
+    def person(x: int) -> np.ndarray:
+        m = np.zeros((H, W), np.uint8)
+        m[40:60, x:x + 14] = 1                             # head
+        m[63:120, x - 6:x + 20] = 1                        # trunk
+        m[120:170, x - 10:x] = 1                           # legs apart
+        m[120:170, x + 14:x + 24] = 1
+        return m
+
+    def refound_after(slow_frames: int) -> int | None:
+        f = BlobFollower((W, H))
+        x = 40
+        for _ in range(slow_frames):                       # 2 px a frame: found
+            x += 2
+            f.update(find_blobs(person(x), 50)[0])
+        assert f.walker is not None
+        for _ in range(10):                                # hidden: lost
+            f.update([])
+        assert f.walker is None and f.memory is not None
+        for t in range(12):                                # 6 px a frame, her own pace
+            x += 6
+            if f.update(find_blobs(person(x), 50)[0]) is not None:
+                return t
+        return None
+
+    t = refound_after(8)
+    assert t is not None and t <= 8
+    assert refound_after(30) is None
+
+
 def test_a_panel_carried_past_is_not_the_walker():
     """A tall striped panel moving steadily (the renderer's occluder in grey) passes
     every other test of a walker; its top is as wide as the rest of it."""

@@ -164,6 +164,27 @@ def make_occluder(rng: np.random.Generator, w: int, h: int, walker_x: np.ndarray
                     rng.uniform(40, 220, 3), tex)
 
 
+def make_pole(seed: int, w: int, h: int, walker_x: np.ndarray, height: float,
+              ground_y: float) -> Occluder:
+    """A pole or tree trunk that stands still in front of the walker's path.
+
+    Real walks pass behind static things (the shipped clip starts with her coming out
+    from behind a tree); a static occluder is part of the background the tracker
+    estimates, so her silhouette is cut where she is behind it and nothing moves there.
+    It stands where she is between 15 % and 75 % of her walk, 0.1-0.3 body heights
+    wide, from the frame's top (a tree) or from a little above her head (a post), down
+    below her feet.  Drawn from its own random stream (``seed``, 7777), so a walk with a
+    pole is the same walk as without it.
+    """
+    rng = np.random.default_rng([int(seed), 7777])
+    at = walker_x[int(rng.uniform(0.15, 0.75) * (len(walker_x) - 1))]
+    width = float(rng.uniform(0.1, 0.3) * height)
+    top = 0.0 if rng.random() < 0.5 else ground_y - float(rng.uniform(1.05, 1.3)) * height
+    tex = _texture(rng, h, int(width) + 2)
+    return Occluder(float(at - 0.5 * width), 0.0, width, max(0.0, top), ground_y + 0.03 * height,
+                    rng.uniform(40, 200, 3), tex)
+
+
 def camera(img: np.ndarray, rng: np.random.Generator, blur_sigma: float,
            noise_sigma: float, vignette: np.ndarray) -> np.ndarray:
     """Optics blur, vignetting and sensor noise; returns uint8 RGB."""

@@ -31,7 +31,7 @@ from ..pose import KP
 from .appearance import random_appearance
 from .looks import LOOKS, arm_behaviour, cast_shadow, draw_look, dress, finish
 from .person import draw_person
-from .scene import apply_shadow, camera, make_background, make_occluder, vignette_map
+from .scene import apply_shadow, camera, make_background, make_occluder, make_pole, vignette_map
 from .trajectory import contact_points, walk_trajectory
 
 
@@ -43,7 +43,8 @@ class SynthSettings:
     direction: str = "right"          # "right": toward +x (dir = +1); "left": dir = -1
     size: tuple[int, int] = (384, 288)
     fps: float = 25.0
-    occluder: bool = False
+    occluder: bool = False            # a panel carried past in front of her
+    pole: bool = False                # a pole or tree standing in front of her path
     cycles: int | None = None          # loops of a one-cycle clip (default: enough to cross)
     height_frac: float | None = None   # body height / image height (default U(0.5, 0.6))
     max_frames: int | None = None
@@ -132,6 +133,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     phase = phase_from_strikes(n, strikes, period)
     bg = make_background(rng, W, Himg, ground_y, look.wall, look.floor)
     occ = make_occluder(rng, W, Himg, xy[:, 0], body_h, ground_y, direction) if st.occluder else None
+    pole = make_pole(st.seed, W, Himg, xy[:, 0], body_h, ground_y) if st.pole else None
     blur = float(rng.uniform(0.4, 0.9))
     noise = float(rng.uniform(2.0, 5.0))
     vig = vignette_map(W, Himg, float(rng.uniform(0.0, 0.25)))
@@ -160,16 +162,22 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
                 cast_shadow(img, full, ground_y, look.cast)
             roi = img[oy:oy + h, ox:ox + w]
             roi[:] = roi * (1 - alpha[..., None]) + rgb
-            if occ is not None:
-                occ.draw(img, i)
-                a, b = occ.span(i)
-                px = kps[i, :, 0]
-                if b > px.min() and a < px.max():
-                    occluded.append(i)
+            hidden = False
+            for o in (occ, pole):
+                if o is not None:
+                    o.draw(img, i)
+                    a, b = o.span(i)
+                    px = kps[i, :, 0]
+                    hidden |= bool(b > px.min() and a < px.max())
+            if hidden:
+                occluded.append(i)
             frame = finish(camera(img, rng, blur, noise, vig), look)
             vw.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
         vw.release()
-        clean = finish(camera(bg, rng, blur, noise * 0.5, vig), look)
+        clean_img = bg.copy()
+        if pole is not None:   # the pole is part of the scene: in the background too
+            pole.draw(clean_img, 0)
+        clean = finish(camera(clean_img, rng, blur, noise * 0.5, vig), look)
         cv2.imwrite(str(tmp / "background.png"), cv2.cvtColor(clean, cv2.COLOR_RGB2BGR))
         frames = np.arange(n)
         table = PostureTable(frames, frames / st.fps, ["gt"] * n, xy, phase, angles,

@@ -124,6 +124,9 @@ class TrackerSettings:
     backward_rate: bool = True
     swap_margin: float = 0.85  # the mirror must cost less than this fraction to win
     stop_frames: int = 4
+    # a walker lost while the L/R hypotheses run fails then, as when tracking (before,
+    # both coasted to the decision's end: up to 60 frames on a ghost behind a pole)
+    decide_fails: bool = True
     fail_error: float = 0.7    # body error (eq. 8's a E_b + (1 - a) E_r) of a failed fit
     fail_frames: int = 3
     coast_frames: int = 6      # frames without her blob before a failure (0.24 s at 25 fps)
@@ -338,6 +341,21 @@ class Tracker:
                     h[1].append(r)
                     if len(h[1]) % self.st.lr_every == 0:  # neighbouring frames agree
                         h[2] += self._lr_score(obs, h[0])
+                h0 = hyps[0][0]
+                gone = (h0.misses > self.st.coast_frames * self._k
+                        or (h0.misses > 0 and follower.out_of_frame))
+                if gone and self.st.decide_fails and not self.st.no_recovery:
+                    # her blob lost while both ran (found half behind a pole, she came
+                    # out of it faster than the set-up's pace): decided on what was
+                    # seen, then a failure as when tracking, so that she is found again
+                    # where she is instead of both coasting to the decision's end
+                    _, results = self._conclude(hyps, fps)
+                    hyps = None
+                    results[-1] = _lost(obs, fps, "failure (lost blob)")
+                    yield from results
+                    stopped = self.st.stop_frames * self._k
+                    follower.lose()
+                    continue
                 if self._decided(hyps):
                     state, results = self._conclude(hyps, fps)
                     self._full_counts(state)

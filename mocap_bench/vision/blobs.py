@@ -291,6 +291,7 @@ class BlobFollower:
         self.height = 0.0
         self.frame = -1
         self.memory: tuple[float, float] | None = None  # (vx, height) of a lost walker
+        self.pace_known = True  # her pace in memory was measured on clean frames
         self.memory_frames = memory_frames
         self.clean_widths: list[int] = []
         self.lost_frame = -1
@@ -368,7 +369,10 @@ class BlobFollower:
             # ... or the other way from where she was lost (she stood and turned round)
             turned = self.lost_cx is not None and abs(t.blobs[0].cx - self.lost_cx) < 0.5 * h
             ratio = dx.mean() / vx if vx else 0.0
-            if not (0.5 < ratio < 2.0 or (turned and -2.0 < ratio < -0.5)):
+            if not self.pace_known:   # her way, at any walking pace
+                if abs(vx) > 0.003 * h and ratio <= 0 and not turned:
+                    return 0.0
+            elif not (0.5 < ratio < 2.0 or (turned and -2.0 < ratio < -0.5)):
                 return 0.0
             if not (0.7 < hs.mean() / h < 1.4):
                 return 0.0
@@ -526,6 +530,13 @@ class BlobFollower:
         """Forget the followed walker but remember her pace and size for re-finding her."""
         if self.walker is not None:
             self.memory = (self.vx, self.height)
+            # her pace is known only once she has been followed clean for a while, and
+            # only if it is a walking pace (the walker test's 1.2 % of her height a
+            # step): found half behind a pole, or dragged while she passed behind one,
+            # the pace is that of the part of her that showed -- she is then re-found
+            # at any pace her way
+            self.pace_known = (len(self.clean_widths) >= 3 * self.confirm
+                               and abs(self.vx) * self.step >= 0.012 * self.height)
             self.lost_frame = self.frame
             self.exited = self.out_of_frame
             self.lost_cx = self.anchor.cx if self.anchor is not None else None
