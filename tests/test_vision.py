@@ -200,6 +200,38 @@ def test_a_walker_lost_soon_after_she_was_found_is_refound_at_her_real_pace():
     assert refound_after(30) is None
 
 
+def test_a_walker_clear_of_what_merged_with_her_is_followed_at_her_own_pace():
+    """A pace dragged down while something merged with her (a panel and a pole cut her
+    on a tuning walk: 2.2 -> 1.2 px a frame for her 3) flags every later frame as a
+    merge, and the box drifts off her.  Her own blob walking steadily her way for a
+    confirmation span clears it: the follower takes her own pace again."""
+    H, W = 200, 400
+
+    def person(x: int) -> np.ndarray:
+        m = np.zeros((H, W), np.uint8)
+        m[40:60, x:x + 14] = 1
+        m[63:120, x - 6:x + 20] = 1
+        m[120:170, x - 10:x] = 1
+        m[120:170, x + 14:x + 24] = 1
+        return m
+
+    f = BlobFollower((W, H))
+    x = 40
+    for _ in range(10):
+        x += 4
+        f.update(find_blobs(person(x), 50)[0])
+    assert f.walker is not None and abs(f.vx - 4) < 0.5
+    f.vx = 1.0                                        # dragged down by a merge
+    seen = []
+    for _ in range(14):
+        x += 4
+        seen.append((f.update(find_blobs(person(x), 50)[0]) is not None, f.occluded))
+    assert all(ok for ok, _ in seen)
+    assert seen[0][1]                                 # at first: a jump, so a merge
+    assert not f.occluded and abs(f.vx - 4) < 0.5     # then her own pace again
+    assert abs(f.predicted()[0] - (x + 4 + 7)) < 8    # the box on her
+
+
 def test_a_panel_carried_past_is_not_the_walker():
     """A tall striped panel moving steadily (the renderer's occluder in grey) passes
     every other test of a walker; its top is as wide as the rest of it."""

@@ -292,6 +292,7 @@ class BlobFollower:
         self.frame = -1
         self.memory: tuple[float, float] | None = None  # (vx, height) of a lost walker
         self.pace_known = True  # her pace in memory was measured on clean frames
+        self.merged_run = 0     # consecutive followed frames with something merged with her
         self.memory_frames = memory_frames
         self.clean_widths: list[int] = []
         self.lost_frame = -1
@@ -412,6 +413,7 @@ class BlobFollower:
             self.last_seen = (best.blobs[-1].cx, self.frame)
             self.exited = False
             self.panel = 0
+            self.merged_run = 0
             self.clean_widths = [b.w for b in bs]
             return best.blobs[-1]
         return None
@@ -515,8 +517,31 @@ class BlobFollower:
         self.occluded = (best.w > 1.6 * np.median(widths) or best.h > 1.3 * h
                          or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h
                          or along < 0.3 * abs(self.vx) - 0.003 * h)
+        self.merged_run = self.merged_run + 1 if self.occluded else 0
+        cleared = False
+        if self.occluded and self.merged_run >= self.confirm * self.step:
+            # merged for a while, yet her own blob has walked steadily her way at a
+            # walking pace over the last confirmation span: she is clear of what merged
+            # with her, and the pace to keep is hers now (a pace dragged down while a
+            # panel and a pole cut her kept the box, and the skeleton, on the pole for
+            # 25 frames while she walked on: tuning walk 222_384_left_occ_arms_pole)
+            n = (self.confirm - 1) * self.step + 1
+            rb = (self.walker.blobs + [best])[-n:]
+            dx = np.diff([b.cx for b in rb[::self.step]])
+            if (len(rb) == n and own and self.vx != 0
+                    and all(0.85 * h < b.h < 1.15 * h and b.w < 1.6 * np.median(widths)
+                            for b in rb)
+                    and np.all(np.sign(dx) == np.sign(self.vx))
+                    and abs(dx.mean()) >= 0.012 * h):
+                self.occluded = False
+                self.merged_run = 0
+                self.vx = float(dx.mean()) / self.step
+                self.vy = 0.0
+                self.anchor, self.anchor_frame = best, self.frame
+                cleared = True
         if not self.occluded:
             self.clean_widths.append(best.w)
+        if not self.occluded and not cleared:
             self.vx = 0.7 * self.vx + 0.3 * (best.cx - self.anchor.cx) / k
             self.vy = 0.7 * self.vy + 0.3 * (best.cy - self.anchor.cy) / k
             self.anchor, self.anchor_frame = best, self.frame
