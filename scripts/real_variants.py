@@ -33,17 +33,18 @@ CLIP = ROOT / "assets/sports2d_demo.mp4"
 REF = ROOT / "docs/reference/sports2d_mediapipe_joints2d.csv"
 VARIANTS = ("copy", "mirror", "gray", "half", "quarter", "fps15", "dim", "noise", "blur", "tilt")
 TILT_DEG = 3.0
+SCALE = {"half": 2, "quarter": 4}   # the smaller copies' size divisor
 
 
-def frame_fn(name: str, w: int):
+def frame_fn(name: str):
     """The per-frame transform of one variant (BGR uint8 in, BGR uint8 out)."""
     rng = np.random.default_rng(7)
     if name == "mirror":
         return lambda f: cv2.flip(f, 1)
     if name == "gray":
         return lambda f: cv2.cvtColor(cv2.cvtColor(f, cv2.COLOR_BGR2GRAY), cv2.COLOR_GRAY2BGR)
-    if name in ("half", "quarter"):
-        k = 2 if name == "half" else 4
+    if name in SCALE:
+        k = SCALE[name]
         return lambda f: cv2.resize(f, (f.shape[1] // k, f.shape[0] // k), interpolation=cv2.INTER_AREA)
     if name == "blur":  # out of focus
         return lambda f: cv2.GaussianBlur(f, (0, 0), 2.5)
@@ -66,8 +67,8 @@ def write_variant(name: str, dst: Path) -> None:
     cap = cv2.VideoCapture(str(CLIP))
     fps = cap.get(cv2.CAP_PROP_FPS)
     w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
-    fn = frame_fn(name, w)
-    k = {"half": 2, "quarter": 4}.get(name, 1)
+    fn = frame_fn(name)
+    k = SCALE.get(name, 1)
     size = (w // k, h // k)
     vw = cv2.VideoWriter(str(dst), cv2.VideoWriter_fourcc(*"mp4v"), fps / 2 if name == "fps15" else fps, size)
     i = 0
@@ -103,9 +104,8 @@ def write_reference(name: str, dst: Path, width: int, height: int) -> None:
         if name == "mirror":
             xs = [i for i, c in enumerate(cols) if c.endswith("_x")]
             v[xs] = width - 1 - v[xs]
-        if name in ("half", "quarter"):
-            k = 2 if name == "half" else 4
-            v = (v + 0.5) / k - 0.5
+        if name in SCALE:
+            v = (v + 0.5) / SCALE[name] - 0.5
         if name == "tilt":  # columns come in (x, y) pairs
             xy = v.reshape(-1, 2)
             v = (xy @ M[:, :2].T + M[:, 2]).reshape(-1)

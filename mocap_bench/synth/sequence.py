@@ -163,11 +163,11 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             roi = img[oy:oy + h, ox:ox + w]
             roi[:] = roi * (1 - alpha[..., None]) + rgb
             hidden = False
+            px = kps[i, :, 0]
             for o in (occ, pole):
                 if o is not None:
                     o.draw(img, i)
                     a, b = o.span(i)
-                    px = kps[i, :, 0]
                     hidden |= bool(b > px.min() and a < px.max())
             if hidden:
                 occluded.append(i)

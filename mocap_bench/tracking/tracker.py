@@ -341,10 +341,8 @@ class Tracker:
                     h[1].append(r)
                     if len(h[1]) % self.st.lr_every == 0:  # neighbouring frames agree
                         h[2] += self._lr_score(obs, h[0])
-                h0 = hyps[0][0]
-                gone = (h0.misses > self.st.coast_frames * self._k
-                        or (h0.misses > 0 and follower.out_of_frame))
-                if gone and self.st.decide_fails and not self.st.no_recovery:
+                if (self._blob_lost(hyps[0][0], follower) and self.st.decide_fails
+                        and not self.st.no_recovery):
                     # her blob lost while both ran (found half behind a pole, she came
                     # out of it faster than the set-up's pace): decided on what was
                     # seen, then a failure as when tracking, so that she is found again
@@ -384,8 +382,7 @@ class Tracker:
             r = self._step(obs, state, fps, "tracking")
             turned = follower.turned   # she walks back: a new pass in the other direction
             failed = (state.bad >= self.st.fail_frames * self._k
-                      or state.misses > self.st.coast_frames * self._k
-                      or (state.misses > 0 and follower.out_of_frame))  # she walked out
+                      or self._blob_lost(state, follower))
             if turned and not self.st.no_recovery:
                 r = _lost(obs, fps, "she turned back")
                 state = None
@@ -398,6 +395,11 @@ class Tracker:
             yield r
         if hyps is not None:  # the video ended while deciding
             yield from self._conclude(hyps, fps)[1]
+
+    def _blob_lost(self, s: _State, follower) -> bool:
+        """Her blob has been missing longer than the tracker coasts, or she walked out."""
+        return (s.misses > self.st.coast_frames * self._k
+                or (s.misses > 0 and follower.out_of_frame))
 
     def _conclude(self, hyps: list[list], fps: float) -> tuple[_State, list[FrameResult]]:
         """End a left/right decision: the winner's state and its results, its body

@@ -509,12 +509,13 @@ class BlobFollower:
         # frame -- not an occluder that replaced her or merged with her (another size, a
         # jump, or a pole beside her making her top as wide as her: head fraction 0.6-0.9
         # behind a pole on a tuning walk, 0.3-0.5 in a turn)
-        own = (0.85 * h < best.h < 1.15 * h and best.w < 1.6 * np.median(widths)
+        wide = 1.6 * float(np.median(widths))   # wider than this: something merged with her
+        own = (0.85 * h < best.h < 1.15 * h and best.w < wide
                and abs(best.cx - prev_cx) < 0.3 * h
                and np.isfinite(best.head_frac) and best.head_frac < 0.6)
         back = along < -0.3 * abs(self.vx) and own
         self.backward = self.backward + 1 if back else 0
-        self.occluded = (best.w > 1.6 * np.median(widths) or best.h > 1.3 * h
+        self.occluded = (best.w > wide or best.h > 1.3 * h
                          or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h
                          or along < 0.3 * abs(self.vx) - 0.003 * h)
         self.merged_run = self.merged_run + 1 if self.occluded else 0
@@ -529,8 +530,7 @@ class BlobFollower:
             rb = (self.walker.blobs + [best])[-n:]
             dx = np.diff([b.cx for b in rb[::self.step]])
             if (len(rb) == n and own and self.vx != 0
-                    and all(0.85 * h < b.h < 1.15 * h and b.w < 1.6 * np.median(widths)
-                            for b in rb)
+                    and all(0.85 * h < b.h < 1.15 * h and b.w < wide for b in rb)
                     and np.all(np.sign(dx) == np.sign(self.vx))
                     and abs(dx.mean()) >= 0.012 * h):
                 self.occluded = False
