@@ -5,13 +5,13 @@ two references and by several slope estimators (issue 13).
     python scripts/cadence_reference.py DIR [DIR ...]
 
 DIR: an ``eval_heldout.py --out`` folder (sequence folders and their ``*_track``
-folders).  Per walk: the track's cadence (summary.json: the slope of its step phase
-as ``track`` took it) against the truth as ``eval`` takes it (the walker's strides
-between its strikes over the tracked span) and against the true phase's slope over the
-same frames; and the track's phase slope by other estimators (median of the per-frame
-increments, 25 %-trimmed mean, Theil-Sen over all frame pairs -- what ``track`` uses
-since this session --, one least-squares line per pass -- what it used before --, and
-whole strides only).  Last lines: how many walks are within 2 % by each.
+folders).  Per walk: the track's cadence (summary.json ``cadence_spm``, as ``track``
+reported it) against the truth as ``eval`` takes it (the walker's strides between its
+strikes over the tracked span) and against the true phase's slope over the same frames;
+the track's phase slope by several estimators (median of the per-frame increments, 25
+%-trimmed mean, Theil-Sen over all frame pairs, one least-squares line per pass, whole
+strides only); the tracked hips' stride rate (``legs``) and the mean of Theil-Sen and
+legs (``phase+legs``: what ``track`` reports since it was chosen).  Last lines: how many walks are within 2 % by each.
 """
 
 from __future__ import annotations
@@ -26,11 +26,16 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.evaluate import score_gait, tracked_span  # noqa: E402
 from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
-from mocap_bench.motion.gait import _directed_runs, cadence_from_phase  # noqa: E402
+from mocap_bench.motion.gait import (_directed_runs, cadence_from_legs,  # noqa: E402
+                                     cadence_from_phase)
+from mocap_bench.pose import ANGLE_IDX  # noqa: E402
 
 
-def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float) -> dict:
-    """Cadence (steps/min) from the step phase by robust slopes, over each pass."""
+def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float,
+           angles: np.ndarray | None = None) -> dict:
+    """Cadence (steps/min) from the step phase by robust slopes, over each pass; with
+    the track's ``angles`` also the hips' stride rate (``legs``) and its mean with the
+    Theil-Sen phase (``phase+legs``, what ``track`` reports since this session)."""
     incs, sxx, sxy = [], 0.0, 0.0
     for a, b, _ in _directed_runs(ok, direction):
         if b - a < 3:
@@ -49,6 +54,12 @@ def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float) -> dict:
     ts = cadence_from_phase(ph, ok, direction, fps)   # Theil-Sen, as track takes it
     if ts:
         out["theil_sen"] = ts
+        if angles is not None:
+            hips = angles[:, ANGLE_IDX["l_hip"]] - angles[:, ANGLE_IDX["r_hip"]]
+            legs = cadence_from_legs(hips, ok, direction, fps, ts)
+            if legs:
+                out["legs"] = legs
+                out["phase+legs"] = 0.5 * (ts + legs)
     w = whole_strides(ph, ok, direction, fps)
     if w:
         out["whole_strides"] = w
@@ -113,7 +124,7 @@ def main() -> int:
             e = {"strikes_ref": c["error_pct"],
                  "phase_ref": 100 * (c["est_spm"] / true_phase - 1) if true_phase else np.nan}
             e.update({k: 100 * (v / c["true_spm"] - 1)
-                      for k, v in robust(ph, ok, summ["direction"], fps).items()})
+                      for k, v in robust(ph, ok, summ["direction"], fps, t.angles).items()})
             rows.append((est.name[:-len("_track")], e))
     if not rows:
         print("cadence_reference: error: no walk with a cadence", file=sys.stderr)

@@ -263,3 +263,59 @@ def test_gait_table_lines_for_each_kind():
     assert gait_table(g).splitlines() == [
         "foot_strike  4 true events, 50 % within 2 frames, mean offset +1.25 frames",
         "foot_off     3 true events, 100 % within 2 frames, mean offset -0.50 frames"]
+
+
+def _wave(t: np.ndarray, f: float, shift: float = 0.0) -> np.ndarray:
+    """A periodic waveform of rate ``f`` (Hz) that is no sinusoid (a 2nd and 3rd harmonic)."""
+    w = 2 * np.pi * f * (t - shift)
+    return np.sin(w) + 0.4 * np.cos(2 * w + 0.3) + 0.25 * np.sin(3 * w - 1.0)
+
+
+def test_harmonic_rate_reads_a_short_waveform_in_pieces():
+    """Two passes of 2.3 and 1.7 periods, each with its own offset, drift and amplitude,
+    noise of a tenth of the swing: the shared rate within 0.5 %, most of the variance
+    explained; pure noise explains little; an empty range is None."""
+    from mocap_bench.motion.gait import harmonic_rate
+
+    rng = np.random.default_rng(3)
+    f, fps = 0.83, 25.0
+    t1 = np.arange(0, 2.3 / f, 1 / fps)
+    t2 = 10.0 + np.arange(0, 1.7 / f, 1 / fps)
+    segs = [(t1, 3.0 + 0.5 * t1 + _wave(t1, f) + rng.normal(0, 0.1, t1.size)),
+            (t2, -2.0 - 0.2 * t2 + 2.0 * _wave(t2, f, 0.37) + rng.normal(0, 0.1, t2.size))]
+    r, share = harmonic_rate(segs, 0.6, 1.1)
+    assert abs(r / f - 1) < 0.005 and share > 0.9
+    noise = [(t1, rng.normal(0, 1, t1.size))]
+    assert harmonic_rate(noise, 0.6, 1.1)[1] < 0.5
+    assert harmonic_rate(segs, 1.1, 0.6) is None and harmonic_rate([], 0.6, 1.1) is None
+
+
+def test_cadence_from_legs_is_the_stride_rate_of_the_hips():
+    """The hips' difference repeats once a stride: 96 steps/min found from a phase's
+    guess 8 % off, within 0.5 %."""
+    from mocap_bench.motion.gait import cadence_from_legs
+
+    fps, spm, n = 25.0, 96.0, 90
+    t = np.arange(n) / fps
+    hip = 20 * _wave(t, spm / 120.0) + np.random.default_rng(1).normal(0, 1.0, n)
+    c = cadence_from_legs(hip, np.ones(n, bool), 1, fps, around_spm=1.08 * spm)
+    assert abs(c / spm - 1) < 0.005
+    assert cadence_from_legs(hip, np.ones(n, bool), 1, fps, around_spm=0.0) is None
+
+
+def test_the_cadence_is_the_mean_of_the_phase_and_the_legs():
+    """Both estimates known: their mean ("phase+legs"); no hips: the phase's alone; no
+    phase: nothing."""
+    from mocap_bench.motion.gait import cadence_estimates, choose_cadence
+
+    fps, n = 25.0, 100
+    t = np.arange(n) / fps
+    ok = np.ones(n, bool)
+    est = cadence_estimates(_step_phase(n, fps, 101.0), ok, 1, fps,
+                            hip_diff=20 * _wave(t, 99.0 / 120.0))
+    assert abs(est["phase"] / 101 - 1) < 1e-6 and abs(est["legs"] / 99 - 1) < 0.005
+    c, src = choose_cadence(est)
+    assert src == "phase+legs" and c == pytest.approx(0.5 * (est["phase"] + est["legs"]))
+    alone = cadence_estimates(_step_phase(n, fps, 101.0), ok, 1, fps)
+    assert set(alone) == {"phase"} and choose_cadence(alone) == (alone["phase"], "phase")
+    assert cadence_estimates(np.full(n, np.nan), ok, 1, fps, hip_diff=np.zeros(n)) == {}

@@ -1967,9 +1967,12 @@ def test_track_writer_times_cadence_and_folder(tmp_path, assets):
     # gait on the same clock: one cycle a second is 120 steps/min and a 1-s stride,
     # not the 100 and 1.2 s that the container's 25 fps would make of 30-fps frames
     g = s["gait"]
-    assert g["cadence_source"] == "phase" and g["cadence_spm"] == pytest.approx(120.0, rel=1e-6)
-    assert g["cadence_spm"] == pytest.approx(cadence_from_phase(phase, np.ones(n, bool), 1, fps,
-                                                                time_s=t_true))
+    # (the phase's and the hips' own rate, both 120; no silhouette in these results)
+    assert g["cadence_source"] == "phase+legs" and g["cadence_spm"] == pytest.approx(120.0, rel=1e-3)
+    assert g["cadence_estimates"]["phase"] == pytest.approx(
+        cadence_from_phase(phase, np.ones(n, bool), 1, fps, time_s=t_true))
+    assert g["cadence_estimates"]["phase"] == pytest.approx(120.0, rel=1e-6)
+    assert "feet" not in g["cadence_estimates"]
     assert g["stride_time_s"]["mean"] == pytest.approx(1.0, abs=0.02)
     assert g["speed_h_per_s"] == pytest.approx(4.0 * 30.0 / 300.0, rel=0.02)
     with pytest.raises(ValueError, match="^no frames to write$"):
@@ -2309,7 +2312,8 @@ def test_track_writer_untimed_rows_unknown_directions_and_no_height(tmp_path, as
     inner = np.r_[5:n - 5]
     assert np.nanmedian(np.abs(t.velocities[inner] - fd[inner])) < 0.1 * np.nanmedian(np.abs(fd[inner]))
     # the phase's 2 units a frame at 25 fps: one step (50 units) a second, on the rate's clock
-    assert s["passes"] == [] and s["gait"]["cadence_spm"] == pytest.approx(60.0)
+    # (the walk's hips repeat at their own rate: the legs' estimate is another matter)
+    assert s["passes"] == [] and s["gait"]["cadence_estimates"]["phase"] == pytest.approx(60.0)
     s0 = write(tmp_path / "b", {"body_height_px": 300.0, "fps": fps, "direction": 0},
                np.arange(n) / fps)
     assert s0["gait"]["cadence_spm"] == pytest.approx(s["gait"]["cadence_spm"])

@@ -514,7 +514,7 @@ def test_track_folder_has_events_confidence_and_gait(held_out):
     meta = json.loads((seq / "meta.json").read_text())
     sc = score_gait(gt, est, read_posture_csv(seq / "gt_posture.csv").angles, meta["fps"],
                     est_cadence=g["cadence_spm"], span_s=tracked_span(t))
-    assert g["cadence_source"] == "phase"
+    assert g["cadence_source"] == "phase+legs"
     assert sc["foot_strike"]["n"] >= 3 and sc["foot_strike"]["recall"] >= 0.95, sc
     assert abs(sc["cadence"]["error_pct"]) < 2.0, sc["cadence"]
     # the strikes alone (sub-frame instants from gait_events.csv) agree within a step's

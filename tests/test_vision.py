@@ -450,3 +450,4 @@ def test_the_box_follows_her_own_blob_when_she_turns():
         if follower.turned and turned_at is None:
             turned_at = t
     assert turned_at is not None and turned_at - 20 <= 6, turned_at
+

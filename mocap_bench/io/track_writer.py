@@ -97,8 +97,10 @@ class TrackWriter:
                   for e in events]
         H = float(summary.get("body_height_px", float("nan")))
         phase = np.array([r[4] for r in self.rows], float)
+        hip_diff = post[:, 2 + ANGLE_IDX["l_hip"]] - post[:, 2 + ANGLE_IDX["r_hip"]]
         summary["gait"] = (gait_parameters(events, kps, direction, self.fps, H, self.height_m,
-                                           phase=phase, time_s=table.time_s if timed else None)
+                                           phase=phase, time_s=table.time_s if timed else None,
+                                           hip_diff=hip_diff)
                            if np.isfinite(H) else {})
         # rows -> the video's frame numbers
         events = [replace(e, frame=int(frames[e.frame])) for e in events]

@@ -201,6 +201,101 @@ def cadence_from_phase(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
     return 60.0 * slope / 50.0 if slope > 0 else None
 
 
+def _segments(y: np.ndarray, ok: np.ndarray, direction, fps: float,
+              time_s: np.ndarray | None, min_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(t, y) of each pass (:func:`_directed_runs` of the tracked frames ``ok``), its
+    frames where ``y`` is finite, spanning at least ``min_s``; t in seconds on the
+    frames' own clock.  A pass is one segment across the frames ``y`` lacks: the
+    walker's rhythm runs on through them."""
+    y = np.asarray(y, float)
+    T = (np.arange(len(y), dtype=float) / fps if time_s is None else np.asarray(time_s, float))
+    out = []
+    for a, b, _ in _directed_runs(np.asarray(ok, bool), direction):
+        k = np.flatnonzero(np.isfinite(y[a:b])) + a
+        if len(k) >= 3 and T[k[-1]] - T[k[0]] >= min_s:
+            out.append((T[k], y[k]))
+    return out
+
+
+def harmonic_rate(segments: list[tuple[np.ndarray, np.ndarray]], lo_hz: float, hi_hz: float,
+                  harmonics: int = 3, steps: int = 600) -> tuple[float, float] | None:
+    """The repetition rate (Hz) in [lo_hz, hi_hz] of a periodic signal seen in several
+    segments, and the share of its variance that rate explains.
+
+    At each trial rate f (a geometric grid of ``steps`` rates, then a parabola through
+    the best three) every segment is fitted by least squares with a line plus
+    ``harmonics`` harmonics of f (cos and sin of 2 pi h f t); the rate kept explains the
+    most variance, pooled over the segments.  Why not the spacing of peaks or the phase's
+    slope: a short walk has two or three periods, and every frame of them takes part in a
+    fit of the whole waveform, whatever its shape (the harmonics) and however the
+    segments are placed (each has its own line and amplitudes; only the rate is shared).
+    The share is of the variance a line (each segment's own) leaves.  None when no
+    segment has variance or the bounds are not a range.
+    """
+    if not (0 < lo_hz < hi_hz) or not segments:
+        return None
+    fs = np.geomspace(lo_hz, hi_hz, steps)
+    score = np.zeros(steps)
+    total = base = 0.0
+    for t, y in segments:
+        t = np.asarray(t, float) - float(np.mean(t))
+        y = np.asarray(y, float) - float(np.mean(y))
+        yy = float(y @ y)
+        if yy <= 0 or len(y) < 2 * harmonics + 3:
+            continue
+        tn = t / max(float(np.abs(t).max()), 1e-9)
+        line = float((tn @ y) ** 2 / max(float(tn @ tn), 1e-12))   # what a line explains
+        total += yy - line
+        base += line
+        chunk = max(1, 200_000 // len(t))
+        for c0 in range(0, steps, chunk):
+            w = 2.0 * np.pi * fs[c0:c0 + chunk, None, None] * t[None, :, None] * \
+                np.arange(1, harmonics + 1)[None, None, :]                     # (F, N, H)
+            F = len(w)
+            A = np.concatenate([np.ones((F, len(t), 1)), np.broadcast_to(tn[None, :, None], (F, len(t), 1)),
+                                np.cos(w), np.sin(w)], axis=2)                   # (F, N, P)
+            G = A.transpose(0, 2, 1) @ A
+            b = A.transpose(0, 2, 1) @ y
+            coef = np.linalg.solve(G + 1e-9 * np.eye(G.shape[1]), b[..., None])[..., 0]
+            score[c0:c0 + chunk] += np.einsum("fp,fp->f", coef, b)          # explained
+    if total <= 0:
+        return None
+    j = int(np.argmax(score))
+    f = float(fs[j])
+    if 0 < j < steps - 1:
+        den = score[j - 1] - 2 * score[j] + score[j + 1]
+        if den < 0:
+            step = np.log(fs[1] / fs[0])
+            f = float(np.exp(np.log(f) + step * 0.5 * (score[j - 1] - score[j + 1]) / den))
+    return f, float((score[j] - base) / total)
+
+
+LEGS_AROUND = 0.25
+""":func:`cadence_from_legs` looks within this fraction of the phase's cadence."""
+
+
+def cadence_from_legs(hip_diff: np.ndarray, ok: np.ndarray, direction, fps: float,
+                      around_spm: float, time_s: np.ndarray | None = None,
+                      min_s: float = 0.4) -> float | None:
+    """Cadence (steps/min) from the tracked thighs: the stride rate of the difference of
+    the two hip angles (left minus right, one stride per period and only odd harmonics,
+    since each side repeats the other half a stride later) by :func:`harmonic_rate`,
+    within :data:`LEGS_AROUND` of ``around_spm`` (the phase's cadence).
+
+    Why beside the phase: the phase advances by the motion model's step (paper eq. 6)
+    plus nudges toward the best-matching pose, and its slope counts every nudge; the
+    hips are what the image pinned down at each frame, and their repetition rate comes
+    from the waveform as a whole.  The two err differently; their mean is closer than
+    either (tuning walks, :func:`choose_cadence`).
+    """
+    if not (around_spm and around_spm > 0):
+        return None
+    seg = _segments(hip_diff, ok, direction, fps, time_s, min_s)
+    f0 = around_spm / 120.0
+    r = harmonic_rate(seg, f0 * (1 - LEGS_AROUND), f0 * (1 + LEGS_AROUND), harmonics=3)
+    return None if r is None else 120.0 * r[0]
+
+
 def _alternate_steps(strikes: list[GaitEvent], fps: float, keep) -> list[float]:
     """Durations (s) of the steps between consecutive strikes (sorted by instant) of
     alternate feet that ``keep(a, b)`` accepts (one pass, a later instant): the steps
@@ -219,16 +314,48 @@ def _strides(strikes: list[GaitEvent], fps: float, keep) -> list[float]:
     return out
 
 
+def cadence_estimates(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
+                      time_s: np.ndarray | None = None, hip_diff: np.ndarray | None = None
+                      ) -> dict:
+    """Each cadence estimate the track allows (steps/min; see :func:`gait_parameters`):
+    ``phase`` and, with ``hip_diff``, ``legs``; a key is absent when its estimate is
+    not possible (no phase: no key at all)."""
+    out: dict = {}
+    c = cadence_from_phase(phase, ok, direction, fps, time_s=time_s)
+    if c is None:
+        return out
+    out["phase"] = c
+    if hip_diff is not None:
+        legs = cadence_from_legs(hip_diff, ok, direction, fps, c, time_s)
+        if legs is not None:
+            out["legs"] = legs
+    return out
+
+
+def choose_cadence(est: dict) -> tuple[float, str]:
+    """(cadence, source) from :func:`cadence_estimates`' dict (which has ``phase``): the
+    mean of the phase's and the legs' where both are known ("phase+legs"), else the
+    phase's.  Chosen on tuning walks (seeds 221-229, every look, 144 walks): within 2 %
+    of the walker's own cadence in 141 against the phase's 138."""
+    if est.get("legs") is not None:
+        return 0.5 * (est["phase"] + est["legs"]), "phase+legs"
+    return est["phase"], "phase"
+
+
 def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: float,
                     body_height_px: float, height_m: float | None = None,
-                    phase: np.ndarray | None = None, time_s: np.ndarray | None = None) -> dict:
+                    phase: np.ndarray | None = None, time_s: np.ndarray | None = None,
+                    hip_diff: np.ndarray | None = None) -> dict:
     """Cadence, stride time, step length, stance % and speed (DESIGN.md §3 ``gait``).
 
-    With the track's ``phase`` (N,) the cadence is :func:`cadence_from_phase` over the
-    tracked frames (``cadence_source`` "phase"), else the strikes' ("strikes").  Empty
-    dict when there are fewer than two strikes.  ``time_s`` (N,): the rows' own times
-    (a variable frame rate; the events' ``time_s`` then on the same clock); else frame
-    / ``fps``.
+    The cadence: the strikes' steps over the time they took (``cadence_source``
+    "strikes"); with the track's ``phase`` (N,), :func:`cadence_from_phase` over the
+    tracked frames ("phase"), and with ``hip_diff`` (N,; left minus right hip angle)
+    too, the mean of that and :func:`cadence_from_legs` ("phase+legs",
+    :func:`choose_cadence`).  summary.json ``gait.cadence_estimates`` keeps each.
+    Empty dict when there are fewer than two strikes.  ``time_s`` (N,): the rows' own
+    times (a variable frame rate; the events' ``time_s`` then on the same clock); else
+    frame / ``fps``.
     """
     T = (np.arange(len(kps), dtype=float) / fps if time_s is None
          else np.asarray(time_s, float))
@@ -256,9 +383,10 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
         out["cadence_spm"] = 60.0 / step_s
         out["cadence_source"] = "strikes"
     if phase is not None:
-        c = cadence_from_phase(phase, ok, direction, fps, time_s=time_s)
-        if c is not None:
-            out["cadence_spm"], out["cadence_source"] = c, "phase"
+        est = cadence_estimates(phase, ok, direction, fps, time_s, hip_diff)
+        if est.get("phase") is not None:
+            out["cadence_spm"], out["cadence_source"] = choose_cadence(est)
+            out["cadence_estimates"] = est
     if stride:
         st = np.array(stride, float)
         out["stride_time_s"] = {"mean": float(st.mean()), "sd": float(st.std())}
