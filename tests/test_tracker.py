@@ -706,3 +706,73 @@ def test_the_body_height_is_measured_again_over_the_decision(assets):
     s3 = _State(old, 1, 10.0, 3.0, post.copy(), {})
     tr._remeasure_height(res, s3)
     assert s3.shape is old
+
+
+def test_locate_rate_reads_phase_and_rate_over_a_run_of_frames():
+    """A run of 40 frames whose silhouettes are a reference cycle's at a known phase and
+    rate (plus noise, three frames missing): the rate within 2 % and the first frame's
+    phase within 2 units; a cycle whose two steps look alike: its step period from the
+    frames' self-similarity within 3 %."""
+    from mocap_bench.tracking.refcycle import IMG_H, IMG_W, locate_rate, step_frames
+
+    rng = np.random.default_rng(4)
+    T = 100
+    # a smooth cycle of images: a few Fourier modes in phase
+    base = rng.normal(size=(6, IMG_H, IMG_W)).astype(np.float32)
+    ph = 2 * np.pi * np.arange(T) / T
+    V = (base[0] + np.cos(ph)[:, None, None] * base[1] + np.sin(ph)[:, None, None] * base[2]
+         + np.cos(2 * ph)[:, None, None] * base[3] + np.sin(3 * ph)[:, None, None] * base[4])
+    V -= V.mean(axis=(1, 2), keepdims=True)
+    V /= np.linalg.norm(V.reshape(T, -1), axis=1)[:, None, None]
+    fps, d, phi0 = 25.0, 3.48, 37.0
+    imgs = []
+    for k in range(40):
+        im = V[int(round(phi0 + k * d)) % T] + rng.normal(0, 0.01, (IMG_H, IMG_W))
+        imgs.append((im / np.linalg.norm(im)).astype(np.float32))
+    for k in (7, 8, 20):
+        imgs[k] = None
+    phi, rate, score = locate_rate(imgs, V.astype(np.float32), fps)
+    assert abs(rate / d - 1) < 0.02 and abs(phi - phi0) <= 2 and score > 0.8
+    with pytest.raises(ValueError, match="no silhouette"):
+        locate_rate([None, None], V, fps)
+    # the same frames' own step period: the half-cycle repeats (T/2 / rate frames)
+    half = np.r_[V[:50], V[:50]]          # a side view: each step's silhouettes alike
+    imgs = [half[int(round(phi0 + k * d)) % T].copy() for k in range(40)]
+    imgs[11] = None
+    L = step_frames(imgs, fps)
+    assert abs(L / (50 / d) - 1) < 0.03
+    assert step_frames([None] * 5 + imgs[:2], fps) is None
+
+
+@pytest.mark.slow
+def test_a_phase_rate_guessed_35_percent_fast_is_located_again(tmp_path, assets, monkeypatch):
+    """The initialization's rate from 0.2 s of silhouettes can be far off; forced 35 %
+    fast on a held-out low-contrast walk (the legs barely show, so the phase's nudges
+    cannot undo it), the decision's frames locate it again (summary.json
+    ``rate_relocations``) and the legs are not mirrored; with the relocation off the
+    phase runs away and they are (legs 12 deg, 29 % mirrored)."""
+    import mocap_bench.tracking.tracker as tr
+
+    seq = tmp_path / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq, SynthSettings(seed=43, direction="left",
+                                                                  look="low_contrast"))
+    real = tr.locate_phase
+
+    def fast(images, V, fps, *a, **k):
+        return [(phi, 1.35 * d, sc) for phi, d, sc in real(images, V, fps, *a, **k)]
+
+    monkeypatch.setattr(tr, "locate_phase", fast)
+    out = {}
+    for tol in (0.15, 0.0):
+        o = tmp_path / f"t{tol}"
+        s = track_video(seq / "video.mp4", o, progress=False,
+                        settings=tr.TrackerSettings(rate_tolerance=tol))
+        out[tol] = (s, evaluate_files(seq / "gt_posture.csv", o / "posture.csv"))
+    s, e = out[0.15]
+    assert len(s["rate_relocations"]) >= 1
+    r = s["rate_relocations"][0]
+    assert r["to"] < r["from"] / 1.15
+    assert e.swap_rate < 0.05 and e.legs < 7.0, e
+    s0, e0 = out[0.0]
+    assert s0["rate_relocations"] == []
+    assert e0.swap_rate > 0.2 and e0.legs > 1.5 * e.legs, e0

@@ -98,6 +98,78 @@ def locate_phase(images: list[np.ndarray], V: np.ndarray, fps: float,
     return out
 
 
+RATE_PERIODS_S = np.geomspace(0.7, 1.6, 84)
+"""Gait cycles (seconds) :func:`locate_rate` tries: the tracker's phase-rate limits
+(``Tracker._update_phase``), 1 % apart."""
+
+
+def locate_rate(images: list[np.ndarray | None], V: np.ndarray, fps: float,
+                periods_s: np.ndarray = RATE_PERIODS_S) -> tuple[float, float, float]:
+    """(phi, dphi, score): the phase of ``images[0]``'s frame and the phase rate per frame
+    that best explain a run of consecutive frames' normalized silhouettes (None where a
+    frame has none) by the reference cycle -- :func:`locate_phase`'s correlation, on a
+    finer grid of cycles and over every phase at once.
+
+    Why again after the initialization: its ``init_frames`` silhouettes are 0.2 s, a
+    sixth of a cycle, so the rate they give is a guess (+35 % on a tuning walk); the
+    left/right decision's 30-60 frames hold one to two steps, and over those the rate is
+    within ~6 % (tuning walks).  The half-cycle twin ``phi + T/2`` explains them as well.
+    """
+    T = len(V)
+    ks = np.array([k for k, im in enumerate(images) if im is not None])
+    if len(ks) == 0:
+        raise ValueError("no silhouette to locate the rate from")
+    C = np.stack([V.reshape(T, -1) @ images[k].ravel() for k in ks])   # (n, T)
+    rows = np.arange(len(ks))[None, :]
+    phis = np.arange(T, dtype=float)[:, None]
+    best = (-np.inf, 0.0, 0.0)
+    for per in periods_s:
+        d = T / (per * fps)
+        idx = np.rint(phis + ks[None, :] * d).astype(int) % T               # (T, n)
+        sc = C[rows, idx].mean(axis=1)
+        j = int(np.argmax(sc))
+        if sc[j] > best[0]:
+            best = (float(sc[j]), float(j), float(d))
+    return best[1], best[2], best[0]
+
+
+def step_frames(images: list[np.ndarray | None], fps: float,
+                cycle_s: tuple[float, float] = (RATE_PERIODS_S[0], RATE_PERIODS_S[-1])
+                ) -> float | None:
+    """The step period in frames of a run of consecutive frames' normalized silhouettes
+    (None where a frame has none), from the silhouettes alone: the lag, between half
+    the shortest and half the longest gait cycle of ``cycle_s``, at which frames are
+    most alike on average (the mean of ``images[i] . images[i + lag]``), refined by a
+    parabola.  None without a lag in range that two frames span.
+
+    A side view shows the left step and the right step alike, so the silhouettes repeat
+    every step (BenAbdelkader, Cutler & Davis 2002, self-similarity of a walker).  This
+    needs no reference cycle, so it is a check on :func:`locate_rate` that does not
+    share its errors: on tuning walks the reference cycle read two clean treadmill walks
+    14 % slow; their self-similarity said their rate within 1 %.
+    """
+    ks = np.array([k for k, im in enumerate(images) if im is not None])
+    if len(ks) < 3:
+        return None
+    X = np.stack([images[k].ravel() for k in ks]).astype(np.float64)
+    S = X @ X.T
+    lag = ks[None, :] - ks[:, None]
+    lo = max(1, int(np.floor(0.5 * cycle_s[0] * fps)))
+    hi = int(np.ceil(0.5 * cycle_s[1] * fps))
+    lags = np.arange(lo - 1, hi + 2)
+    a = np.array([S[lag == L].mean() if L > 0 and np.any(lag == L) else np.nan for L in lags])
+    inner = np.isfinite(a[1:-1])
+    if not inner.any():
+        return None
+    j = 1 + int(np.nanargmax(np.where(inner, a[1:-1], -np.inf)))
+    L = float(lags[j])
+    if np.isfinite(a[j - 1]) and np.isfinite(a[j + 1]):
+        den = a[j - 1] - 2 * a[j] + a[j + 1]
+        if den < 0:
+            L += 0.5 * (a[j - 1] - a[j + 1]) / den
+    return L
+
+
 def reference_cycle_from_sequences(seq_dirs: list[Path]) -> np.ndarray:
     """Build V from synthetic sequence folders rendered from training motion.
 

@@ -118,6 +118,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
         "body_height_px": tracker.body_height, "body_width_scale": tracker.width_scale,
         "body_height_evidence": tracker.body_evidence,
         "lr_decisions": tracker.lr_decisions,
+        "rate_relocations": tracker.rate_relocations,
         "reinitializations": tracker.reinitializations,
         "seed": st.seed, "settings": st.to_dict(), "video": str(video),
         "video_fps": tracker.pipeline.info.fps, "model": str(model or DEFAULT_MODEL),

@@ -64,7 +64,7 @@ from ..vision.pipeline import FramePipeline, Observation
 from .condensation import ess, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate
 from .leftright import N_EVIDENCE, hypothesis_costs, log_ratio, lr_parts, mirrored
-from .refcycle import locate_phase, normalized_silhouette
+from .refcycle import locate_phase, locate_rate, normalized_silhouette, step_frames
 from .results import FrameResult, LimbState
 from .steps import StepCheck
 
@@ -116,6 +116,11 @@ class TrackerSettings:
     # from the chosen hypothesis's state there (0 = off): the first frames are tracked
     # from a phase located on a few silhouettes and lag the image until it has converged
     backward_frames: int = 30
+    # at the end of a left/right decision the phase rate is located again over its frames'
+    # silhouettes (refcycle.locate_rate); when the state's rate differs from it by more
+    # than this fraction, the state takes it, and the phase its nearest half-cycle twin
+    # (0 = off; see Tracker._relocate_rate)
+    rate_tolerance: float = 0.15
     backward_particles: float = 0.25  # of the full particle counts, in that pass
     # that pass runs at her pace over those frames as the forward pass saw it, not at the
     # state's last rate (tuning walk 229_768_right_occ: that rate was 7 % fast, the first
@@ -286,6 +291,7 @@ class Tracker:
         self.width_scale = float("nan")
         self.body_evidence: dict = {}   # what the body height rests on (summary.json)
         self.lr_decisions: list[dict] = []  # each left/right decision's evidence (summary.json)
+        self.rate_relocations: list[dict] = []  # phase rates located again (summary.json)
         self.direction = 0
         self.pipeline: FramePipeline | None = None
         self._follower = None
@@ -406,8 +412,87 @@ class Tracker:
         height measured again over them and its first frames tracked again backward."""
         state, results, _ = self._choose(hyps)
         self._remeasure_height(results, state)
-        self._retrack_backward(results, state, fps)
+        phases = self._relocate_rate(results, state, fps)
+        self._retrack_backward(results, state, fps, phases)
         return state, results
+
+    def _relocate_rate(self, results: list[FrameResult], state: _State, fps: float
+                       ) -> np.ndarray | None:
+        """The phase rate located again over the decision's frames; the state takes it
+        when its own rate is more than ``rate_tolerance`` off.
+
+        The initialization located the phase and its rate on ``init_frames``
+        silhouettes (paper §3.1), a sixth of a cycle; the rate adapts only through the
+        phase's small nudges toward the best-matching pose (:meth:`_update_phase`), and
+        where the legs barely show (trousers of the floor's colour) the legs follow the
+        prior, the nudges are near zero, and a rate 35 % fast stays so: the phase runs
+        half a cycle ahead in 40 frames and the legs are mirrored.  The decision's
+        30-60 frames hold a step or two, enough for the reference cycle to tell the rate
+        (:func:`~.refcycle.locate_rate`); it is taken only when the silhouettes' own step
+        period (:func:`~.refcycle.step_frames`) also puts the state's rate more than
+        ``rate_tolerance`` off, on the same side.  Returns the located phase of each result
+        (the half-cycle twin nearest the track's phase over the decision's first third),
+        or None when the state kept its own; summary.json ``rate_relocations`` lists each change.
+        """
+        tol = self.st.rate_tolerance
+        if tol <= 0 or len(results) < 2 or self.V is None:
+            return None
+        first = results[0].index
+        n = results[-1].index - first + 1
+        images: list = [None] * n
+        for r in results:
+            o = r.obs
+            if o is not None and o.feats is not None and not o.occluded:
+                images[r.index - first] = normalized_silhouette(o.feats.sil, state.direction)
+        have = sum(im is not None for im in images)
+        if have < max(10, 0.6 * n):
+            return None
+        phi0, d, _ = locate_rate(images, self.V, fps)
+        cur = abs(state.dphi)
+        T = self.model.T
+        if cur <= 0 or abs(np.log(d / cur)) <= np.log1p(tol):
+            return None
+        # the silhouettes' own step period must say so too (the reference cycle alone
+        # read two clean treadmill walks 14 % slow)
+        L = step_frames(images, fps)
+        if L is None or np.log(T / 2 / L / cur) * np.log(d / cur) <= 0 \
+                or abs(np.log(T / 2 / L / cur)) <= np.log1p(tol):
+            return None
+        k = np.array([r.index - first for r in results], float)
+        located = (phi0 + k * d) % T
+        # the twin nearest the track where the wrong rate had run least far: its first
+        # third (the decision chose left/right there; by the end a rate 35 % off is a
+        # quarter cycle away and either twin is as near)
+        m = max(5, len(results) // 3)
+        ph = np.array([r.phase for r in results[:m]], float)
+        off = ((located[:m] - ph + T / 2) % T) - T / 2
+        off = off[np.isfinite(off)]
+        if off.size and abs(float(np.median(off))) > T / 4:
+            located = (located + T / 2) % T
+        self.rate_relocations.append({"frame": int(results[-1].index), "from": cur,
+                                      "to": float(d)})
+        state.filters, state.posture = self._shift_phase(state.filters, state.posture,
+                                                         state.phase, float(located[-1]))
+        state.phase = float(located[-1])
+        state.dphi = float(np.sign(state.dphi) * d)
+        return located
+
+    def _shift_phase(self, filters: dict, posture: np.ndarray, old: float, new: float
+                     ) -> tuple[dict, np.ndarray]:
+        """Filters and posture moved from phase ``old`` to ``new``, each particle keeping
+        its deviation from the mean walk (eq. 6's ``q - u``): ``q + u(new) - u(old)``.
+        Left where they were, the particles hold the old phase's legs, eq. 6 takes
+        several frames to undo that, and the phase's nudges toward those legs meanwhile
+        drag the rate back toward the one just corrected."""
+        du = self.model.at_phase(np.array([new]))[0][0] - self.model.at_phase(np.array([old]))[0][0]
+        out = {}
+        for limb, f in filters.items():
+            cols = [ANGLE_IDX[n] for n in f.names]
+            out[limb] = replace(f, particles=f.particles + du[cols],
+                                estimate=f.estimate + du[cols])
+        post = posture.copy()
+        post[2:] += du
+        return out, post
 
     def _remeasure_height(self, results: list[FrameResult], state: _State) -> None:
         """Her body height again, from every frame of the decision (init frames included).
@@ -444,7 +529,8 @@ class Tracker:
         state.shape = shape
         self.body_height = H
 
-    def _retrack_backward(self, results: list[FrameResult], state: _State, fps: float) -> None:
+    def _retrack_backward(self, results: list[FrameResult], state: _State, fps: float,
+                          phases: np.ndarray | None = None) -> None:
         """Track the first frames after an initialization again, backward in time.
 
         The forward track starts from a phase located on ``init_frames`` silhouettes
@@ -455,6 +541,8 @@ class Tracker:
         in reverse order, the phase going backward (eq. 6 with ``u_t`` and ``u_{t-1}``
         exchanged in time), and their estimates replace the forward ones.  Statuses and
         events stay those of the forward pass; nothing is read twice from the video.
+        ``phases``: each result's phase as :meth:`_relocate_rate` located it (the pass
+        then starts from its phase and runs at its rate), or None.
         """
         n = min(len(results), self.st.backward_frames * self._k)
         if n < 2 or results[n - 1].limbs == {}:
@@ -472,7 +560,11 @@ class Tracker:
         ph = np.unwrap(np.array([r.phase for r in results[:n]]) % (self.model.T / 2),
                        period=self.model.T / 2)
         dphi = float(ph[-1] - ph[0]) / (n - 1) if self.st.backward_rate else state.dphi
-        s = _State(state.shape, state.direction, r0.phase, -dphi, r0.posture.copy(),
+        phase0, post0 = r0.phase, r0.posture.copy()
+        if phases is not None:   # the rate located again: its phase, each particle with it
+            dphi, phase0 = abs(state.dphi), float(phases[n - 1])
+            filters, post0 = self._shift_phase(filters, post0, r0.phase, phase0)
+        s = _State(state.shape, state.direction, phase0, -dphi, post0,
                    filters, offset=dict(state.offset))
         live = self._follower
         try:
