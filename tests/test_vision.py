@@ -164,46 +164,6 @@ def test_growing_steadily_is_walking_toward_the_camera():
     assert not _grows_steadily(120.0 * 1.01 ** k[:9])             # too few frames
 
 
-def test_a_rigid_panel_carried_past_is_not_a_walker():
-    """A textured panel torn by the silhouette (its top 0.7 of its width, under the 0.8
-    of a whole panel) moving steadily at a walking pace keeps its width: not chosen. A
-    walker beside it whose legs swing (the same top, her box 13 % wider and narrower)
-    is; the pure test at its bounds."""
-    from mocap_bench.vision.blobs import Blob, rigid
-
-    H, W = 200, 400
-
-    def panel(x: int) -> np.ndarray:
-        m = np.zeros((H, W), np.uint8)
-        m[30:170, x:x + 40] = 1
-        m[30:44, x + 28:x + 40] = 0                      # a torn top: 0.7 of the width
-        for y in range(60, 160, 8):                      # texture holes: fill < 0.8
-            m[y:y + 4, x + 6:x + 34] = 0
-        return m
-
-    def walker(x: int, k: int) -> np.ndarray:
-        m = np.zeros((H, W), np.uint8)
-        m[30:52, x + 4:x + 24] = 1                       # head + shoulders, wide top
-        m[52:110, x:x + 28] = 1
-        sw = int(round(6 * np.sin(2 * np.pi * k / 14)))  # legs swing
-        m[110:170, x - abs(sw):x + 6] = 1
-        m[110:170, x + 22:x + 28 + abs(sw)] = 1
-        return m
-
-    for who in ("panel", "walker"):
-        f = BlobFollower((W, H))
-        found = None
-        for k in range(20):
-            m = panel(40 + 4 * k) if who == "panel" else walker(40 + 4 * k, k)
-            found = f.update(find_blobs(m, 50)[0]) or found
-        assert (found is None) == (who == "panel"), who
-    boxes = [Blob(0, 0, w, 100, 1, 0, 0, 1) for w in (40, 41, 43)]
-    assert rigid(boxes, np.array([0.6, 0.6, 0.5]))
-    assert not rigid(boxes, np.array([0.5, 0.5, 0.6]))           # a head on top
-    assert not rigid(boxes + [Blob(0, 0, 45, 100, 1, 0, 0, 1)], np.full(4, 0.6))
-    assert not rigid(boxes[:2], np.full(2, 0.6))                 # too few frames
-
-
 def test_a_walker_lost_soon_after_she_was_found_is_refound_at_her_real_pace():
     """Found half behind a pole, the part of her that shows moves at a fraction of her
     pace; lost soon after, she must be re-found when she walks on at her own pace (a

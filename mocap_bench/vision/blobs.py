@@ -225,34 +225,6 @@ def person_fill(b: Blob) -> bool:
     return b.area < 0.8 * b.w * b.h
 
 
-RIGID_WIDTH = 1.10
-"""Widest over narrowest box of a candidate's confirmation frames below which it is
-rigid: a walker's legs swing her box's width by 13 % or more within any 0.24 s (tuning
-walks 221-229 and 234-239, every look: 1.13-2.55 at the moment she was chosen)."""
-
-RIGID_HEAD = 0.55
-""":func:`rigid`'s head fraction (median): a walker's top is her head, a carried
-panel's top is as wide as it is, or nearly (tuning walks: walkers 0.22-0.67, a textured
-grey panel torn by the silhouette 0.68)."""
-
-
-def rigid(blobs: list[Blob], head_fracs: np.ndarray) -> bool:
-    """A candidate that does not change shape while it moves: its boxes' widths within
-    :data:`RIGID_WIDTH` of each other and its top wide (median head fraction at least
-    :data:`RIGID_HEAD`).  Why both: a panel whose texture the silhouette tears has a top
-    narrower than the 0.8 of a whole panel (``max_head_frac``), and a walker's width
-    alone can hold for a few frames at the widest of her stride; no walker had both
-    (tuning walks: those with a head fraction of 0.55 or more varied their width by
-    1.35 or more).  A panel carried past in a grey video was followed for 45 frames in
-    her stead (``0walk_forward_238_384_left_occ_gray``)."""
-    if len(blobs) < 3:
-        return False
-    w = np.array([b.w for b in blobs], float)
-    hf = np.asarray(head_fracs, float)
-    return (bool(np.isfinite(hf).any()) and float(np.nanmedian(hf)) >= RIGID_HEAD
-            and w.min() > 0 and w.max() / w.min() < RIGID_WIDTH)
-
-
 def _union(parts: list[Blob]) -> Blob:
     """One blob made of several groups (area-weighted centroid, joint box, all labels)."""
     if len(parts) == 1:
@@ -370,8 +342,6 @@ class BlobFollower:
         hf = np.array([b.head_frac for b in t.blobs[-5 * self.confirm * self.step:]])
         if np.isfinite(hf).any() and np.nanmedian(hf) >= self.max_head_frac:
             return 0.0  # as wide at the top as below most of the time: a panel, not a person
-        if rigid(bs, hf):
-            return 0.0  # wide at the top and the same width all along: carried, not walking
         dx = np.diff([b.cx for b in bs])
         hs = np.array([b.h for b in bs])
         if np.any(np.sign(dx) != np.sign(dx.sum())) or abs(dx.mean()) < 0.012 * hs.mean():
