@@ -1973,6 +1973,27 @@ def test_track_writer_times_cadence_and_folder(tmp_path, assets):
         cadence_from_phase(phase, np.ones(n, bool), 1, fps, time_s=t_true))
     assert g["cadence_estimates"]["phase"] == pytest.approx(120.0, rel=1e-6)
     assert "feet" not in g["cadence_estimates"]
+    # the legs' estimate reads the left hip minus the right one, nothing else (the
+    # writer's columns: x, y, then the angles)
+    import mocap_bench.io.track_writer as tw
+
+    seen = {}
+    real = tw.gait_parameters
+
+    def spy(*args, **kw):
+        seen.update(kw)
+        return real(*args, **kw)
+
+    try:
+        tw.gait_parameters = spy
+        w2 = TrackWriter(tmp_path / "t2", fps)
+        for i in range(n):
+            w2.add(FrameResult(i, float(t_true[i]), "tracking", post[i], float(phase[i]),
+                               kps[i], direction=1))
+        w2.close({"body_height_px": 300.0, "fps": fps, "direction": 1})
+    finally:
+        tw.gait_parameters = real
+    assert np.array_equal(seen["hip_diff"], post[:, 2 + 2] - post[:, 2 + 7])
     assert g["stride_time_s"]["mean"] == pytest.approx(1.0, abs=0.02)
     assert g["speed_h_per_s"] == pytest.approx(4.0 * 30.0 / 300.0, rel=0.02)
     with pytest.raises(ValueError, match="^no frames to write$"):
