@@ -236,6 +236,11 @@ class TrackerSettings:
                        pef=replace(self.pef, **nested["pef"]), **top)
 
 
+RELOCATE_MIN_S = 1.2
+"""The shortest decision (seconds) over which :meth:`Tracker._relocate_rate` locates the
+rate again: two steps."""
+
+
 @dataclass
 class _State:
     shape: BodyShape
@@ -445,7 +450,10 @@ class Tracker:
             if o is not None and o.feats is not None and not o.occluded:
                 images[r.index - first] = normalized_silhouette(o.feats.sil, state.direction)
         have = sum(im is not None for im in images)
-        if have < max(10, 0.6 * n):
+        # two steps at least (1.2 s): on a decision of 23 frames behind the moving panel
+        # both estimates said 4.1-4.3 for a walker at 3.5 (default-look tuning walk
+        # treadmill_events@8_226_768_right_occ); the runaways fixed had 30 and 35
+        if have < max(10, 0.6 * n) or n < RELOCATE_MIN_S * fps:
             return None
         phi0, d, _ = locate_rate(images, self.V, fps)
         cur = abs(state.dphi)
