@@ -26,8 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.evaluate import score_gait, tracked_span  # noqa: E402
 from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
-from mocap_bench.motion.gait import (_directed_runs, cadence_from_legs,  # noqa: E402
-                                     cadence_from_phase)
+from mocap_bench.motion.gait import (_directed_runs, cadence_estimates,  # noqa: E402
+                                     cadence_from_phase, choose_cadence)
 from mocap_bench.pose import ANGLE_IDX  # noqa: E402
 
 
@@ -54,12 +54,12 @@ def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float,
     ts = cadence_from_phase(ph, ok, direction, fps)   # Theil-Sen, as track takes it
     if ts:
         out["theil_sen"] = ts
-        if angles is not None:
+        if angles is not None:   # as track takes it: motion/gait.py's own estimates
             hips = angles[:, ANGLE_IDX["l_hip"]] - angles[:, ANGLE_IDX["r_hip"]]
-            legs = cadence_from_legs(hips, ok, direction, fps, ts)
-            if legs:
-                out["legs"] = legs
-                out["phase+legs"] = 0.5 * (ts + legs)
+            est = cadence_estimates(ph, ok, direction, fps, hip_diff=hips)
+            if est.get("legs"):
+                out["legs"] = est["legs"]
+                out["phase+legs"] = choose_cadence(est)[0]
     w = whole_strides(ph, ok, direction, fps)
     if w:
         out["whole_strides"] = w

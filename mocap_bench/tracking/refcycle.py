@@ -70,6 +70,18 @@ def build_reference_cycle(images: list[np.ndarray], phases: list[float], T: int 
     return V.astype(np.float32)
 
 
+def _correlations(images: list[np.ndarray | None], V: np.ndarray, what: str
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """(ks, C): the indices of the images present and their normalized correlation with
+    each phase of the reference cycle, (n, T) -- what :func:`locate_phase` and
+    :func:`locate_rate` search.  ``what`` completes the error's "no silhouette to ..."."""
+    T = len(V)
+    ks = np.array([k for k, im in enumerate(images) if im is not None], int)
+    if len(ks) == 0:
+        raise ValueError(f"no silhouette to {what}")
+    return ks, np.stack([V.reshape(T, -1) @ images[k].ravel() for k in ks])
+
+
 def locate_phase(images: list[np.ndarray], V: np.ndarray, fps: float,
                  periods_s: np.ndarray = np.linspace(0.85, 1.5, 14)
                  ) -> list[tuple[float, float, float]]:
@@ -79,15 +91,12 @@ def locate_phase(images: list[np.ndarray], V: np.ndarray, fps: float,
     The second candidate is the best one half a cycle away (the left/right ambiguity).
     """
     T = len(V)
-    ks = [k for k, im in enumerate(images) if im is not None]
-    if not ks:
-        raise ValueError("no silhouette to initialize from")
-    C = np.stack([V.reshape(T, -1) @ images[k].ravel() for k in ks])  # (n, T)
+    ks, C = _correlations(images, V, "initialize from")
     best = []
     for per in periods_s:
         d = T / (per * fps)
         for phi in range(T):
-            idx = np.rint(phi + np.array(ks) * d).astype(int) % T
+            idx = np.rint(phi + ks * d).astype(int) % T
             best.append((float(C[np.arange(len(ks)), idx].mean()), float(phi), float(d)))
     best.sort(reverse=True)
     score, phi, d = best[0]
@@ -116,10 +125,7 @@ def locate_rate(images: list[np.ndarray | None], V: np.ndarray, fps: float,
     within ~6 % (tuning walks).  The half-cycle twin ``phi + T/2`` explains them as well.
     """
     T = len(V)
-    ks = np.array([k for k, im in enumerate(images) if im is not None])
-    if len(ks) == 0:
-        raise ValueError("no silhouette to locate the rate from")
-    C = np.stack([V.reshape(T, -1) @ images[k].ravel() for k in ks])   # (n, T)
+    ks, C = _correlations(images, V, "locate the rate from")
     rows = np.arange(len(ks))[None, :]
     phis = np.arange(T, dtype=float)[:, None]
     best = (-np.inf, 0.0, 0.0)

@@ -117,9 +117,9 @@ class TrackerSettings:
     # from a phase located on a few silhouettes and lag the image until it has converged
     backward_frames: int = 30
     # at the end of a left/right decision the phase rate is located again over its frames'
-    # silhouettes (refcycle.locate_rate); when the state's rate differs from it by more
-    # than this fraction, the state takes it, and the phase its nearest half-cycle twin
-    # (0 = off; see Tracker._relocate_rate)
+    # silhouettes (refcycle.locate_rate); when the state's rate differs from it, and from
+    # the silhouettes' own step period, by more than this fraction on the same side, the
+    # state takes it and its phase (0 = off; see Tracker._relocate_rate)
     rate_tolerance: float = 0.15
     backward_particles: float = 0.25  # of the full particle counts, in that pass
     # that pass runs at her pace over those frames as the forward pass saw it, not at the
@@ -463,8 +463,10 @@ class Tracker:
         # the silhouettes' own step period must say so too (the reference cycle alone
         # read two clean treadmill walks 14 % slow)
         L = step_frames(images, fps)
-        if L is None or np.log(T / 2 / L / cur) * np.log(d / cur) <= 0 \
-                or abs(np.log(T / 2 / L / cur)) <= np.log1p(tol):
+        if L is None:
+            return None
+        own = np.log(T / 2 / L / cur)   # the self-similarity's rate against the state's
+        if own * np.log(d / cur) <= 0 or abs(own) <= np.log1p(tol):
             return None
         k = np.array([r.index - first for r in results], float)
         located = (phi0 + k * d) % T
@@ -492,7 +494,8 @@ class Tracker:
         Left where they were, the particles hold the old phase's legs, eq. 6 takes
         several frames to undo that, and the phase's nudges toward those legs meanwhile
         drag the rate back toward the one just corrected."""
-        du = self.model.at_phase(np.array([new]))[0][0] - self.model.at_phase(np.array([old]))[0][0]
+        u = self.model.at_phase(np.array([new, old]))[0]
+        du = u[0] - u[1]
         out = {}
         for limb, f in filters.items():
             cols = [ANGLE_IDX[n] for n in f.names]
