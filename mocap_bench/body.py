@@ -61,6 +61,8 @@ _RADII = {  # (proximal, distal) half widths seen in profile, fractions of heigh
 
 FOOT_TILT_DEG = float(np.degrees(np.arctan2(0.039, 0.110)))
 """How far the ankle -> toe line points below the sole (heel -> toe), degrees."""
+_TILT_COS = float(np.cos(np.radians(FOOT_TILT_DEG)))
+_TILT_SIN = float(np.sin(np.radians(FOOT_TILT_DEG)))
 FOOT_REST_AXIS = (0.0, -float(np.sin(np.radians(FOOT_TILT_DEG))),
                   float(np.cos(np.radians(FOOT_TILT_DEG))))
 """Rest direction of the 3D foot, ankle -> toe, in the y-up z-forward avatar/BVH frame:
@@ -203,6 +205,22 @@ def segment_angles(posture: np.ndarray, segments: list[int] | None = None) -> np
     return q @ _MIX[:, segments] + _OFF[segments]
 
 
+_LENS: dict = {}
+
+
+def _limb_lengths(shape: "BodyShape") -> np.ndarray:
+    """(10,) segment lengths in angle order, both sides (cached per body: asked per call
+    of :func:`forward_keypoints`)."""
+    key = (shape.upper_arm, shape.forearm, shape.thigh, shape.shank, shape.foot)
+    hit = _LENS.get(key)
+    if hit is None:
+        if len(_LENS) > 256:
+            _LENS.clear()
+        hit = _LENS[key] = np.tile(np.array(key, float), 2)
+        hit.flags.writeable = False
+    return hit
+
+
 def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> np.ndarray:
     """The 17 keypoints of postures: (N, 12) -> (N, 17, 2) pixels.
 
@@ -222,7 +240,7 @@ def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> 
     """
     p = np.atleast_2d(np.asarray(posture, dtype=float))
     ab = segment_angles(p)                                     # (N, 10) radians
-    lens = np.tile([shape.upper_arm, shape.forearm, shape.thigh, shape.shank, shape.foot], 2)
+    lens = _limb_lengths(shape)
     out = np.empty((len(p), len(KEYPOINT_NAMES), 2))
     out[..., 0] = p[:, :1] + (direction * np.sin(ab) * lens) @ _CHAIN
     out[..., 1] = p[:, 1:2] + (np.cos(ab) * lens) @ _CHAIN
@@ -268,8 +286,20 @@ def sole_frame(ankle: np.ndarray, toe: np.ndarray, direction: int
     The sole is the ankle -> toe line turned :data:`FOOT_TILT_DEG` up (DESIGN.md §2:
     the toe tip is on the sole, the ankle joint above it).
     """
-    u = direction_vectors(absolute_angles(toe - ankle, direction) + FOOT_TILT_DEG, direction)
-    up = direction * np.stack([u[..., 1], -u[..., 0]], -1)
+    v = np.asarray(toe) - np.asarray(ankle)
+    n = np.hypot(v[..., 0], v[..., 1])
+    # the ankle -> toe direction turned by the tilt: direction_vectors(absolute_angles(v)
+    # + FOOT_TILT_DEG) without the arctan2 and its inverse (the PEF asks this of every
+    # particle's feet); a zero vector points straight down, as atan2(0, 0) = 0 does
+    safe = np.where(n > 0, n, 1.0)
+    cx = np.where(n > 0, v[..., 0] / safe, 0.0)
+    cy = np.where(n > 0, v[..., 1] / safe, 1.0)
+    u = np.empty(v.shape, np.result_type(v, np.float32))
+    u[..., 0] = cx * _TILT_COS + direction * cy * _TILT_SIN
+    u[..., 1] = cy * _TILT_COS - direction * cx * _TILT_SIN
+    up = np.empty_like(u)
+    up[..., 0] = direction * u[..., 1]
+    up[..., 1] = -direction * u[..., 0]
     return u, up
 
 
@@ -314,9 +344,10 @@ def cone_ends(kps: np.ndarray, shape: BodyShape, direction: int,
     idx = np.arange(len(SEGMENTS)) if segments is None else np.asarray(segments, int)
     p0 = kps[..., _SEG_P0[idx], :].copy()
     p1 = kps[..., _SEG_P1[idx], :].copy()
-    for j in np.flatnonzero(_IS_FOOT[idx]):
-        a, b = foot_cone(p0[..., j, :], p1[..., j, :], shape, direction)
-        p0[..., j, :], p1[..., j, :] = a, b
+    feet = np.flatnonzero(_IS_FOOT[idx])
+    if len(feet):   # both feet at once
+        a, b = foot_cone(p0[..., feet, :], p1[..., feet, :], shape, direction)
+        p0[..., feet, :], p1[..., feet, :] = a, b
     return p0, p1
 
 

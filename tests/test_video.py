@@ -445,7 +445,11 @@ def test_variable_frame_rate_trusts_the_timestamps(tmp_path, assets):
     legs = [2, 3, 7, 8]          # hips and knees
     over_t = velocities(t.angles, s["video_fps"], time_s=t.time_s)
     naive = velocities(t.angles, s["video_fps"])
-    assert np.allclose(t.velocities[ok], over_t[ok], atol=0.02)
+    # (recomputed from the 2-decimal angles: the 5-frame Savitzky-Golay derivative's
+    # coefficients (-2 -1 0 1 2) / 10 carry their +-0.005 rounding as up to 0.003 deg per
+    # frame, over 0.04 s or more per frame here: 0.08 deg/s at most; the index-based
+    # derivative differs from it by a factor of 1.5 to 2)
+    assert np.allclose(t.velocities[ok], over_t[ok], atol=0.08)
     half = np.array(keep) < n // 2
     for part, rate in ((ok & half, 25.0), (ok & ~half, 50.0 / 3)):
         ratio = np.median(naive[part][:, legs] / over_t[part][:, legs])

@@ -81,8 +81,25 @@ class MotionModel:
 
     # --- evaluation -------------------------------------------------------------------------
     def at_phase(self, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """u and s at fractional phases in [0, T): linear interpolation, circular."""
+        """u and s at fractional phases in [0, T): linear interpolation, circular.
+
+        A single phase's pair is kept (read-only) for the next asks of it: the tracker
+        asks the same two phases a dozen times a frame (eq. 6 for every limb)."""
         p = np.asarray(phase, dtype=float) % self.T
+        if p.ndim == 0:
+            key = (float(p), id(self.mean), id(self.std))
+            cache = self.__dict__.setdefault("_phase_cache", {})
+            hit = cache.get(key)
+            if hit is None:
+                if len(cache) > 16:
+                    cache.clear()
+                hit = cache[key] = self._interpolate(p)
+                for a in hit:
+                    a.flags.writeable = False
+            return hit
+        return self._interpolate(p)
+
+    def _interpolate(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         i0 = np.floor(p).astype(int)
         w = (p - i0)[..., None]
         i1 = (i0 + 1) % self.T

@@ -34,8 +34,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..body import (SEGMENTS, SEGMENT_NAMES, BodyShape, cone_ends, depth_order, foot_cone,
-                    forward_keypoints, near_side, segment_angles)
+from ..body import (FOOT_TILT_DEG, SEGMENTS, SEGMENT_NAMES, BodyShape, cone_ends, depth_order,
+                    foot_cone, forward_keypoints, near_side, segment_angles, sole_length)
 from ..pose import ANGLE_IDX, KP, LIMBS
 from .features import FrameFeatures
 
@@ -169,17 +169,11 @@ def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray | N
     return im, om
 
 
-def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape, direction: int,
-            segments: list[str] | tuple[str, ...], bits: bool = False) -> np.ndarray:
-    """Fill the model's cones (with their distal joint discs) and the head of the named
-    segments.
-
-    ``bits=False``: their union, uint8 0/1.  ``bits=True``: a uint16 label image whose
-    bit ``i`` is set where segment ``i`` covers, so that any union of them is one
-    bitwise AND away (:func:`frame_contexts` needs one union per limb).  The geometry of
-    all cones is computed at once; OpenCV fills each (1/16-pixel precision).
-    """
-    names = list(segments)
+def _draws(kps: np.ndarray, shape_w: BodyShape, direction: int, names: list[str]) -> list:
+    """How to fill each named segment (1/16-pixel fixed point, as OpenCV's ``shift=4``):
+    ``("disc", (cx, cy), r)`` for the head, ``("cone", quad, (cx, cy), r)`` for a cone
+    with its distal joint disc, None for a degenerate cone.  The geometry of all cones
+    is computed at once."""
     cones = [n for n in names if n != "head"]
     idx = np.array([SEGMENT_NAMES.index(n) for n in cones], int)
     if len(idx):
@@ -188,31 +182,74 @@ def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape, dire
         d = p1 - p0
         L = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-6)[:, None]
         nrm = np.stack([-d[:, 1], d[:, 0]], 1) / L
-        quads = np.stack([p0 + nrm * r[:, :1], p1 + nrm * r[:, 1:], p1 - nrm * r[:, 1:],
-                          p0 - nrm * r[:, :1]], 1)
-        quads = np.round(quads * 16).astype(np.int32)
+        quads = np.round(np.stack([p0 + nrm * r[:, :1], p1 + nrm * r[:, 1:], p1 - nrm * r[:, 1:],
+                                   p0 - nrm * r[:, :1]], 1) * 16).astype(np.int32)
         discs = np.round(np.concatenate([p1, r[:, 1:]], 1) * 16).astype(int).tolist()
         ok = (L[:, 0] > 1e-5).tolist()
-    out = np.zeros(shape_hw, np.uint16 if bits else np.uint8)
-    tmp = np.zeros(shape_hw, np.uint16) if bits else out
-    j = 0
-    for i, name in enumerate(names):
-        colour = (1 << i) if bits else 1
-        if bits:
-            tmp.fill(0)
+    out, j = [], 0
+    for name in names:
         if name == "head":
             c = kps[KP["head"]]
-            cv2.circle(tmp, (int(round(c[0] * 16)), int(round(c[1] * 16))),
-                       int(round(shape_w.head_radius * 16)), colour, -1, cv2.LINE_8, 4)
-        else:
-            if ok[j]:
-                cv2.fillConvexPoly(tmp, quads[j], colour, cv2.LINE_8, 4)
-                cx, cy, rr = discs[j]
-                cv2.circle(tmp, (cx, cy), rr, colour, -1, cv2.LINE_8, 4)
-            j += 1
+            out.append(("disc", (int(round(c[0] * 16)), int(round(c[1] * 16))),
+                        int(round(shape_w.head_radius * 16))))
+            continue
+        cx, cy, rr = discs[j]
+        out.append(("cone", quads[j], (cx, cy), rr) if ok[j] else None)
+        j += 1
+    return out
+
+
+def _fill(img: np.ndarray, draw, colour: int) -> None:
+    """Fill one of :func:`_draws`' shapes with ``colour``."""
+    if draw is None:
+        return
+    if draw[0] == "disc":
+        cv2.circle(img, draw[1], draw[2], colour, -1, cv2.LINE_8, 4)
+    else:
+        cv2.fillConvexPoly(img, draw[1], colour, cv2.LINE_8, 4)
+        cv2.circle(img, draw[2], draw[3], colour, -1, cv2.LINE_8, 4)
+
+
+def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape, direction: int,
+            segments: list[str] | tuple[str, ...], bits: bool = False) -> np.ndarray:
+    """Fill the model's cones (with their distal joint discs) and the head of the named
+    segments.
+
+    ``bits=False``: their union, uint8 0/1.  ``bits=True``: a uint16 label image whose
+    bit ``i`` is set where segment ``i`` covers, so that any union of them is one
+    bitwise AND away.  OpenCV fills each (1/16-pixel precision).
+    """
+    draws = _draws(kps, shape_w, direction, list(segments))
+    out = np.zeros(shape_hw, np.uint16 if bits else np.uint8)
+    tmp = np.zeros(shape_hw, np.uint16) if bits else out
+    for i, d in enumerate(draws):
+        if bits:
+            tmp.fill(0)
+        _fill(tmp, d, (1 << i) if bits else 1)
         if bits:
             np.bitwise_or(out, tmp, out=out)
     return out
+
+
+def _depth_paint(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape,
+                 direction: int, order: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """The frontmost and the backmost segment over each pixel, uint8 (``1 + `` its index
+    in ``order``, 0 where none covers): the painter's algorithm drawn both ways.
+
+    Every union :func:`frame_contexts` needs is a comparison away, because each limb's
+    segments are consecutive in the depth order: the pixels a part in front of the limb
+    covers are those whose frontmost index is past the limb's, and the pixels any other
+    part covers are those, and those whose backmost index is before the limb's.  Two
+    passes of fills instead of one label image OR-ed together per segment.
+    """
+    draws = _draws(kps, shape_w, direction, list(order))
+    front = np.zeros(shape_hw, np.uint8)
+    back = np.zeros(shape_hw, np.uint8)
+    for i, d in enumerate(draws):
+        _fill(front, d, i + 1)
+    for i in range(len(draws) - 1, -1, -1):
+        _fill(back, draws[i], i + 1)
+    return front, back
 
 
 def to_working(postures: np.ndarray, feats: FrameFeatures) -> np.ndarray:
@@ -240,16 +277,17 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     shape_w = _scaled(shape, feats.scale)
     kps = forward_keypoints(to_working(base[None], feats), shape_w, direction)[0]
     order = depth_order(direction)
-    labels = _raster(feats.shape, kps, shape_w, direction, order, bits=True)
+    front_i, back_i = _depth_paint(feats.shape, kps, shape_w, direction, order)
     h, w = feats.shape
     out = {}
     for limb in limbs:
         own = LIMB_SEGMENTS[limb]
-        rest_bits = sum(1 << i for i, s in enumerate(order) if s not in own)
-        front = max(order.index(s) for s in own) + 1
-        front_bits = sum(1 << i for i in range(front, len(order)))
-        occl = (labels & front_bits) != 0
-        residual = feats.sil * ((labels & rest_bits) == 0)
+        pos = [order.index(s) for s in own]
+        first, last = min(pos), max(pos)
+        if last - first + 1 != len(pos):
+            raise ValueError(f"{limb}: its segments are not consecutive in the depth order")
+        occl = front_i > last + 1                        # a part drawn in front of it
+        residual = feats.sil * ~(occl | ((back_i > 0) & (back_i < first + 1)))
         root = kps[KP[LIMBS[limb][0]]]
         reach = 1.1 * {"arm": shape_w.upper_arm + shape_w.forearm,
                        "leg": shape_w.thigh + shape_w.shank + shape_w.foot}[limb[2:]]
@@ -304,6 +342,10 @@ def _contour_cost(g: np.ndarray, nx: np.ndarray, ny: np.ndarray, tau: float, ori
     align = 0.5 * (1.0 + c2 * (nx * nx - ny * ny) + s2 * (2.0 * nx * ny))
     return 1.0 - (1.0 - d) * ((1.0 - orient) + orient * align)
 
+
+_RING = np.stack([np.cos(np.linspace(0, 2 * np.pi, 12, endpoint=False)),
+                  np.sin(np.linspace(0, 2 * np.pi, 12, endpoint=False))], -1).astype(np.float32)
+"""Unit directions of the head disc's 12 outline points (and its interior rings)."""
 
 _LENGTHS = {"arm": ("upper_arm", "forearm"), "leg": ("thigh", "shank", "foot")}
 
@@ -466,6 +508,338 @@ def _contour_points(p0: np.ndarray, d: np.ndarray, t: Template, radii: np.ndarra
     return x[..., c.ki:], y[..., c.ki:], exx * a - eyy * b, eyy * a + exx * b
 
 
+@dataclass(frozen=True)
+class _ChainPlan:
+    """Everything of one limb's PEF that does not change from particle to particle: the
+    joint-to-segment angle mix, the cone lengths, each template point's place along and
+    across its cone, the region weights and the orientation coefficients.
+
+    Built once per (body, limb, template) and reused by every evaluation of the frame
+    and of the following frames, so that :func:`_chain_errors` does only the per-particle
+    arithmetic (the tracker evaluates ~14 particle sets a frame; their set-up cost was
+    half of the PEF's time).
+    """
+
+    shape_w: BodyShape
+    mix: np.ndarray          # (10, S) joint angles (deg) -> segment angles (rad)
+    off: np.ndarray          # (S,)
+    lengths: np.ndarray      # (S,) float32 kinematic lengths (thigh, shank, foot / arm)
+    root_dy: float           # the chain's root below the pelvis (arms: the shoulder)
+    leg: bool
+    sole: float              # heel -> toe along the sole (legs)
+    foot_r: tuple[float, float]
+    foot_e: tuple[float, float]   # the foot cone's axis in the sole's (u, up) frame
+    wmat: np.ndarray         # (S * Ki * 2, 2) float32: region weights -> (silhouette, residual)
+    area: float              # the limb's model area (working px^2)
+    k_cos: np.ndarray        # (S, Kc) orientation coefficients (see _Coeffs)
+    k_sin: np.ndarray
+    m_i: np.ndarray          # (4 S, 2 S Ki): cone frames -> interior points (x, y interleaved)
+    m_c: np.ndarray          # (4 S, 2 S Kc): cone frames -> contour points
+    m_o: np.ndarray          # (2 S, 2 S Kc): doubled axis angles -> orientation terms
+
+
+_PLANS: dict = {}
+
+
+_WHOLE: dict = {}
+
+
+def _is_body(t: Template) -> bool:
+    """Whether a head context's cones are whole limbs and the trunk (as
+    :func:`body_context` makes them), which :func:`_body_errors` evaluates."""
+    hit = _WHOLE.get(id(t))
+    if hit is None or hit[0] is not t:
+        seg = set(int(i) for i in t.seg)
+        whole = all(set(SEGMENT_NAMES.index(n) for n in segs) <= seg
+                    or not set(SEGMENT_NAMES.index(n) for n in segs) & seg
+                    for segs in LIMB_SEGMENTS.values())
+        hit = _WHOLE[id(t)] = (t, whole and len(seg) == len(t.seg))
+    return hit[1]
+
+
+def _chain_plan(shape_w: BodyShape, limb: str, t: Template, orient: float) -> _ChainPlan:
+    """The cached :class:`_ChainPlan` of a limb on a working-scale body."""
+    key = (id(shape_w), limb, id(t), orient)
+    hit = _PLANS.get(key)
+    if hit is not None and hit.shape_w is shape_w:
+        return hit
+    if len(_PLANS) > 256:
+        _PLANS.clear()
+    kind = limb[2:]
+    idx = [ANGLE_IDX[n] for n in LIMBS[limb]]
+    radii = _seg_radii(t, shape_w)
+    c = _coefficients(t, radii, orient)
+    f32 = np.float32
+    lengths = np.array([getattr(shape_w, n) for n in _LENGTHS[kind]], f32)
+    L = lengths.copy()
+    sole, fr, fe = 0.0, (0.0, 0.0), (1.0, 0.0)
+    if kind == "leg":
+        sole = sole_length(shape_w)
+        r0, r1 = shape_w.radii["foot"]
+        L[2] = np.hypot(sole, r1 - r0)
+        fr, fe = (float(r0), float(r1)), (float(sole / L[2]), float((r1 - r0) / L[2]))
+    along = c.U * L[:, None] + c.A
+    ki = c.ki
+    area = L * (radii[:, 0] + radii[:, 1])
+    w = np.repeat((area / ki).astype(f32), ki)
+    wmat = np.zeros((2 * len(w), 2), f32)
+    wmat[0::2, 0] = w
+    wmat[1::2, 1] = w
+    from ..body import _MIX, _OFF
+    plan = _ChainPlan(
+        shape_w, _MIX[:, idx].copy(), _OFF[idx].copy(), lengths,
+        (shape_w.shoulder_drop - shape_w.trunk) if kind == "arm" else 0.0, kind == "leg",
+        float(sole), fr, fe, wmat, float(area.sum()), c.k_cos, c.k_sin,
+        _point_matrix(along[:, :ki], c.B[:, :ki]), _point_matrix(along[:, ki:], c.B[:, ki:]),
+        _orient_matrix(c.k_cos, c.k_sin))
+    _PLANS[key] = plan
+    return plan
+
+
+def _point_matrix(along: np.ndarray, across: np.ndarray) -> np.ndarray:
+    """(4 S, 2 S K) float32: a row of cone frames ``(x0, y0, ex, ey)`` per cone times this
+    is every sample point ``p0 + along e + across e_perp`` as (x, y) pairs -- the points
+    of all particles as one matrix product instead of eight array operations."""
+    S, K = along.shape
+    m = np.zeros((S, 4, S, K, 2))
+    for j in range(S):
+        m[j, 0, j, :, 0] = 1.0
+        m[j, 1, j, :, 1] = 1.0
+        m[j, 2, j, :, 0] = along[j]
+        m[j, 2, j, :, 1] = across[j]
+        m[j, 3, j, :, 0] = -across[j]
+        m[j, 3, j, :, 1] = along[j]
+    return m.reshape(4 * S, 2 * S * K).astype(np.float32)
+
+
+def _orient_matrix(k_cos: np.ndarray, k_sin: np.ndarray) -> np.ndarray:
+    """(2 S, 2 S Kc) float32: ``(cos 2a, sin 2a)`` of each cone's axis times this is each
+    contour point's orientation weights on the edge map's (cos, sin) of the doubled
+    gradient angle: first all ``k_cos cos2 - k_sin sin2``, then all ``k_cos sin2 +
+    k_sin cos2`` (eq. 8's oriented chamfer, see :class:`_Coeffs`)."""
+    S, K = k_cos.shape
+    m = np.zeros((2, S, 2, S, K))
+    for j in range(S):
+        m[0, j, 0, j] = k_cos[j]
+        m[1, j, 0, j] = -k_sin[j]
+        m[0, j, 1, j] = k_sin[j]
+        m[1, j, 1, j] = k_cos[j]
+    return m.reshape(2 * S, 2 * S * K).astype(np.float32)
+
+
+def _chain_frames(post_w: np.ndarray, pl: _ChainPlan, direction: int
+                  ) -> tuple[np.ndarray, ...]:
+    """Cone origins (x0, y0) and unit axes (ex, ey), (N, S) float32, of one limb at N
+    working-scale postures: :func:`_chain_axes` with the foot's cone in closed form (the
+    sole turned :data:`body.FOOT_TILT_DEG` from the ankle -> toe line, the cone's axis a
+    fixed turn from the sole)."""
+    r = (post_w[:, 2:] @ pl.mix + pl.off).astype(np.float32)
+    ex = np.sin(r)
+    if direction < 0:
+        ex = -ex
+    ey = np.cos(r)
+    L = pl.lengths
+    x0 = np.empty_like(ex)
+    y0 = np.empty_like(ey)
+    x0[:, 0] = post_w[:, 0]
+    y0[:, 0] = post_w[:, 1] + pl.root_dy
+    x0[:, 1] = x0[:, 0] + L[0] * ex[:, 0]
+    y0[:, 1] = y0[:, 0] + L[0] * ey[:, 0]
+    if pl.leg:
+        ax, ay = x0[:, 1] + L[1] * ex[:, 1], y0[:, 1] + L[1] * ey[:, 1]   # the ankle
+        tx, ty = ax + L[2] * ex[:, 2], ay + L[2] * ey[:, 2]               # the toe tip
+        th = r[:, 2] + np.float32(np.radians(FOOT_TILT_DEG))
+        st, ct = np.sin(th), np.cos(th)
+        ux, uy = (st if direction > 0 else -st), ct                       # heel -> toe
+        upx, upy = (ct if direction > 0 else -ct), -st                    # toward the ankle
+        (r0, _), (ca, cb) = pl.foot_r, pl.foot_e
+        x0[:, 2] = tx - pl.sole * ux + r0 * upx
+        y0[:, 2] = ty - pl.sole * uy + r0 * upy
+        ex[:, 2] = ca * ux + cb * upx
+        ey[:, 2] = ca * uy + cb * upy
+    return x0, y0, ex, ey
+
+
+def _chain_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
+                  shape: BodyShape, direction: int, p: PefParams
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`limb_errors` of a limb's context (no head, no shifts) from its plan: the
+    same sample points, lookups and sums, with the constant parts precomputed and the
+    region sums as one matrix product."""
+    shape_w = _scaled(shape, feats.scale)
+    pl = _chain_plan(shape_w, ctx.limb, ctx.template, p.orient)
+    post = np.atleast_2d(postures)
+    n = len(post)
+    pw = np.empty((n, post.shape[1]))
+    # video -> crop pixels (FrameFeatures.to_crop), plus the maps' one-pixel padding
+    pw[:, :2] = (post[:, :2] + 0.5) * feats.scale - 0.5 - feats.origin + 1.0
+    pw[:, 2:] = post[:, 2:]
+    x0, y0, ex, ey = _chain_frames(pw, pl, direction)
+    frames = np.stack([x0, y0, ex, ey], -1).reshape(n, -1)     # (N, 4 S)
+    pts_i = (frames @ pl.m_i).reshape(n, -1, 2)                 # (N, S Ki, (x, y))
+    gi = cv2.remap(ctx.imaps, pts_i, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    sums = gi.reshape(n, -1) @ pl.wmat                  # (N, 2): silhouette, residual
+    outside = pl.area - sums[:, 0]
+    covered = sums[:, 1]
+    pts_c = (frames @ pl.m_c).reshape(n, -1, 2)
+    gc = cv2.remap(ctx.cmaps, pts_c, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    tau = np.float32(p.tau_frac * shape_w.height)
+    near = 1.0 - np.minimum(gc[..., 0], tau) * (1.0 / tau)
+    if p.orient > 0:
+        o = np.concatenate([ex * ex - ey * ey, 2.0 * ex * ey], 1) @ pl.m_o
+        kc = o.shape[1] // 2
+        near = near * ((1.0 - 0.5 * p.orient) + gc[..., 1] * o[:, :kc] + gc[..., 2] * o[:, kc:])
+    vis = None
+    if ctx.omap is not None:
+        vis = 1.0 - cv2.remap(ctx.omap, pts_c, None, cv2.INTER_LINEAR,
+                              borderMode=cv2.BORDER_REPLICATE).reshape(n, -1)
+    return _errors(1.0 - near, vis, outside, covered, pl.area, ctx.R)
+
+
+def _errors(cost: np.ndarray, vis: np.ndarray | None, outside: np.ndarray,
+            covered: np.ndarray, area: float, R: float) -> tuple[np.ndarray, np.ndarray]:
+    """E_b and E_r from the contour points' costs (N, K) and visibility (None: all
+    visible), and the region's model area off the silhouette and residual area
+    explained, both (N,)."""
+    if vis is None:
+        eb_num = cost.sum(1)
+        eb_den = np.full(len(cost), float(cost.shape[1]))
+    else:
+        eb_num = np.einsum("ij,ij->i", vis, cost)
+        eb_den = vis.sum(1)
+    e_r = np.clip((outside + R - np.minimum(covered, R)) / (area + R), 0.0, 1.0)
+    e_b = np.where(eb_den >= 3, eb_num / np.maximum(eb_den, 1e-9), 0.5)
+    return e_b.astype(float), e_r.astype(float)
+
+
+@dataclass(frozen=True)
+class _BodyPlan:
+    """The whole-body context's constants (trunk, near arm, both legs and the head):
+    where each cone's sample points sit on it, the region weights of every interior
+    point (the head's 25 included), and the head's fixed outline normals."""
+
+    shape_w: BodyShape
+    seg: tuple            # the template's segment indices (SEGMENTS order)
+    chains: tuple         # (limb, _ChainPlan, [positions of its cones in seg])
+    trunk_pos: int | None
+    head_i: np.ndarray    # (25, 2) head interior offsets from the pelvis
+    head_c: np.ndarray    # (12, 2) head outline offsets from the pelvis
+    head_pc: np.ndarray   # (12,) orientation coefficients of the head outline
+    head_ps: np.ndarray
+    w: np.ndarray         # (S * Ki + 25,) region weight of every interior point
+    area: float           # the model's area (cones and head disc)
+    k_cos: np.ndarray
+    k_sin: np.ndarray
+    m_i: np.ndarray       # as _ChainPlan's
+    m_c: np.ndarray
+    m_o: np.ndarray
+
+
+def _body_plan(shape_w: BodyShape, t: Template, orient: float, direction: int) -> _BodyPlan:
+    """The cached :class:`_BodyPlan` of the whole-body context (:func:`body_context`)."""
+    key = ("body", id(shape_w), id(t), orient, direction)
+    hit = _PLANS.get(key)
+    if hit is not None and hit.shape_w is shape_w:
+        return hit
+    if len(_PLANS) > 256:
+        _PLANS.clear()
+    seg = tuple(int(i) for i in t.seg)
+    radii = _seg_radii(t, shape_w)
+    c = _coefficients(t, radii, orient)
+    f32 = np.float32
+    L = np.empty(len(seg), f32)
+    chains = []
+    for limb, segs in LIMB_SEGMENTS.items():
+        pos = [seg.index(SEGMENT_NAMES.index(n)) for n in segs if SEGMENT_NAMES.index(n) in seg]
+        if not pos:
+            continue
+        if len(pos) != len(segs):
+            raise ValueError(f"the body context holds part of {limb} only")
+        pl = _chain_plan(shape_w, limb, _template(segs, PefParams(), dense=True), orient)
+        lens = pl.lengths.copy()
+        if pl.leg:
+            lens[2] = np.hypot(pl.sole, pl.foot_r[1] - pl.foot_r[0])
+        L[pos] = lens
+        chains.append((limb, pl, pos))
+    trunk = SEGMENT_NAMES.index("trunk")
+    trunk_pos = seg.index(trunk) if trunk in seg else None
+    if trunk_pos is not None:
+        L[trunk_pos] = shape_w.trunk
+    along = c.U * L[:, None] + c.A
+    ki = c.ki
+    area = L * (radii[:, 0] + radii[:, 1])
+    hr = shape_w.head_radius
+    hy = -(shape_w.trunk + shape_w.neck + hr)
+    ring = _RING.astype(float)
+    offs = np.concatenate([[[0.0, 0.0]], 0.45 * hr * ring, 0.8 * hr * ring])
+    ha = np.pi * hr ** 2
+    w = np.concatenate([np.repeat(area / ki, ki), np.full(len(offs), ha / len(offs))])
+    phi2 = 2.0 * np.arctan2(ring[:, 1], ring[:, 0])
+    plan = _BodyPlan(
+        shape_w, seg, tuple(chains), trunk_pos, (offs + [0.0, hy]).astype(f32), (hr * ring + [0.0, hy]).astype(f32),
+        (0.5 * orient * np.cos(phi2)).astype(f32), (0.5 * orient * np.sin(phi2)).astype(f32),
+        w.astype(f32), float(area.sum() + ha), c.k_cos, c.k_sin,
+        _point_matrix(along[:, :ki], c.B[:, :ki]), _point_matrix(along[:, ki:], c.B[:, ki:]),
+        _orient_matrix(c.k_cos, c.k_sin))
+    _PLANS[key] = plan
+    return plan
+
+
+def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
+                 shape: BodyShape, direction: int, p: PefParams,
+                 shifts: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`limb_errors` of the whole-body context from its plan: the cones' frames
+    from the limbs' chains (the trunk upright above the pelvis, the head above it), the
+    head's points among the cones', two lookups in all."""
+    shape_w = _scaled(shape, feats.scale)
+    bp = _body_plan(shape_w, ctx.template, p.orient, direction)
+    post = np.atleast_2d(postures)
+    if shifts is not None and len(post) != 1:
+        raise ValueError("shifts need exactly one posture")
+    n = len(post)
+    pw = np.empty((n, post.shape[1]))
+    pw[:, :2] = (post[:, :2] + 0.5) * feats.scale - 0.5 - feats.origin + 1.0
+    pw[:, 2:] = post[:, 2:]
+    S = len(bp.seg)
+    x0 = np.empty((n, S), np.float32)
+    y0 = np.empty_like(x0)
+    ex = np.empty_like(x0)
+    ey = np.empty_like(x0)
+    for _, pl, pos in bp.chains:
+        x0[:, pos], y0[:, pos], ex[:, pos], ey[:, pos] = _chain_frames(pw, pl, direction)
+    if bp.trunk_pos is not None:
+        j = bp.trunk_pos
+        x0[:, j], y0[:, j], ex[:, j], ey[:, j] = pw[:, 0], pw[:, 1], 0.0, -1.0
+    frames = np.stack([x0, y0, ex, ey], -1).reshape(n, -1)
+    pel = pw[:, None, :2].astype(np.float32)
+    pts_i = np.concatenate([(frames @ bp.m_i).reshape(n, -1, 2), pel + bp.head_i], 1)
+    pts_c = np.concatenate([(frames @ bp.m_c).reshape(n, -1, 2), pel + bp.head_c], 1)
+    kc = bp.m_c.shape[1] // 2
+    if p.orient > 0:
+        o = np.concatenate([ex * ex - ey * ey, 2.0 * ex * ey], 1) @ bp.m_o
+        pc = np.concatenate([o[:, :kc], np.broadcast_to(bp.head_pc, (n, len(bp.head_pc)))], 1)
+        ps = np.concatenate([o[:, kc:], np.broadcast_to(bp.head_ps, (n, len(bp.head_ps)))], 1)
+    if shifts is not None:   # one posture at G positions: its points moved alike
+        sh = (np.asarray(shifts, np.float32) * np.float32(feats.scale))[:, None, :]
+        pts_i, pts_c = pts_i + sh, pts_c + sh
+        n = len(sh)
+    gi = cv2.remap(ctx.imaps, pts_i, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    outside = bp.area - gi[..., 0] @ bp.w
+    covered = gi[..., 1] @ bp.w
+    gc = cv2.remap(ctx.cmaps, pts_c, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    tau = np.float32(p.tau_frac * shape_w.height)
+    near = 1.0 - np.minimum(gc[..., 0], tau) * (1.0 / tau)
+    if p.orient > 0:
+        near = near * ((1.0 - 0.5 * p.orient) + gc[..., 1] * pc + gc[..., 2] * ps)
+    vis = None
+    if ctx.omap is not None:   # the head's outline counts whole, as in _generic_errors
+        vis = np.ones(near.shape, np.float32)
+        vis[:, :kc] = 1.0 - cv2.remap(ctx.omap, np.ascontiguousarray(pts_c[:, :kc]), None,
+                                      cv2.INTER_LINEAR,
+                                      borderMode=cv2.BORDER_REPLICATE).reshape(n, -1)
+    return _errors(1.0 - near, vis, outside, covered, bp.area, ctx.R)
+
+
 def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
                 shape: BodyShape, direction: int, p: PefParams = PefParams(),
                 shifts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -481,7 +855,23 @@ def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     particle.  The orientation agreement ``cos^2`` of eq. 8's oriented chamfer is formed
     from the cone's doubled axis angle and the point's fixed doubled normal offset, so no
     normals are computed.
+
+    A limb's context and the whole-body context take their fast paths
+    (:func:`_chain_errors`, :func:`_body_errors`: the same points and sums, their
+    constants kept from call to call); :func:`_generic_errors` is the reference they are
+    tested against, and serves any other context.
     """
+    if not ctx.head and shifts is None:
+        return _chain_errors(feats, ctx, postures, shape, direction, p)
+    if ctx.head and _is_body(ctx.template):
+        return _body_errors(feats, ctx, postures, shape, direction, p, shifts)
+    return _generic_errors(feats, ctx, postures, shape, direction, p, shifts)
+
+
+def _generic_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
+                    shape: BodyShape, direction: int, p: PefParams = PefParams(),
+                    shifts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`limb_errors` of any context, from the keypoints (or the limb's chain)."""
     shape_w, radii, (x0, y0, ex, ey, L), kps = _cones(feats, ctx, postures, shape, direction)
     c = _coefficients(ctx.template, radii, p.orient)
     x, y = _points(x0, y0, ex, ey, L, c)
@@ -523,8 +913,7 @@ def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
         if shifts is not None:
             hc = hc + sh[:, :, 0, 0]
         hr = shape_w.head_radius
-        ang = np.linspace(0, 2 * np.pi, 12, endpoint=False)
-        ring = np.stack([np.cos(ang), np.sin(ang)], -1).astype(np.float32)
+        ring = _RING
         offs = np.concatenate([[[0.0, 0.0]], 0.45 * hr * ring, 0.8 * hr * ring]).astype(np.float32)
         gh = _gather_xy(ctx.imaps, hc[:, None, 0] + offs[None, :, 0], hc[:, None, 1] + offs[None, :, 1])
         ha = np.pi * hr ** 2

@@ -129,14 +129,15 @@ def texture_correlation(frame: np.ndarray, bg: np.ndarray, win: int = 7,
     b = cv2.cvtColor(bg, cv2.COLOR_BGR2GRAY).astype(np.float32) if bg.ndim == 3 else bg.astype(np.float32)
     k = (win, win)
     mb = cv2.boxFilter(b, -1, k)
-    sd = np.sqrt(np.maximum(cv2.boxFilter(b * b, -1, k) - mb * mb, 0.0))
-    if highpass > 0:
+    vb = np.maximum(cv2.boxFilter(b * b, -1, k) - mb * mb, 0.0)
+    sd = np.sqrt(vb)
+    if highpass > 0:   # the moments of the high-passed background (sd stays the plain one's)
         f = f - cv2.GaussianBlur(f, (0, 0), highpass)
         b = b - cv2.GaussianBlur(b, (0, 0), highpass)
         mb = cv2.boxFilter(b, -1, k)
+        vb = np.maximum(cv2.boxFilter(b * b, -1, k) - mb * mb, 0.0)
     mf = cv2.boxFilter(f, -1, k)
     vf = cv2.boxFilter(f * f, -1, k) - mf * mf
-    vb = np.maximum(cv2.boxFilter(b * b, -1, k) - mb * mb, 0.0)
     cov = cv2.boxFilter(f * b, -1, k) - mf * mb
     ncc = cov / np.sqrt(np.maximum(vf, 1e-3) * np.maximum(vb, 1e-3))
     return ncc, sd
