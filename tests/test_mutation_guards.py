@@ -3010,3 +3010,40 @@ def test_edge_support_counts_only_what_nothing_hides(drawn):
     assert edge_support(f, replace(on, omap=np.ones_like(ctx.omap)), post, shape, dr) == 0.0
     half = np.full_like(ctx.omap, 0.5)
     assert edge_support(f, replace(on, omap=half), post, shape, dr) == pytest.approx(0.5)
+
+
+def test_pef_fast_paths_give_the_reference_errors(drawn):
+    """limb_errors' fast paths (pef._chain_errors for a limb, pef._body_errors for the
+    whole body, by posture or by shifts) against the reference evaluation
+    (pef._generic_errors: keypoints, body.cone_ends, one affine map per cone) on a
+    frame drawn from the cone model, both directions: every limb and the body, postures
+    scattered +-20 deg and +-3 px, with the orientation term and without, the body with
+    an occlusion map too -- equal to float32 rounding (remap reads at 1/32 pixel), and
+    not a flat case (the errors spread over the postures)."""
+    from dataclasses import replace
+
+    from mocap_bench.vision.pef import (LIMB_SEGMENTS, PefParams, _generic_errors,
+                                        body_context, limb_context, limb_errors)
+
+    _, post, shape, _ = drawn
+    rng = np.random.default_rng(4)
+    for dr in (1, -1):
+        f = _draw(post, shape, dr, shaded=True).feats
+        P = np.tile(post, (24, 1))
+        P[:, :2] += rng.normal(0, 3, (24, 2))
+        P[:, 2:] += rng.normal(0, 20, (24, 10))
+        sh = rng.normal(0, 4, (9, 2))
+        for p in (PefParams(), PefParams(orient=0.0)):
+            body = body_context(f, dr, p)
+            occl = (rng.random(body.imaps.shape[:2] + (1,)) > 0.6).astype(np.float32)
+            ctxs = [limb_context(f, post, shape, dr, limb, p) for limb in LIMB_SEGMENTS]
+            assert any(c.omap is not None for c in ctxs) and any(c.omap is None for c in ctxs)
+            for ctx in ctxs + [body, replace(body, omap=occl)]:
+                fast = np.array(limb_errors(f, ctx, P, shape, dr, p))
+                ref = np.array(_generic_errors(f, ctx, P, shape, dr, p))
+                assert fast.shape == (2, 24) and np.allclose(fast, ref, atol=5e-4), ctx.limb
+                assert np.ptp(ref[0]) > 0.05 and np.ptp(ref[1]) > 0.02, ctx.limb
+            fast = np.array(limb_errors(f, body, P[:1], shape, dr, p, shifts=sh))
+            ref = np.array(_generic_errors(f, body, P[:1], shape, dr, p, shifts=sh))
+            assert fast.shape == (2, 9) and np.allclose(fast, ref, atol=5e-4)
+            assert np.ptp(ref[1]) > 0.01

@@ -22,6 +22,7 @@ eq. 6 and 7 centre on it: the learned swing around her held pose.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -66,10 +67,7 @@ class DynamicsParams:
         the near arm (``near``) has its own eq. 7 ``q``."""
         if not names[0].endswith("shoulder"):
             return self
-        q = self.q_near_arm if near else self.q_arm
-        if self.g_arm != self.g or q != self.q:
-            return replace(self, g=self.g_arm, b=1.0 - self.a - self.g_arm, q=q)
-        return self
+        return _arm_params(self, near)
 
 
 def predict_mean(q_prev: np.ndarray, u_t: np.ndarray, u_prev: np.ndarray,
@@ -123,3 +121,12 @@ def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
     lo = iv[cols, 0]
     hi = iv[cols, 1]
     return np.clip(out, lo, hi)
+
+
+@lru_cache(maxsize=64)
+def _arm_params(p: DynamicsParams, near: bool) -> DynamicsParams:
+    """:meth:`DynamicsParams.for_limb` of an arm (kept: asked for every frame's arms)."""
+    q = p.q_near_arm if near else p.q_arm
+    if p.g_arm != p.g or q != p.q:
+        return replace(p, g=p.g_arm, b=1.0 - p.a - p.g_arm, q=q)
+    return p

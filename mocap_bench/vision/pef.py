@@ -277,7 +277,8 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     shape_w = _scaled(shape, feats.scale)
     kps = forward_keypoints(to_working(base[None], feats), shape_w, direction)[0]
     order = depth_order(direction)
-    front_i, back_i = _depth_paint(feats.shape, kps, shape_w, direction, order)
+    if len(limbs) > 1:
+        front_i, back_i = _depth_paint(feats.shape, kps, shape_w, direction, order)
     h, w = feats.shape
     out = {}
     for limb in limbs:
@@ -286,8 +287,15 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
         first, last = min(pos), max(pos)
         if last - first + 1 != len(pos):
             raise ValueError(f"{limb}: its segments are not consecutive in the depth order")
-        occl = front_i > last + 1                        # a part drawn in front of it
-        residual = feats.sil * ~(occl | ((back_i > 0) & (back_i < first + 1)))
+        if len(limbs) > 1:
+            occl = front_i > last + 1                    # a part drawn in front of it
+            residual = feats.sil * ~(occl | ((back_i > 0) & (back_i < first + 1)))
+        else:   # one limb (the L/R test's near arm): its two unions alone
+            ahead = order[last + 1:]
+            occl = (_raster(feats.shape, kps, shape_w, direction, ahead) > 0 if ahead
+                    else np.zeros(feats.shape, bool))
+            rest = [s for s in order if s not in own]
+            residual = feats.sil * (_raster(feats.shape, kps, shape_w, direction, rest) == 0)
         root = kps[KP[LIMBS[limb][0]]]
         reach = 1.1 * {"arm": shape_w.upper_arm + shape_w.forearm,
                        "leg": shape_w.thigh + shape_w.shank + shape_w.foot}[limb[2:]]
