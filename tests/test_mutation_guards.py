@@ -3017,7 +3017,7 @@ def test_pef_fast_paths_give_the_reference_errors(drawn):
     whole body, by posture or by shifts) against the reference evaluation
     (pef._generic_errors: keypoints, body.cone_ends, one affine map per cone) on a
     frame drawn from the cone model, both directions: every limb and the body, postures
-    scattered +-20 deg and +-3 px, with the orientation term and without, the body with
+    scattered +-20 deg and +-6 px, with the orientation term and without, the body with
     an occlusion map too -- equal to float32 rounding (remap reads at 1/32 pixel), and
     not a flat case (the errors spread over the postures)."""
     from dataclasses import replace
@@ -3030,7 +3030,7 @@ def test_pef_fast_paths_give_the_reference_errors(drawn):
     for dr in (1, -1):
         f = _draw(post, shape, dr, shaded=True).feats
         P = np.tile(post, (24, 1))
-        P[:, :2] += rng.normal(0, 3, (24, 2))
+        P[:, :2] += rng.normal(0, 6, (24, 2))     # the head's points across its outline too
         P[:, 2:] += rng.normal(0, 20, (24, 10))
         sh = rng.normal(0, 4, (9, 2))
         for p in (PefParams(), PefParams(orient=0.0)):

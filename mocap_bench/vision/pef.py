@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from ..body import _MIX, _OFF  # the joint -> segment angle map (body.segment_angles)
 from ..body import (FOOT_TILT_DEG, SEGMENTS, SEGMENT_NAMES, BodyShape, cone_ends, depth_order,
                     foot_cone, forward_keypoints, near_side, segment_angles, sole_length)
 from ..pose import ANGLE_IDX, KP, LIMBS
@@ -539,8 +540,6 @@ class _ChainPlan:
     foot_e: tuple[float, float]   # the foot cone's axis in the sole's (u, up) frame
     wmat: np.ndarray         # (S * Ki * 2, 2) float32: region weights -> (silhouette, residual)
     area: float              # the limb's model area (working px^2)
-    k_cos: np.ndarray        # (S, Kc) orientation coefficients (see _Coeffs)
-    k_sin: np.ndarray
     m_i: np.ndarray          # (4 S, 2 S Ki): cone frames -> interior points (x, y interleaved)
     m_c: np.ndarray          # (4 S, 2 S Kc): cone frames -> contour points
     m_o: np.ndarray          # (2 S, 2 S Kc): doubled axis angles -> orientation terms
@@ -593,11 +592,10 @@ def _chain_plan(shape_w: BodyShape, limb: str, t: Template, orient: float) -> _C
     wmat = np.zeros((2 * len(w), 2), f32)
     wmat[0::2, 0] = w
     wmat[1::2, 1] = w
-    from ..body import _MIX, _OFF
     plan = _ChainPlan(
         shape_w, _MIX[:, idx].copy(), _OFF[idx].copy(), lengths,
         (shape_w.shoulder_drop - shape_w.trunk) if kind == "arm" else 0.0, kind == "leg",
-        float(sole), fr, fe, wmat, float(area.sum()), c.k_cos, c.k_sin,
+        float(sole), fr, fe, wmat, float(area.sum()),
         _point_matrix(along[:, :ki], c.B[:, :ki]), _point_matrix(along[:, ki:], c.B[:, ki:]),
         _orient_matrix(c.k_cos, c.k_sin))
     _PLANS[key] = plan
@@ -736,8 +734,6 @@ class _BodyPlan:
     head_ps: np.ndarray
     w: np.ndarray         # (S * Ki + 25,) region weight of every interior point
     area: float           # the model's area (cones and head disc)
-    k_cos: np.ndarray
-    k_sin: np.ndarray
     m_i: np.ndarray       # as _ChainPlan's
     m_c: np.ndarray
     m_o: np.ndarray
@@ -786,7 +782,7 @@ def _body_plan(shape_w: BodyShape, t: Template, orient: float, direction: int) -
     plan = _BodyPlan(
         shape_w, seg, tuple(chains), trunk_pos, (offs + [0.0, hy]).astype(f32), (hr * ring + [0.0, hy]).astype(f32),
         (0.5 * orient * np.cos(phi2)).astype(f32), (0.5 * orient * np.sin(phi2)).astype(f32),
-        w.astype(f32), float(area.sum() + ha), c.k_cos, c.k_sin,
+        w.astype(f32), float(area.sum() + ha),
         _point_matrix(along[:, :ki], c.B[:, :ki]), _point_matrix(along[:, ki:], c.B[:, ki:]),
         _orient_matrix(c.k_cos, c.k_sin))
     _PLANS[key] = plan
