@@ -3018,7 +3018,8 @@ def test_pef_fast_paths_give_the_reference_errors(drawn):
     (pef._generic_errors: keypoints, body.cone_ends, one affine map per cone) on a
     frame drawn from the cone model, both directions: every limb and the body, postures
     scattered +-20 deg and +-6 px, with the orientation term and without, the body with
-    an occlusion map too -- equal to float32 rounding (remap reads at 1/32 pixel), and
+    an occlusion map too, one posture half outside the crop, and the frame once at a
+    working scale of 1/2 -- equal to float32 rounding (remap reads at 1/32 pixel), and
     not a flat case (the errors spread over the postures)."""
     from dataclasses import replace
 
@@ -3027,11 +3028,16 @@ def test_pef_fast_paths_give_the_reference_errors(drawn):
 
     _, post, shape, _ = drawn
     rng = np.random.default_rng(4)
-    for dr in (1, -1):
+    for dr, k in ((1, 1.0), (-1, 2.0)):
         f = _draw(post, shape, dr, shaded=True).feats
         P = np.tile(post, (24, 1))
         P[:, :2] += rng.normal(0, 6, (24, 2))     # the head's points across its outline too
         P[:, 2:] += rng.normal(0, 20, (24, 10))
+        P[0, :2] += (-90.0, 40.0)                 # one body half outside the crop
+        if k != 1.0:   # the same frame seen as a video k times larger (working scale 1/k)
+            f = replace(f, scale=1.0 / k)
+            P[:, :2] = (P[:, :2] + 0.5) * k - 0.5
+            shape = shape.scaled(k)
         sh = rng.normal(0, 4, (9, 2))
         for p in (PefParams(), PefParams(orient=0.0)):
             body = body_context(f, dr, p)
@@ -3043,7 +3049,12 @@ def test_pef_fast_paths_give_the_reference_errors(drawn):
                 ref = np.array(_generic_errors(f, ctx, P, shape, dr, p))
                 assert fast.shape == (2, 24) and np.allclose(fast, ref, atol=5e-4), ctx.limb
                 assert np.ptp(ref[0]) > 0.05 and np.ptp(ref[1]) > 0.02, ctx.limb
-            fast = np.array(limb_errors(f, body, P[:1], shape, dr, p, shifts=sh))
-            ref = np.array(_generic_errors(f, body, P[:1], shape, dr, p, shifts=sh))
+            fast = np.array(limb_errors(f, body, P[1:2], shape, dr, p, shifts=sh))
+            ref = np.array(_generic_errors(f, body, P[1:2], shape, dr, p, shifts=sh))
             assert fast.shape == (2, 9) and np.allclose(fast, ref, atol=5e-4)
             assert np.ptp(ref[1]) > 0.01
+            # a limb's context by shifts: the reference's way, as the posture moved
+            moved = np.tile(P[1], (9, 1))
+            moved[:, :2] += sh
+            by_shift = np.array(limb_errors(f, ctxs[0], P[1:2], shape, dr, p, shifts=sh))
+            assert np.allclose(by_shift, limb_errors(f, ctxs[0], moved, shape, dr, p), atol=5e-4)
