@@ -3058,3 +3058,31 @@ def test_pef_fast_paths_give_the_reference_errors(drawn):
             moved[:, :2] += sh
             by_shift = np.array(limb_errors(f, ctxs[0], P[1:2], shape, dr, p, shifts=sh))
             assert np.allclose(by_shift, limb_errors(f, ctxs[0], moved, shape, dr, p), atol=5e-4)
+
+
+def test_limb_context_residual_area_is_the_window_within_reach(drawn):
+    """frame_contexts' R (eq. 8's residual area within the limb's reach): the residual
+    silhouette summed over the square of half-side 1.1 times the limb's length about
+    its root (hip or shoulder), clipped to the crop -- computed here from the context's
+    own residual and the keypoints, for every limb of both directions."""
+    from mocap_bench.body import forward_keypoints
+    from mocap_bench.pose import KP, LIMBS
+    from mocap_bench.vision.pef import LIMB_SEGMENTS, limb_context, to_working
+
+    _, post, shape, _ = drawn
+    for dr in (1, -1):
+        f = _draw(post, shape, dr, shaded=True).feats
+        kps = forward_keypoints(to_working(post[None], f), shape, dr)[0]
+        h, w = f.shape
+        for limb in LIMB_SEGMENTS:
+            ctx = limb_context(f, post, shape, dr, limb)
+            reach = 1.1 * (shape.upper_arm + shape.forearm if limb.endswith("arm")
+                           else shape.thigh + shape.shank + shape.foot)
+            rx, ry = kps[KP[LIMBS[limb][0]]]
+            x0, x1 = int(max(0, rx - reach)), int(min(w, rx + reach + 1))
+            y0, y1 = int(max(0, ry - reach)), int(min(h, ry + reach + 1))
+            want = float(ctx.residual[y0:y1, x0:x1].sum())
+            assert want > 0
+            if limb.endswith("arm"):   # an arm's reach leaves the legs out of the window
+                assert want < float(ctx.residual.sum())
+            assert ctx.R == pytest.approx(want), limb
