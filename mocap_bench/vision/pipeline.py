@@ -53,16 +53,27 @@ class Observation:
 
 def estimate_walker_height(frames: list[np.ndarray], bg: np.ndarray,
                            p: SilhouetteParams = SilhouetteParams(),
-                           noise: np.ndarray | None = None) -> float | None:
-    """Median height (pixels of these frames) of the tallest person-like blob per frame."""
+                           noise: np.ndarray | None = None, threads: int = 1) -> float | None:
+    """Median height (pixels of these frames) of the tallest person-like blob per frame.
+
+    ``threads`` > 1: the frames' silhouettes on that many threads (OpenCV and NumPy
+    release the GIL on whole frames; the result is the same)."""
     H = bg.shape[0]
-    hs = []
-    for f in frames:
+
+    def tallest(f: np.ndarray) -> int | None:
         blobs, _ = find_blobs(foreground_mask(f, bg, p, noise), min_area=int(0.002 * bg.size / 3))
         ok = [b.h for b in blobs if b.h >= 0.12 * H and b.h >= 1.15 * b.w and person_fill(b)
               and b.x0 > 1 and b.x1 < bg.shape[1] - 1]
-        if ok:
-            hs.append(max(ok))
+        return max(ok) if ok else None
+
+    if threads > 1 and len(frames) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(threads) as ex:
+            found = list(ex.map(tallest, frames))
+    else:
+        found = [tallest(f) for f in frames]
+    hs = [h for h in found if h is not None]
     return float(np.median(hs)) if len(hs) >= 2 else None
 
 
@@ -174,7 +185,7 @@ class FramePipeline:
         # a camera that is not still: each sampled frame's shift against the median
         # (phase correlation, at the analysis scale); reported, not compensated
         self.camera_shift_px = camera_shift(sampled, bg0) / s0
-        h0 = estimate_walker_height(sampled, bg0, sil_params, noise0)
+        h0 = estimate_walker_height(sampled, bg0, sil_params, noise0, self.source.threads)
         if h0 is None:
             if camera_moves(self.camera_shift_px, H):
                 raise MocapError(f"{self.video}: {camera_moves_text(self.camera_shift_px)}: "
