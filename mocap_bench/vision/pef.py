@@ -583,7 +583,7 @@ def _chain_plan(shape_w: BodyShape, limb: str, t: Template, orient: float) -> _C
     if kind == "leg":
         sole = sole_length(shape_w)
         r0, r1 = shape_w.radii["foot"]
-        L[2] = np.hypot(sole, r1 - r0)
+        L[2] = _foot_cone_length(shape_w)
         fr, fe = (float(r0), float(r1)), (float(sole / L[2]), float((r1 - r0) / L[2]))
     along = c.U * L[:, None] + c.A
     ki = c.ki
@@ -600,6 +600,13 @@ def _chain_plan(shape_w: BodyShape, limb: str, t: Template, orient: float) -> _C
         _orient_matrix(c.k_cos, c.k_sin))
     _PLANS[key] = plan
     return plan
+
+
+def _foot_cone_length(shape_w: BodyShape) -> float:
+    """The foot cone's length, centre to centre (body.foot_cone: heel to toe along the
+    sole, its ends raised by the two radii)."""
+    r0, r1 = shape_w.radii["foot"]
+    return float(np.hypot(sole_length(shape_w), r1 - r0))
 
 
 def _point_matrix(along: np.ndarray, across: np.ndarray) -> np.ndarray:
@@ -674,12 +681,8 @@ def _chain_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     region sums as one matrix product."""
     shape_w = _scaled(shape, feats.scale)
     pl = _chain_plan(shape_w, ctx.limb, ctx.template, p.orient)
-    post = np.atleast_2d(postures)
-    n = len(post)
-    pw = np.empty((n, post.shape[1]))
-    # video -> crop pixels (FrameFeatures.to_crop), plus the maps' one-pixel padding
-    pw[:, :2] = (post[:, :2] + 0.5) * feats.scale - 0.5 - feats.origin + 1.0
-    pw[:, 2:] = post[:, 2:]
+    pw = _padded(postures, feats)
+    n = len(pw)
     x0, y0, ex, ey = _chain_frames(pw, pl, direction)
     frames = np.stack([x0, y0, ex, ey], -1).reshape(n, -1)     # (N, 4 S)
     pts_i = (frames @ pl.m_i).reshape(n, -1, 2)                 # (N, S Ki, (x, y))
@@ -689,17 +692,35 @@ def _chain_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     covered = sums[:, 1]
     pts_c = (frames @ pl.m_c).reshape(n, -1, 2)
     gc = cv2.remap(ctx.cmaps, pts_c, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    tau = np.float32(p.tau_frac * shape_w.height)
-    near = 1.0 - np.minimum(gc[..., 0], tau) * (1.0 / tau)
-    if p.orient > 0:
-        o = np.concatenate([ex * ex - ey * ey, 2.0 * ex * ey], 1) @ pl.m_o
-        kc = o.shape[1] // 2
-        near = near * ((1.0 - 0.5 * p.orient) + gc[..., 1] * o[:, :kc] + gc[..., 2] * o[:, kc:])
+    o = np.concatenate([ex * ex - ey * ey, 2.0 * ex * ey], 1) @ pl.m_o if p.orient > 0 else None
+    kc = pl.m_c.shape[1] // 2
+    near = _nearness(gc, None if o is None else (o[:, :kc], o[:, kc:]), p, shape_w.height)
     vis = None
     if ctx.omap is not None:
         vis = 1.0 - cv2.remap(ctx.omap, pts_c, None, cv2.INTER_LINEAR,
                               borderMode=cv2.BORDER_REPLICATE).reshape(n, -1)
     return _errors(1.0 - near, vis, outside, covered, pl.area, ctx.R)
+
+
+def _padded(postures: np.ndarray, feats: FrameFeatures) -> np.ndarray:
+    """(N, 12) postures with (x, y) in the padded maps' pixels: :func:`to_working` plus
+    the maps' one pixel of padding, as remap reads them."""
+    pw = to_working(np.atleast_2d(postures), feats)
+    pw[:, :2] += 1.0
+    return pw
+
+
+def _nearness(gc: np.ndarray, orient_w: tuple[np.ndarray, np.ndarray] | None, p: PefParams,
+              height: float) -> np.ndarray:
+    """1 - each contour point's oriented truncated chamfer cost (eq. 8), from its edge
+    lookups ``gc`` (N, K, 3: distance, cos and sin of the doubled gradient angle) and its
+    orientation weights on those (N, K) each, None without the orientation term."""
+    tau = np.float32(p.tau_frac * height)
+    near = 1.0 - np.minimum(gc[..., 0], tau) * (1.0 / tau)
+    if orient_w is not None:
+        near = near * ((1.0 - 0.5 * p.orient) + gc[..., 1] * orient_w[0]
+                       + gc[..., 2] * orient_w[1])
+    return near
 
 
 def _errors(cost: np.ndarray, vis: np.ndarray | None, outside: np.ndarray,
@@ -762,7 +783,7 @@ def _body_plan(shape_w: BodyShape, t: Template, orient: float, direction: int) -
         pl = _chain_plan(shape_w, limb, _template(segs, PefParams(), dense=True), orient)
         lens = pl.lengths.copy()
         if pl.leg:
-            lens[2] = np.hypot(pl.sole, pl.foot_r[1] - pl.foot_r[0])
+            lens[2] = _foot_cone_length(shape_w)
         L[pos] = lens
         chains.append((limb, pl, pos))
     trunk = SEGMENT_NAMES.index("trunk")
@@ -797,13 +818,10 @@ def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     head's points among the cones', two lookups in all."""
     shape_w = _scaled(shape, feats.scale)
     bp = _body_plan(shape_w, ctx.template, p.orient, direction)
-    post = np.atleast_2d(postures)
-    if shifts is not None and len(post) != 1:
+    pw = _padded(postures, feats)
+    if shifts is not None and len(pw) != 1:
         raise ValueError("shifts need exactly one posture")
-    n = len(post)
-    pw = np.empty((n, post.shape[1]))
-    pw[:, :2] = (post[:, :2] + 0.5) * feats.scale - 0.5 - feats.origin + 1.0
-    pw[:, 2:] = post[:, 2:]
+    n = len(pw)
     S = len(bp.seg)
     x0 = np.empty((n, S), np.float32)
     y0 = np.empty_like(x0)
@@ -831,10 +849,7 @@ def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     outside = bp.area - gi[..., 0] @ bp.w
     covered = gi[..., 1] @ bp.w
     gc = cv2.remap(ctx.cmaps, pts_c, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    tau = np.float32(p.tau_frac * shape_w.height)
-    near = 1.0 - np.minimum(gc[..., 0], tau) * (1.0 / tau)
-    if p.orient > 0:
-        near = near * ((1.0 - 0.5 * p.orient) + gc[..., 1] * pc + gc[..., 2] * ps)
+    near = _nearness(gc, (pc, ps) if p.orient > 0 else None, p, shape_w.height)
     vis = None
     if ctx.omap is not None:   # the head's outline counts whole, as in _generic_errors
         vis = np.ones(near.shape, np.float32)
