@@ -3053,6 +3053,12 @@ def test_pef_fast_paths_give_the_reference_errors(drawn):
             ref = np.array(_generic_errors(f, body, P[1:2], shape, dr, p, shifts=sh))
             assert fast.shape == (2, 9) and np.allclose(fast, ref, atol=5e-4)
             assert np.ptp(ref[1]) > 0.01
+            # the search's second grid: the same posture at other shifts takes the
+            # points kept from the first call; another posture does not
+            for q, shifts in ((P[1:2], sh[:4] * 0.5), (P[2:3], sh), (P[2:3], sh[::-1])):
+                fast = np.array(limb_errors(f, body, q, shape, dr, p, shifts=shifts))
+                ref = np.array(_generic_errors(f, body, q, shape, dr, p, shifts=shifts))
+                assert np.allclose(fast, ref, atol=5e-4)
             # a limb's context by shifts: the reference's way, as the posture moved
             moved = np.tile(P[1], (9, 1))
             moved[:, :2] += sh

@@ -822,25 +822,15 @@ def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     if shifts is not None and len(pw) != 1:
         raise ValueError("shifts need exactly one posture")
     n = len(pw)
-    S = len(bp.seg)
-    x0 = np.empty((n, S), np.float32)
-    y0 = np.empty_like(x0)
-    ex = np.empty_like(x0)
-    ey = np.empty_like(x0)
-    for _, pl, pos in bp.chains:
-        x0[:, pos], y0[:, pos], ex[:, pos], ey[:, pos] = _chain_frames(pw, pl, direction)
-    if bp.trunk_pos is not None:
-        j = bp.trunk_pos
-        x0[:, j], y0[:, j], ex[:, j], ey[:, j] = pw[:, 0], pw[:, 1], 0.0, -1.0
-    frames = np.stack([x0, y0, ex, ey], -1).reshape(n, -1)
-    pel = pw[:, None, :2].astype(np.float32)
-    pts_i = np.concatenate([(frames @ bp.m_i).reshape(n, -1, 2), pel + bp.head_i], 1)
-    pts_c = np.concatenate([(frames @ bp.m_c).reshape(n, -1, 2), pel + bp.head_c], 1)
     kc = bp.m_c.shape[1] // 2
-    if p.orient > 0:
-        o = np.concatenate([ex * ex - ey * ey, 2.0 * ex * ey], 1) @ bp.m_o
-        pc = np.concatenate([o[:, :kc], np.broadcast_to(bp.head_pc, (n, len(bp.head_pc)))], 1)
-        ps = np.concatenate([o[:, kc:], np.broadcast_to(bp.head_ps, (n, len(bp.head_ps)))], 1)
+    key = (id(bp), p.orient, pw.tobytes()) if shifts is not None else None
+    hit = getattr(ctx, "_points", None)
+    if key is not None and hit is not None and hit[0] == key:
+        pts_i, pts_c, pc, ps = hit[1]   # the search's fine grid: the coarse grid's posture
+    else:
+        pts_i, pts_c, pc, ps = _body_points(bp, pw, direction, p.orient > 0)
+        if key is not None:
+            ctx._points = (key, (pts_i, pts_c, pc, ps))
     if shifts is not None:   # one posture at G positions: its points moved alike
         sh = (np.asarray(shifts, np.float32) * np.float32(feats.scale))[:, None, :]
         pts_i, pts_c = pts_i + sh, pts_c + sh
@@ -857,6 +847,35 @@ def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
                                       cv2.INTER_LINEAR,
                                       borderMode=cv2.BORDER_REPLICATE).reshape(n, -1)
     return _errors(1.0 - near, vis, outside, covered, bp.area, ctx.R)
+
+
+def _body_points(bp: "_BodyPlan", pw: np.ndarray, direction: int, orient: bool
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """The whole body's interior and contour sample points (N, K, 2) of N padded
+    postures, and the contour points' orientation weights (N, Kc) each (None without
+    the orientation term)."""
+    n = len(pw)
+    S = len(bp.seg)
+    x0 = np.empty((n, S), np.float32)
+    y0 = np.empty_like(x0)
+    ex = np.empty_like(x0)
+    ey = np.empty_like(x0)
+    for _, pl, pos in bp.chains:
+        x0[:, pos], y0[:, pos], ex[:, pos], ey[:, pos] = _chain_frames(pw, pl, direction)
+    if bp.trunk_pos is not None:
+        j = bp.trunk_pos
+        x0[:, j], y0[:, j], ex[:, j], ey[:, j] = pw[:, 0], pw[:, 1], 0.0, -1.0
+    frames = np.stack([x0, y0, ex, ey], -1).reshape(n, -1)
+    pel = pw[:, None, :2].astype(np.float32)
+    pts_i = np.concatenate([(frames @ bp.m_i).reshape(n, -1, 2), pel + bp.head_i], 1)
+    pts_c = np.concatenate([(frames @ bp.m_c).reshape(n, -1, 2), pel + bp.head_c], 1)
+    pc = ps = None
+    if orient:
+        kc = bp.m_c.shape[1] // 2
+        o = np.concatenate([ex * ex - ey * ey, 2.0 * ex * ey], 1) @ bp.m_o
+        pc = np.concatenate([o[:, :kc], np.broadcast_to(bp.head_pc, (n, len(bp.head_pc)))], 1)
+        ps = np.concatenate([o[:, kc:], np.broadcast_to(bp.head_ps, (n, len(bp.head_ps)))], 1)
+    return pts_i, pts_c, pc, ps
 
 
 def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
