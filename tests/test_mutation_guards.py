@@ -82,6 +82,30 @@ def test_eq6_mean_is_the_deviation_decaying_by_g():
     assert same_g.for_limb(("r_shoulder", "r_elbow"), near=True).q == 0.3
 
 
+def test_eq6_per_frame_keeps_its_time_constants_at_any_frame_rate():
+    """At k frames per 1/25 s: k steps of the per-frame eq. 6 decay a deviation as one
+    step of the 25 fps parameters does, a random walk of k steps spreads as one does,
+    eq. 7 takes the same share from the constraint per 1/25 s, and a + b + g = 1; at k = 1
+    the parameters themselves."""
+    p = DynamicsParams(q_arm=0.7, q_near_arm=0.9)
+    assert p.per_frame(1) is p
+    for k in (2, 5):
+        f = p.per_frame(k)
+        assert np.isclose(f.g ** k, p.g) and np.isclose(f.g_arm ** k, p.g_arm)
+        assert abs(f.a + f.b + f.g - 1.0) < 1e-12 and f.a == p.a
+        assert np.isclose(k * f.l ** 2, p.l ** 2) and np.isclose(k * f.min_std ** 2, p.min_std ** 2)
+        for a, b in ((f.q, p.q), (f.q_arm, p.q_arm), (f.q_near_arm, p.q_near_arm)):
+            assert np.isclose(1.0 - a ** k, 1.0 - b)
+        arm = f.for_limb(("l_shoulder", "l_elbow"))
+        assert np.isclose(arm.g, f.g_arm) and abs(arm.a + arm.b + arm.g - 1.0) < 1e-12
+        # the eq. 6 mean after k frames: the deviation decayed by the 25 fps g
+        u_prev, u_t = np.array([10.0, 0.0]), np.array([20.0, 5.0])
+        q = np.array([14.0, -2.0])
+        for _ in range(k):
+            q = predict_mean(q, u_t, u_t if _ else u_prev, f)
+        assert np.allclose(q - u_t, p.g * (np.array([14.0, -2.0]) - u_prev))
+
+
 import json  # noqa: E402
 
 import pytest  # noqa: E402

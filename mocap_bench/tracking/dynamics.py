@@ -62,6 +62,23 @@ class DynamicsParams:
     q_arm: float = 0.8
     q_near_arm: float = 0.8
 
+    def per_frame(self, k: int) -> "DynamicsParams":
+        """These parameters (for ~25 fps video) for a video of ``k`` frames per 1/25 s.
+
+        Eq. 6 and 7 act once a frame: at 60 fps a deviation would decay by ``g`` 60
+        times a second instead of 25, the noise add up 2.4 times as fast and eq. 7 draw
+        from the constraint 2.4 times as often.  Per frame: ``g ** (1/k)`` (and ``b =
+        1 - a - g``), the std's scale and floor ``/ sqrt(k)`` (the same spread per
+        second of a random walk), ``q ** (1/k)`` (the same share from the constraint
+        per 1/25 s).  ``k = 1``: these parameters unchanged."""
+        if k <= 1:
+            return self
+        e, s = 1.0 / k, 1.0 / float(np.sqrt(k))
+        g = self.g ** e
+        return replace(self, g=g, b=1.0 - self.a - g, g_arm=self.g_arm ** e,
+                       l=self.l * s, min_std=self.min_std * s, q=self.q ** e,
+                       q_arm=self.q_arm ** e, q_near_arm=self.q_near_arm ** e)
+
     def for_limb(self, names: tuple[str, ...], near: bool = False) -> "DynamicsParams":
         """The parameters of one limb: arms keep their deviation from the mean walk, and
         the near arm (``near``) has its own eq. 7 ``q``."""

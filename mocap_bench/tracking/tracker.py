@@ -301,6 +301,7 @@ class Tracker:
         self.pipeline: FramePipeline | None = None
         self._follower = None
         self._k = 1  # frames per 1/25 s (run() sets it from the video)
+        self._dyn = settings.dynamics  # eq. 6/7 per frame of this video (run())
 
     @staticmethod
     def _intervals(model: MotionModel, st: "TrackerSettings") -> np.ndarray:
@@ -332,6 +333,7 @@ class Tracker:
         # 2 or 5 times as many frames (the same time; the L/R decision at 120 fps had
         # 0.5 s instead of 2.4 s and chose the mirror)
         self._k = max(1, int(round(fps / 25.0)))
+        self._dyn = self.st.dynamics.per_frame(self._k)
         follower = pipe.new_follower(self.st.person)
         self._follower = follower
         state: _State | None = None
@@ -820,7 +822,7 @@ class Tracker:
         s.phase = (s.phase + s.dphi) % model.T
         u_t, _ = model.at_phase(np.array(s.phase))
         u_p, _ = model.at_phase(np.array(phase_prev))
-        pred_angles = predict_mean(s.posture[2:], u_t, u_p, st.dynamics)
+        pred_angles = predict_mean(s.posture[2:], u_t, u_p, self._dyn)
         if first:
             pred_angles = u_t.copy()
         if o.feats is None:  # coast through a brief loss of the blob, at her pace
@@ -924,7 +926,7 @@ class Tracker:
         near = limb[0] == near_side(s.direction)
         spread = s.spread.get(limb, 1.0) if arm else 1.0
         if not first:
-            parts = propagate(parts, f.names, self.model, s.phase, phase_prev, st.dynamics,
+            parts = propagate(parts, f.names, self.model, s.phase, phase_prev, self._dyn,
                               self.rng, scale=spread, intervals=self.intervals,
                               near=near, offset=self._offset(s, limb))
 
