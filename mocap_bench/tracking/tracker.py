@@ -160,7 +160,7 @@ class TrackerSettings:
     # training clips' range (elbows held bent, hands in pockets), and an adaptive spread
     arm_limits: tuple = ((-60.0, 70.0), (0.0, 130.0))
     collapse_ess: float = 0.1  # ESS / N below which the arm's weights have collapsed ...
-    max_spread: float = 3.0    # ... and eq. 6's std grows by 1.5x per frame, up to this
+    max_spread: float = 3.0    # ... and eq. 6's std grows by 1.5x per 1/25 s, up to this
     # arm exploration (issue 12: arms held bent): this fraction of extra candidates for
     # the near arm's elbow, drawn over its whole range on tracked shoulders, enter when
     # they beat the tracked set by explore_margin.  On tuning walks (221-223 quick, every
@@ -953,8 +953,9 @@ class Tracker:
         w = normalize(logw)
         if arm:  # the image disagrees with the prediction: look further next frame
             collapsed = 1.0 / np.sum(w * w) < st.collapse_ess * n
-            s.spread[limb] = (min(st.max_spread, 1.5 * spread) if collapsed
-                              else max(1.0, 0.85 * spread))
+            k = 1.0 / self._k   # the same growth and decay per 1/25 s at any frame rate
+            s.spread[limb] = (min(st.max_spread, 1.5 ** k * spread) if collapsed
+                              else max(1.0, 0.85 ** k * spread))
         est = weighted_mean(parts, w)
         if arm and near and st.arm_offset_tau > 0:
             self._learn_offset(s, limb, [c - 2 for c in cols], est)
@@ -1039,11 +1040,13 @@ class Tracker:
             den = d[j - 1] - 2 * d[j] + d[j + 1]
             if den > 1e-12:
                 off += 0.5 * (d[j - 1] - d[j + 1]) / den
-        s.phase = (s.phase + self.st.phase_gain * off) % T
+        k = self._k   # the same share of the offset per 1/25 s at any frame rate
+        gain = self.st.phase_gain if k == 1 else 1.0 - (1.0 - self.st.phase_gain) ** (1.0 / k)
+        s.phase = (s.phase + gain * off) % T
         lo, hi = T / (1.6 * self.pipeline.info.fps), T / (0.7 * self.pipeline.info.fps)
         if s.dphi < 0:  # tracking backward in time: the same pace, the other way
             lo, hi = -hi, -lo
-        s.dphi = float(np.clip(s.dphi + 0.02 * off, lo, hi))
+        s.dphi = float(np.clip(s.dphi + 0.02 * off / (k * k), lo, hi))
 
     def _body_ctx(self, o: Observation, direction: int):
         """The whole-body PEF context of a frame, built once and shared by the global
