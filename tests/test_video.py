@@ -140,7 +140,7 @@ def test_a_120_fps_walk_tracks(tmp_path, assets):
                SynthSettings(seed=46, fps=120.0))
     track_video(tmp_path / "seq/video.mp4", tmp_path / "t", progress=False, threads=2)
     r = evaluate_files(tmp_path / "seq/gt_posture.csv", tmp_path / "t/posture.csv")
-    assert r.coverage > 0.95 and r.swap_rate == 0.0 and r.legs < 4.0  # measured 2.17
+    assert r.coverage > 0.95 and r.swap_rate == 0.0 and r.legs < 4.0  # measured 1.64 (2.17 before eq. 6/7 per 1/25 s)
 
 
 @pytest.mark.parametrize("gain", [0.7, 1.3])
