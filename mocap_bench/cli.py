@@ -7,6 +7,7 @@ line on stderr and exit status 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -373,6 +374,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # FFmpeg (inside OpenCV) prints its own lines for a file it cannot read ("moov atom
+    # not found"); the error here says it once. Read when the first video is opened;
+    # set OPENCV_FFMPEG_LOGLEVEL=32 to see them again.
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
     ap = build_parser()
     a = ap.parse_args(argv)
     try:

@@ -322,7 +322,10 @@ def test_cli_track_bad_inputs(tmp_path, assets):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     (tmp_path / "junk.mp4").write_bytes(b"not a video at all")
     r = run_cli("track", str(tmp_path / "junk.mp4"), "--out", str(tmp_path / "o2"))
+    # one line: ours, not FFmpeg's own "moov atom not found" beside it
     assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines() == [f"mocap-bench track: error: {tmp_path / 'junk.mp4'}: "
+                                             "not a readable video"]
     # a video of an empty scene: nobody to track, nothing written
     bg = cv2.imread(str(assets.parent / "docs/img/synth_sheet.jpg"))[:288, :384]
     vw = cv2.VideoWriter(str(tmp_path / "empty.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 25, (384, 288))
