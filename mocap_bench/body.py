@@ -63,8 +63,7 @@ FOOT_TILT_DEG = float(np.degrees(np.arctan2(0.039, 0.110)))
 """How far the ankle -> toe line points below the sole (heel -> toe), degrees."""
 _TILT_COS = float(np.cos(np.radians(FOOT_TILT_DEG)))
 _TILT_SIN = float(np.sin(np.radians(FOOT_TILT_DEG)))
-FOOT_REST_AXIS = (0.0, -float(np.sin(np.radians(FOOT_TILT_DEG))),
-                  float(np.cos(np.radians(FOOT_TILT_DEG))))
+FOOT_REST_AXIS = (0.0, -_TILT_SIN, _TILT_COS)
 """Rest direction of the 3D foot, ankle -> toe, in the y-up z-forward avatar/BVH frame:
 ahead and :data:`FOOT_TILT_DEG` down, so that at ankle 0 the sole is level."""
 

@@ -267,6 +267,14 @@ def test_learned_constraints_against_a_known_linear_relation():
     assert np.allclose(u[0], 0.25 * m.mean[-1] + 0.75 * m.mean[0])
     assert np.allclose(s[0], 0.25 * m.std[-1] + 0.75 * m.std[0])
     assert np.allclose(u[1], m.mean[3]) and np.allclose(u[2], m.mean[3])
+    # one phase: the same pair again (kept, read-only), and computed anew from a model
+    # whose tables were replaced
+    u1, s1 = m.at_phase(np.array(10.5))
+    assert m.at_phase(np.array(10.5))[0] is u1 and not u1.flags.writeable
+    assert np.allclose(u1, 0.5 * (m.mean[10] + m.mean[11]))
+    m.mean, m.std = m.mean + 7.0, m.std * 2.0
+    u2, s2 = m.at_phase(np.array(10.5))
+    assert np.allclose(u2, u1 + 7.0) and np.allclose(s2, 2.0 * s1)
     # the conditional p(knee | hip): the line at each centre (the noise averages out)
     c = m.conditionals["hip->knee"]
     mid = (c.count >= 100)

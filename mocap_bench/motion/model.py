@@ -87,16 +87,18 @@ class MotionModel:
         asks the same two phases a dozen times a frame (eq. 6 for every limb)."""
         p = np.asarray(phase, dtype=float) % self.T
         if p.ndim == 0:
-            key = (float(p), id(self.mean), id(self.std))
+            # kept with the tables it came from: a model whose mean or std is replaced
+            # computes again (an id() key could be reused by the new array)
             cache = self.__dict__.setdefault("_phase_cache", {})
-            hit = cache.get(key)
-            if hit is None:
+            hit = cache.get(float(p))
+            if hit is None or hit[0] is not self.mean or hit[1] is not self.std:
                 if len(cache) > 16:
                     cache.clear()
-                hit = cache[key] = self._interpolate(p)
-                for a in hit:
+                pair = self._interpolate(p)
+                for a in pair:
                     a.flags.writeable = False
-            return hit
+                hit = cache[float(p)] = (self.mean, self.std, pair)
+            return hit[2]
         return self._interpolate(p)
 
     def _interpolate(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

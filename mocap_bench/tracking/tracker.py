@@ -953,9 +953,9 @@ class Tracker:
         w = normalize(logw)
         if arm:  # the image disagrees with the prediction: look further next frame
             collapsed = 1.0 / np.sum(w * w) < st.collapse_ess * n
-            k = 1.0 / self._k   # the same growth and decay per 1/25 s at any frame rate
-            s.spread[limb] = (min(st.max_spread, 1.5 ** k * spread) if collapsed
-                              else max(1.0, 0.85 ** k * spread))
+            e = 1.0 / self._k   # the same growth and decay per 1/25 s at any frame rate
+            s.spread[limb] = (min(st.max_spread, 1.5 ** e * spread) if collapsed
+                              else max(1.0, 0.85 ** e * spread))
         est = weighted_mean(parts, w)
         if arm and near and st.arm_offset_tau > 0:
             self._learn_offset(s, limb, [c - 2 for c in cols], est)

@@ -823,14 +823,17 @@ def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
         raise ValueError("shifts need exactly one posture")
     n = len(pw)
     kc = bp.m_c.shape[1] // 2
-    key = (id(bp), p.orient, pw.tobytes()) if shifts is not None else None
+    # the search's fine grid asks the coarse grid's posture again: its points are kept
+    # on the context with the plan (which holds the body and the orientation weight)
+    # and the posture they belong to
+    key = pw.tobytes() if shifts is not None else None
     hit = getattr(ctx, "_points", None)
-    if key is not None and hit is not None and hit[0] == key:
-        pts_i, pts_c, pc, ps = hit[1]   # the search's fine grid: the coarse grid's posture
+    if key is not None and hit is not None and hit[0] is bp and hit[1] == key:
+        pts_i, pts_c, pc, ps = hit[2]
     else:
         pts_i, pts_c, pc, ps = _body_points(bp, pw, direction, p.orient > 0)
         if key is not None:
-            ctx._points = (key, (pts_i, pts_c, pc, ps))
+            ctx._points = (bp, key, (pts_i, pts_c, pc, ps))
     if shifts is not None:   # one posture at G positions: its points moved alike
         sh = (np.asarray(shifts, np.float32) * np.float32(feats.scale))[:, None, :]
         pts_i, pts_c = pts_i + sh, pts_c + sh
