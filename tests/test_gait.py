@@ -319,3 +319,24 @@ def test_the_cadence_is_the_mean_of_the_phase_and_the_legs():
     alone = cadence_estimates(_step_phase(n, fps, 101.0), ok, 1, fps)
     assert set(alone) == {"phase"} and choose_cadence(alone) == (alone["phase"], "phase")
     assert cadence_estimates(np.full(n, np.nan), ok, 1, fps, hip_diff=np.zeros(n)) == {}
+
+
+def test_a_phase_that_drifted_from_the_strikes_gives_way_to_them():
+    """A phase whose rate is 35 % off the strikes' (it lagged behind an occluder: tuning
+    walk 229) no longer sets the cadence; within ``CADENCE_AGREE`` the phase's stands."""
+    from mocap_bench.motion.gait import CADENCE_AGREE, gait_parameters
+
+    fps, n = 25.0, 100
+    kps = np.zeros((n, 17, 2))
+    t = np.array([10.0, 25.0, 40.0, 55.0, 70.0])        # a step every 15 frames: 100 spm
+    ev = [GaitEvent(int(x), "lr"[i % 2], "foot_strike", x / fps) for i, x in enumerate(t)]
+    ok = dict(direction=1, fps=fps, body_height_px=100.0)
+    g = gait_parameters(ev, kps, phase=_step_phase(n, fps, 65.0), **ok)
+    assert g["cadence_source"] == "strikes" and g["cadence_spm"] == pytest.approx(100.0)
+    assert g["cadence_estimates"]["phase"] == pytest.approx(65.0, rel=1e-3)
+    assert g["cadence_estimates"]["strikes"] == pytest.approx(100.0)
+    near = 100.0 * (1 + 0.9 * CADENCE_AGREE)
+    g = gait_parameters(ev, kps, phase=_step_phase(n, fps, near), **ok)
+    assert g["cadence_source"] == "phase" and g["cadence_spm"] == pytest.approx(near, rel=1e-3)
+    far = 100.0 * (1 + 1.1 * CADENCE_AGREE)
+    assert gait_parameters(ev, kps, phase=_step_phase(n, fps, far), **ok)["cadence_source"] == "strikes"

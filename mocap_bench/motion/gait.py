@@ -273,6 +273,10 @@ def harmonic_rate(segments: list[tuple[np.ndarray, np.ndarray]], lo_hz: float, h
 LEGS_AROUND = 0.25
 """:func:`cadence_from_legs` looks within this fraction of the phase's cadence."""
 
+CADENCE_AGREE = 0.15
+"""The phase's cadence stands where it is within this fraction of the strikes' (else the
+strikes' own, :func:`gait_parameters`)."""
+
 
 def cadence_from_legs(hip_diff: np.ndarray, ok: np.ndarray, direction, fps: float,
                       around_spm: float, time_s: np.ndarray | None = None,
@@ -352,8 +356,9 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
     "strikes"); with the track's ``phase`` (N,), :func:`cadence_from_phase` over the
     tracked frames ("phase"), and with ``hip_diff`` (N,; left minus right hip angle)
     too, the mean of that and :func:`cadence_from_legs` ("phase+legs",
-    :func:`choose_cadence`).  summary.json ``gait.cadence_estimates`` keeps each.
-    Empty dict when there are fewer than two strikes.  ``time_s`` (N,): the rows' own
+    :func:`choose_cadence`) -- unless that is more than :data:`CADENCE_AGREE` off
+    the strikes' own, which then stand.  summary.json ``gait.cadence_estimates`` keeps
+    each (``strikes`` too).  Empty dict when there are fewer than two strikes.  ``time_s`` (N,): the rows' own
     times (a variable frame rate; the events' ``time_s`` then on the same clock); else
     frame / ``fps``.
     """
@@ -385,7 +390,14 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
     if phase is not None:
         est = cadence_estimates(phase, ok, direction, fps, time_s, hip_diff)
         if est.get("phase") is not None:
-            out["cadence_spm"], out["cadence_source"] = choose_cadence(est)
+            c, src = choose_cadence(est)
+            if "cadence_spm" in out:
+                est["strikes"] = out["cadence_spm"]
+            # the phase's rate is a model's: where it disagrees with the strikes by more
+            # than a quantized step can (one frame in a two-step span is ~3 %), it drifted
+            # (tuning walk 229, occluded, low contrast: phase 65, strikes 96 steps/min)
+            if "cadence_spm" not in out or abs(c / out["cadence_spm"] - 1.0) < CADENCE_AGREE:
+                out["cadence_spm"], out["cadence_source"] = c, src
             out["cadence_estimates"] = est
     if stride:
         st = np.array(stride, float)
