@@ -9,7 +9,7 @@ from mocap_bench.io.tables import read_posture_csv
 from mocap_bench.synth.sequence import SynthSettings, synthesize
 from mocap_bench.synth.truth import true_shape
 from mocap_bench.vision.background import median_background
-from mocap_bench.vision.blobs import BlobFollower, find_blobs
+from mocap_bench.vision.blobs import Blob, BlobFollower, find_blobs
 from mocap_bench.vision.pef import LIMB_SEGMENTS, limb_context, log_pef
 from mocap_bench.vision.pipeline import FramePipeline
 from mocap_bench.vision.silhouette import SilhouetteParams, foreground_mask
@@ -487,3 +487,35 @@ def test_the_box_follows_her_own_blob_when_she_turns():
             turned_at = t
     assert turned_at is not None and turned_at - 20 <= 6, turned_at
 
+
+
+def test_her_own_halves_either_side_of_a_pole_are_not_a_merge():
+    """Found half behind a pole, her clean blobs are a part of her (0.22 of her height
+    across); when she shows on both sides of it, the two groups' union (0.47 of her
+    height) is wider than 1.6 times those -- but a walker in stride is that wide, and
+    two groups side by side are her pieces, not something merged with her: after the
+    first frames' jump of the centroid she is followed clean again, at her pace (tuning
+    walk 224 grey with a pole: seven frames at the hidden part's pace).  One group that
+    wide stays a merge (a panel carried past her); ``min_wide=0`` flags the pieces too."""
+
+    def blob(x0: int, x1: int) -> Blob:
+        a = (x1 - x0) * 160 // 2
+        return Blob(x0, 40, x1, 200, a, 0.5 * (x0 + x1), 120.0, 1, 0.5)
+
+    def follow(split: bool, **kw) -> tuple[BlobFollower, list[bool]]:
+        f = BlobFollower((640, 240), **kw)
+        x, flags = 500, []
+        for t in range(30):
+            x -= 4
+            bl = [blob(x, x + 36)]
+            if t >= 16:
+                bl = bl + [blob(x - 40, x - 14)] if split else [blob(x - 40, x + 36)]
+            f.update(bl)
+            if t >= 16:
+                flags.append(bool(f.occluded))
+        return f, flags
+
+    f, flags = follow(True)
+    assert f.walker is not None and not any(flags[-8:]) and abs(f.vx + 4) < 0.2
+    assert all(follow(True, min_wide=0.0)[1])
+    assert all(follow(False)[1])

@@ -269,8 +269,13 @@ class BlobFollower:
     def __init__(self, frame_size: tuple[int, int], confirm: int = 6, max_misses: int = 8,
                  min_height_frac: float = 0.12, expected_height: float | None = None,
                  memory_frames: int = 25, max_head_frac: float = 0.8, fps: float = 25.0,
-                 person: int = 1):
+                 person: int = 1, min_wide: float = 0.6, narrow: float = 0.3):
         self.W, self.H = frame_size
+        # her pieces side by side, up to ``min_wide`` of her height across, are not
+        # "something merged with her" when her clean blobs' median width was under
+        # ``narrow`` of it (part of her hidden when they were measured; see _follow)
+        self.min_wide = min_wide
+        self.narrow = narrow
         # the walking tests below are per 25-fps step: at 60 or 120 fps a walker moves a
         # fraction of a pixel per frame and the centroid's jitter swamps it, so a
         # candidate is judged on every ``step``-th frame (1/25 s apart)
@@ -510,6 +515,15 @@ class BlobFollower:
         # jump, or a pole beside her making her top as wide as her: head fraction 0.6-0.9
         # behind a pole on a tuning walk, 0.3-0.5 in a turn)
         wide = 1.6 * float(np.median(widths))   # wider than this: something merged with her
+        # ... unless it is groups side by side no wider than a walker of her height in
+        # stride, and her clean widths were too narrow for a whole walker (their median
+        # is 0.35-0.44 of her height over a walk): they were measured while a pole hid
+        # part of her (found walking into it, tuning walk 224 grey with a pole: 32-38 px
+        # for a 168-px walker), and her own halves either side of it were "a merge", her
+        # pace the hidden part's (2.4 px a frame for her 3.9) for seven frames.  One
+        # group that wide stays a merge (a panel carried past her joins her blob)
+        if len(parts) > 1 and np.median(widths) < self.narrow * h:
+            wide = max(wide, self.min_wide * h)
         own = (0.85 * h < best.h < 1.15 * h and best.w < wide
                and abs(best.cx - prev_cx) < 0.3 * h
                and np.isfinite(best.head_frac) and best.head_frac < 0.6)
