@@ -519,3 +519,29 @@ def test_her_own_halves_either_side_of_a_pole_are_not_a_merge():
     assert f.walker is not None and not any(flags[-8:]) and abs(f.vx + 4) < 0.2
     assert all(follow(True, min_wide=0.0)[1])
     assert all(follow(False)[1])
+
+
+def test_a_walker_going_behind_a_pole_keeps_her_pace():
+    """The part of her a pole leaves shows shrinks and slows; once it is under 0.6 of
+    her clean blobs' upper-quartile area it is a part of her, and her pace is no longer
+    measured on it (tuning walk 222 right low_sun with a pole: 3.5 -> 1.35 px a frame,
+    and she was lost where she came out).  ``min_part=0``: the pace follows the part."""
+
+    def blob(x0: int, x1: int) -> Blob:
+        return Blob(x0, 40, x1, 200, (x1 - x0) * 160 // 2, 0.5 * (x0 + x1), 120.0, 1, 0.5)
+
+    def follow(**kw) -> tuple[BlobFollower, list[float], list[bool]]:
+        f = BlobFollower((640, 240), **kw)
+        x, vx, occ = 100, [], []
+        for t in range(30):
+            x += 4
+            x1 = x + 70 if t < 16 else min(x + 70, 240)    # a pole's edge at x = 240
+            f.update([blob(x, x1)])
+            vx.append(f.vx)
+            occ.append(bool(f.occluded))
+        return f, vx, occ
+
+    f, vx, occ = follow()
+    assert f.walker is not None and all(occ[-5:]) and vx[-1] == vx[-5]
+    _, vx0, occ0 = follow(min_part=0.0)
+    assert not any(occ0) and vx0[-1] < vx[-1] - 0.1

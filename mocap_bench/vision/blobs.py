@@ -269,13 +269,18 @@ class BlobFollower:
     def __init__(self, frame_size: tuple[int, int], confirm: int = 6, max_misses: int = 8,
                  min_height_frac: float = 0.12, expected_height: float | None = None,
                  memory_frames: int = 25, max_head_frac: float = 0.8, fps: float = 25.0,
-                 person: int = 1, min_wide: float = 0.6, narrow: float = 0.3):
+                 person: int = 1, min_wide: float = 0.6, narrow: float = 0.3,
+                 min_part: float = 0.6):
         self.W, self.H = frame_size
         # her pieces side by side, up to ``min_wide`` of her height across, are not
         # "something merged with her" when her clean blobs' median width was under
         # ``narrow`` of it (part of her hidden when they were measured; see _follow)
         self.min_wide = min_wide
         self.narrow = narrow
+        # a blob of under ``min_part`` of her clean blobs' upper-quartile area (over the
+        # last two seconds) is a part of her: she is going behind something
+        self.min_part = min_part
+        self.area_frames = max(1, int(round(2.0 * fps)))
         # the walking tests below are per 25-fps step: at 60 or 120 fps a walker moves a
         # fraction of a pixel per frame and the centroid's jitter swamps it, so a
         # candidate is judged on every ``step``-th frame (1/25 s apart)
@@ -300,6 +305,7 @@ class BlobFollower:
         self.merged_run = 0     # consecutive followed frames with something merged with her
         self.memory_frames = memory_frames
         self.clean_widths: list[int] = []
+        self.clean_areas: list[int] = []
         self.lost_frame = -1
         self.occluded = False
         self.last_seen: tuple[float, int] | None = None  # (cx, frame) of her last blob
@@ -420,6 +426,7 @@ class BlobFollower:
             self.panel = 0
             self.merged_run = 0
             self.clean_widths = [b.w for b in bs]
+            self.clean_areas = [b.area for b in bs]
             return best.blobs[-1]
         return None
 
@@ -529,7 +536,15 @@ class BlobFollower:
                and np.isfinite(best.head_frac) and best.head_frac < 0.6)
         back = along < -0.3 * abs(self.vx) and own
         self.backward = self.backward + 1 if back else 0
-        self.occluded = (best.w > wide or best.h > 1.3 * h
+        # a part of her only: she is going behind something (a pole, a tree) and the
+        # part that shows slows down -- her pace is not its pace (tuning walk 222 right
+        # low_sun with a pole: 3.5 -> 1.35 px a frame while she went behind it, lost
+        # where she came out).  Against her clean blobs' upper quartile over two
+        # seconds, which a blob shrinking frame by frame does not drag down with it (a
+        # whole walker's blob is 0.64-0.86 of it at its smallest: seven tuning walks)
+        areas = self.clean_areas[-self.area_frames:] or [best.area]
+        small = self.min_part * float(np.percentile(areas, 75))
+        self.occluded = (best.w > wide or best.h > 1.3 * h or best.area < small
                          or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h
                          or along < 0.3 * abs(self.vx) - 0.003 * h)
         self.merged_run = self.merged_run + 1 if self.occluded else 0
@@ -544,7 +559,8 @@ class BlobFollower:
             rb = (self.walker.blobs + [best])[-n:]
             dx = np.diff([b.cx for b in rb[::self.step]])
             if (len(rb) == n and own and self.vx != 0
-                    and all(0.85 * h < b.h < 1.15 * h and b.w < wide for b in rb)
+                    and all(0.85 * h < b.h < 1.15 * h and b.w < wide and b.area >= small
+                            for b in rb)
                     and np.all(np.sign(dx) == np.sign(self.vx))
                     and abs(dx.mean()) >= 0.012 * h):
                 self.occluded = False
@@ -555,6 +571,7 @@ class BlobFollower:
                 cleared = True
         if not self.occluded:
             self.clean_widths.append(best.w)
+            self.clean_areas.append(best.area)
         if not self.occluded and not cleared:
             self.vx = 0.7 * self.vx + 0.3 * (best.cx - self.anchor.cx) / k
             self.vy = 0.7 * self.vy + 0.3 * (best.cy - self.anchor.cy) / k
