@@ -2359,6 +2359,12 @@ def test_track_writer_untimed_rows_unknown_directions_and_no_height(tmp_path, as
     # the phase's 2 units a frame at 25 fps: one step (50 units) a second, on the rate's clock
     # (the walk's hips repeat at their own rate: the legs' estimate is another matter)
     assert s["passes"] == [] and s["gait"]["cadence_estimates"]["phase"] == pytest.approx(60.0)
+    # untimed rows: the events' instants on the frame rate's clock (not NaN), so the
+    # strikes' cadence is known too
+    from mocap_bench.io.tables import read_events_csv
+    ev = read_events_csv(tmp_path / "a" / "gait_events.csv")
+    assert ev and all(np.isfinite(e.time_s) for e in ev)
+    assert np.isfinite(s["gait"]["cadence_estimates"]["strikes"])
     s0 = write(tmp_path / "b", {"body_height_px": 300.0, "fps": fps, "direction": 0},
                np.arange(n) / fps)
     assert s0["gait"]["cadence_spm"] == pytest.approx(s["gait"]["cadence_spm"])

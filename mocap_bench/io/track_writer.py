@@ -92,9 +92,11 @@ class TrackWriter:
         # the events' instants on the rows' own clock (sub-frame instants between rows'
         # times: a variable frame rate's timestamps hold), still indexed by row
         rows = np.arange(len(frames), dtype=float)
-        events = [replace(e, time_s=float(np.interp(e.seconds(self.fps) * self.fps, rows,
-                                                    table.time_s)))
-                  for e in events]
+        # (untimed rows: the detector's instants on the frame rate's clock, not NaN)
+        if timed:
+            events = [replace(e, time_s=float(np.interp(e.seconds(self.fps) * self.fps, rows,
+                                                        table.time_s)))
+                      for e in events]
         H = float(summary.get("body_height_px", float("nan")))
         phase = np.array([r[4] for r in self.rows], float)
         hip_diff = post[:, 2 + ANGLE_IDX["l_hip"]] - post[:, 2 + ANGLE_IDX["r_hip"]]

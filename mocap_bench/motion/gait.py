@@ -396,7 +396,8 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
             # the phase's rate is a model's: where it disagrees with the strikes by more
             # than a quantized step can (one frame in a two-step span is ~3 %), it drifted
             # (tuning walk 229, occluded, low contrast: phase 65, strikes 96 steps/min)
-            if "cadence_spm" not in out or abs(c / out["cadence_spm"] - 1.0) < CADENCE_AGREE:
+            by_strikes = out.get("cadence_spm", float("nan"))
+            if not np.isfinite(by_strikes) or abs(c / by_strikes - 1.0) < CADENCE_AGREE:
                 out["cadence_spm"], out["cadence_source"] = c, src
             out["cadence_estimates"] = est
     if stride:
