@@ -488,6 +488,10 @@ def test_the_box_follows_her_own_blob_when_she_turns():
     assert turned_at is not None and turned_at - 20 <= 6, turned_at
 
 
+def _walker_blob(x0: int, x1: int) -> Blob:
+    """A 160-px walker's blob spanning ``x0..x1``, half of its box filled (person-like)."""
+    return Blob(x0, 40, x1, 200, (x1 - x0) * 160 // 2, 0.5 * (x0 + x1), 120.0, 1, 0.5)
+
 
 def test_her_own_halves_either_side_of_a_pole_are_not_a_merge():
     """Found half behind a pole, her clean blobs are a part of her (0.22 of her height
@@ -497,10 +501,7 @@ def test_her_own_halves_either_side_of_a_pole_are_not_a_merge():
     first frames' jump of the centroid she is followed clean again, at her pace (tuning
     walk 224 grey with a pole: seven frames at the hidden part's pace).  One group that
     wide stays a merge (a panel carried past her); ``min_wide=0`` flags the pieces too."""
-
-    def blob(x0: int, x1: int) -> Blob:
-        a = (x1 - x0) * 160 // 2
-        return Blob(x0, 40, x1, 200, a, 0.5 * (x0 + x1), 120.0, 1, 0.5)
+    blob = _walker_blob
 
     def follow(split: bool, **kw) -> tuple[BlobFollower, list[bool]]:
         f = BlobFollower((640, 240), **kw)
@@ -526,9 +527,7 @@ def test_a_walker_going_behind_a_pole_keeps_her_pace():
     her clean blobs' upper-quartile area it is a part of her, and her pace is no longer
     measured on it (tuning walk 222 right low_sun with a pole: 3.5 -> 1.35 px a frame,
     and she was lost where she came out).  ``min_part=0``: the pace follows the part."""
-
-    def blob(x0: int, x1: int) -> Blob:
-        return Blob(x0, 40, x1, 200, (x1 - x0) * 160 // 2, 0.5 * (x0 + x1), 120.0, 1, 0.5)
+    blob = _walker_blob
 
     def follow(**kw) -> tuple[BlobFollower, list[float], list[bool]]:
         f = BlobFollower((640, 240), **kw)

@@ -358,9 +358,9 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
     too, the mean of that and :func:`cadence_from_legs` ("phase+legs",
     :func:`choose_cadence`) -- unless that is more than :data:`CADENCE_AGREE` off
     the strikes' own, which then stand.  summary.json ``gait.cadence_estimates`` keeps
-    each (``strikes`` too).  Empty dict when there are fewer than two strikes.  ``time_s`` (N,): the rows' own
-    times (a variable frame rate; the events' ``time_s`` then on the same clock); else
-    frame / ``fps``.
+    each (``strikes`` too).  Empty dict when there are fewer than two strikes.
+    ``time_s`` (N,): the rows' own times (a variable frame rate; the events' ``time_s``
+    then on the same clock); else frame / ``fps``.
     """
     T = (np.arange(len(kps), dtype=float) / fps if time_s is None
          else np.asarray(time_s, float))
@@ -391,13 +391,14 @@ def gait_parameters(events: list[GaitEvent], kps: np.ndarray, direction, fps: fl
         est = cadence_estimates(phase, ok, direction, fps, time_s, hip_diff)
         if est.get("phase") is not None:
             c, src = choose_cadence(est)
-            if "cadence_spm" in out:
-                est["strikes"] = out["cadence_spm"]
+            by_strikes = out.get("cadence_spm")
+            if by_strikes is not None:
+                est["strikes"] = by_strikes
             # the phase's rate is a model's: where it disagrees with the strikes by more
             # than a quantized step can (one frame in a two-step span is ~3 %), it drifted
             # (tuning walk 229, occluded, low contrast: phase 65, strikes 96 steps/min)
-            by_strikes = out.get("cadence_spm", float("nan"))
-            if not np.isfinite(by_strikes) or abs(c / by_strikes - 1.0) < CADENCE_AGREE:
+            if (by_strikes is None or not np.isfinite(by_strikes)
+                    or abs(c / by_strikes - 1.0) < CADENCE_AGREE):
                 out["cadence_spm"], out["cadence_source"] = c, src
             out["cadence_estimates"] = est
     if stride:

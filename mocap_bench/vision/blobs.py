@@ -521,7 +521,8 @@ class BlobFollower:
         # frame -- not an occluder that replaced her or merged with her (another size, a
         # jump, or a pole beside her making her top as wide as her: head fraction 0.6-0.9
         # behind a pole on a tuning walk, 0.3-0.5 in a turn)
-        wide = 1.6 * float(np.median(widths))   # wider than this: something merged with her
+        clean_w = float(np.median(widths))
+        wide = 1.6 * clean_w   # wider than this: something merged with her
         # ... unless it is groups side by side no wider than a walker of her height in
         # stride, and her clean widths were too narrow for a whole walker (their median
         # is 0.35-0.44 of her height over a walk): they were measured while a pole hid
@@ -529,7 +530,7 @@ class BlobFollower:
         # for a 168-px walker), and her own halves either side of it were "a merge", her
         # pace the hidden part's (2.4 px a frame for her 3.9) for seven frames.  One
         # group that wide stays a merge (a panel carried past her joins her blob)
-        if len(parts) > 1 and np.median(widths) < self.narrow * h:
+        if len(parts) > 1 and clean_w < self.narrow * h:
             wide = max(wide, self.min_wide * h)
         own = (0.85 * h < best.h < 1.15 * h and best.w < wide
                and abs(best.cx - prev_cx) < 0.3 * h
