@@ -93,6 +93,9 @@ def main() -> int:
     ap.add_argument("--pole", action="store_true",
                     help="every walk passes behind a pole or tree standing in her path "
                          "(synth's static occluder; the same walks otherwise)")
+    ap.add_argument("--perspective", action="store_true",
+                    help="a pinhole camera: her near and far sides at their own depths "
+                         "(synth/perspective.py; the same walks otherwise)")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="tracker settings to change (TrackerSettings fields), e.g. swap_window=0")
     a = ap.parse_args()
@@ -112,12 +115,14 @@ def main() -> int:
         for motion, seed, size, direction, occ in cases(a.quick, a.seeds):
             name = (f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_"
                     f"{size[0]}_{direction}{'_occ' if occ else ''}"
-                    f"{'' if look == 'colour' else '_' + look}{'_pole' if a.pole else ''}")
+                    f"{'' if look == 'colour' else '_' + look}{'_pole' if a.pole else ''}"
+                    f"{'_persp' if a.perspective else ''}")
             seq = td / name
             synthesize(ROOT / "assets" / motion, seq,
                        SynthSettings(seed=seed, size=size, direction=direction, occluder=occ, pole=a.pole,
                                      far_shade=a.far_shade, radius_scale=a.radius_scale,
-                                     fps=a.fps, height_frac=a.height_frac, look=look))
+                                     fps=a.fps, height_frac=a.height_frac, look=look,
+                                     perspective=a.perspective))
             est = td / (name + "_track")
             try:
                 summ = track_video(seq / "video.mp4", est, model=a.model, progress=False,

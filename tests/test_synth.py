@@ -209,3 +209,54 @@ def test_gait_events_per_pass_in_its_own_direction(synth_right):
     g1, g2 = gait_parameters(one, k, 1, fps, H), gait_parameters(ev, both, d, fps, H)
     assert np.isclose(g2["speed_h_per_s"], g1["speed_h_per_s"])
     assert np.isclose(g2["cadence_spm"], g1["cadence_spm"])   # no "step" across the gap
+
+
+def test_a_pinhole_camera_sees_her_far_side_smaller_and_nearer_the_centre():
+    """``synth.perspective.project``: each side's joints scale about the principal point
+    by ``Z / (Z + dz)`` -- the mid-plane (head, neck, pelvis) stays, the far side (her
+    left walking toward +x) moves toward the centre, the near side away from it, and a
+    limb keeps its angle (a plane parallel to the image is scaled, not sheared)."""
+    from mocap_bench.body import BodyShape, forward_keypoints
+    from mocap_bench.pose import KP
+    from mocap_bench.synth.perspective import WALKER_HEIGHT_M, Camera, project
+
+    shape = BodyShape.from_height(170.0)
+    post = np.r_[300.0, 150.0, np.array([10, 20, 25, 5, 0, -10, 15, -5, 30, 5], float)]
+    kps = forward_keypoints(post[None], shape, 1)[0]
+    cam = Camera(focal_px=300.0, cx=192.0, horizon_y=140.0, depth_m=3.0, height_m=1.2,
+                 hfov_deg=65.0)
+    p = project(kps, cam, 1)
+    for k in ("head", "neck", "pelvis"):
+        assert np.allclose(p[KP[k]], kps[KP[k]])
+    c = np.array([cam.cx, cam.horizon_y])
+    far = np.linalg.norm(p[KP["l_ankle"]] - c) / np.linalg.norm(kps[KP["l_ankle"]] - c)
+    near = np.linalg.norm(p[KP["r_ankle"]] - c) / np.linalg.norm(kps[KP["r_ankle"]] - c)
+    assert far == pytest.approx(3.0 / (3.0 + 0.053 * WALKER_HEIGHT_M))
+    assert near == pytest.approx(3.0 / (3.0 - 0.053 * WALKER_HEIGHT_M))
+    assert p[KP["l_ankle"], 0] < kps[KP["l_ankle"], 0]      # right of centre: toward it
+    assert p[KP["r_ankle"], 0] > kps[KP["r_ankle"], 0]
+    for a, b in (("l_knee", "l_ankle"), ("r_shoulder", "r_elbow")):
+        u, v = kps[KP[b]] - kps[KP[a]], p[KP[b]] - p[KP[a]]
+        assert np.arctan2(u[1], u[0]) == pytest.approx(np.arctan2(v[1], v[0]), abs=1e-9)
+    walking_left = project(kps, cam, -1)                     # now her left side is near
+    assert walking_left[KP["l_ankle"], 0] > kps[KP["l_ankle"], 0]
+
+
+def test_a_perspective_walk_is_the_same_walk_through_another_lens(tmp_path, assets):
+    """``SynthSettings(perspective=True)``: the same walk (angles, events, pelvis) seen by
+    a pinhole camera drawn from the seed: its keypoints are the projected ones, the
+    camera is in meta.json, and its events are her own feet's contacts."""
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    src = assets / "deepmimic/0walk_forward.txt"
+    a = synthesize(src, tmp_path / "a", SynthSettings(seed=221))
+    b = synthesize(src, tmp_path / "b", SynthSettings(seed=221, perspective=True))
+    assert "camera" not in a and 45 <= b["camera"]["hfov_deg"] <= 75
+    for f in ("gt_posture.csv", "gt_gait_events.csv"):
+        assert (tmp_path / "a" / f).read_text() == (tmp_path / "b" / f).read_text()
+    ka = read_joints_csv(tmp_path / "a/gt_joints2d.csv")[1]
+    kb = read_joints_csv(tmp_path / "b/gt_joints2d.csv")[1]
+    i = KEYPOINT_NAMES.index
+    assert np.allclose(ka[:, i("pelvis")], kb[:, i("pelvis")])
+    moved = np.abs(ka[:, i("l_toe")] - kb[:, i("l_toe")]).max()
+    assert 0.2 < moved < 0.05 * b["body_height_px"]

@@ -31,6 +31,7 @@ from ..pose import KP
 from .appearance import random_appearance
 from .looks import LOOKS, arm_behaviour, cast_shadow, draw_look, dress, finish
 from .person import draw_person
+from .perspective import draw_camera, project
 from .scene import apply_shadow, camera, make_background, make_occluder, make_pole, vignette_map
 from .trajectory import contact_points, walk_trajectory
 
@@ -52,6 +53,8 @@ class SynthSettings:
     #                                    None: the look's, synth/looks.py)
     radius_scale: float | None = None  # limb and trunk widths (default: U(0.85, 1.2) per seed)
     look: str = "colour"               # appearance class (synth/looks.py)
+    perspective: bool = False          # a pinhole camera: her sides at their own depths
+    #                                    (synth/perspective.py; default: orthographic)
 
 
 def standing_height(shape: BodyShape) -> float:
@@ -125,6 +128,10 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     xy = np.c_[x0 + direction * travel, ground_y - pel_h]
     post = np.hstack([xy, angles])
     kps = forward_keypoints(post, shape, direction)
+    kps_true = kps   # her own joints in her mid-plane: where her feet touch the ground
+    cam = draw_camera(st.seed, W, body_h, ground_y) if st.perspective else None
+    if cam is not None:
+        kps = project(kps, cam, direction)
     strikes = foot_strikes(angles, st.fps, "l")
     try:
         period = estimate_period(seq.angles, st.fps) * st.fps
@@ -184,7 +191,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
                              velocities(angles, st.fps))
         write_posture_csv(tmp / "gt_posture.csv", table)
         write_joints_csv(tmp / "gt_joints2d.csv", frames, kps)
-        cp = contact_points(kps, direction)   # heel, toe per side
+        cp = contact_points(kps_true, direction)   # heel, toe per side
         sole = np.stack([cp[:, :2, 1].max(1), cp[:, 2:, 1].max(1)], 1)
         write_events_csv(tmp / "gt_gait_events.csv",
                          events_from_contacts(sole, ground_y, body_h, st.fps,
@@ -199,6 +206,10 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             "appearance": {k: v for k, v in asdict(app).items() if k != "extra"},
             "generator": "mocap-bench synth",
         }
+        if cam is not None:
+            meta["camera"] = {"hfov_deg": round(cam.hfov_deg, 2), "height_m": round(cam.height_m, 3),
+                              "depth_m": round(cam.depth_m, 3), "focal_px": round(cam.focal_px, 2),
+                              "horizon_y": round(cam.horizon_y, 2)}
         (tmp / "meta.json").write_text(json.dumps(meta, indent=1))
         out.mkdir(parents=True, exist_ok=True)
         for f in ("video.mp4", "background.png", "gt_posture.csv", "gt_joints2d.csv",
