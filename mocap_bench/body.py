@@ -5,7 +5,11 @@ The paper models the body as truncated cones (trunk, limbs, feet) plus a sphere 
 plane, the camera sees the model orthographically in profile, so forward kinematics is a
 chain of 2D rotations in image space:
 
-* trunk upright: ``neck = pelvis + (0, -L_trunk)``, head above the neck;
+* trunk upright: ``neck = pelvis + (0, -L_trunk)``, head above the neck -- or, for a
+  walker who leans (``BodyShape.lean``, degrees, + forward in the walking direction),
+  the trunk, neck and head turned about the pelvis by that angle, the arms hanging
+  from the moved shoulders at their own absolute angles (the contract has no trunk
+  angle: the lean moves points, never the ten angles);
 * a segment at absolute angle ``a`` (from the downward vertical, positive ahead in the
   walking direction ``dir``, DESIGN.md §2) points along ``(dir * sin a, cos a)`` in image
   coordinates (y down);
@@ -94,6 +98,14 @@ class BodyShape:
     upper_arm: float
     forearm: float
     radii: dict
+    lean: float = 0.0
+
+    # ``lean``: the trunk's angle from the upward vertical in degrees, + with the neck
+    # ahead of the pelvis in the walking direction.  Real walkers are seldom upright
+    # (the shipped clip's walker leans ~8 deg back by MediaPipe's shoulders and hips,
+    # treadmill subjects a few degrees forward); with an upright model her shoulders
+    # and head are off by sin(lean) of the trunk's length, and the arms and the body's
+    # fit pay for it.  It moves the neck, head and shoulders (:func:`lean_shift`).
 
     @classmethod
     def from_height(cls, height: float, scales: dict | None = None, width: float = 1.0
@@ -114,6 +126,10 @@ class BodyShape:
         lengths = {k: getattr(self, k) * factor for k in _FRACTIONS}
         radii = {k: (a * factor, b * factor) for k, (a, b) in self.radii.items()}
         return replace(self, height=self.height * factor, radii=radii, **lengths)
+
+    def leaning(self, lean: float) -> "BodyShape":
+        """The same body with its trunk at ``lean`` degrees (see the field)."""
+        return replace(self, lean=float(lean))
 
     @property
     def hip_height(self) -> float:
@@ -246,6 +262,35 @@ def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> 
     out[:, _ARM_KPS, 1] += shape.shoulder_drop - shape.trunk
     out[:, KP["neck"], 1] -= shape.trunk
     out[:, KP["head"], 1] -= shape.trunk + shape.neck + shape.head_radius
+    if shape.lean:
+        out = apply_lean(out, shape, shape.lean, direction)
+    return out
+
+
+def lean_shift(shape: BodyShape, lean: np.ndarray | float, direction: int
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """How far a trunk at ``lean`` degrees (scalar or (N,)) moves the shoulders, the
+    neck and the head from where an upright trunk puts them: three (..., 2) pixel
+    offsets.  A point ``d`` above the pelvis on the trunk's axis goes from ``(0, -d)``
+    to ``d (dir sin lean, -cos lean)``."""
+    a = np.radians(np.asarray(lean, dtype=float))[..., None]
+    u = np.concatenate([direction * np.sin(a), 1.0 - np.cos(a)], -1)   # per unit of d
+    d_sh = shape.trunk - shape.shoulder_drop
+    d_hd = shape.trunk + shape.neck + shape.head_radius
+    return d_sh * u, shape.trunk * u, d_hd * u
+
+
+def apply_lean(kps: np.ndarray, shape: BodyShape, lean: np.ndarray | float, direction: int
+               ) -> np.ndarray:
+    """Keypoints (N, 17, 2) of an upright trunk moved to a trunk at ``lean`` degrees
+    (scalar, or (N,) per frame as the renderer draws a trunk that pitches with the
+    step): the arms' keypoints by the shoulders' shift, the neck and head by theirs."""
+    out = np.array(kps, dtype=float, copy=True)
+    sh, nk, hd = lean_shift(shape, lean, direction)
+    sh, nk, hd = (np.broadcast_to(v, (len(out), 2)) for v in (sh, nk, hd))
+    out[:, _ARM_KPS] += sh[:, None, :]
+    out[:, KP["neck"]] += nk
+    out[:, KP["head"]] += hd
     return out
 
 

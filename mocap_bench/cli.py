@@ -28,7 +28,7 @@ def cmd_synth(a: argparse.Namespace) -> int:
     st = SynthSettings(seed=a.seed, direction=a.direction, size=a.size, fps=a.fps,
                        occluder=a.occluder, pole=a.pole, cycles=a.cycles, max_frames=a.frames,
                        far_shade=a.far_shade, radius_scale=a.radius_scale, look=a.look,
-                       perspective=a.perspective)
+                       perspective=a.perspective, lean=a.lean)
     meta = synthesize(a.motion, a.out, st)
     print(f"wrote {a.out}: {meta['frames']} frames {meta['size'][0]}x{meta['size'][1]} "
           f"@ {meta['fps']:g} fps, direction {meta['direction']:+d}, "
@@ -373,6 +373,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--perspective", action="store_true",
                    help="a pinhole camera (45-75 deg lens, 0.7-1.6 m high, per seed): her near "
                         "and far sides at their own depths; default orthographic")
+    p.add_argument("--lean", action="store_true",
+                   help="her trunk leans (-8 to +10 deg per seed, pitching with the step); "
+                        "default upright")
     p.set_defaults(func=cmd_synth)
     return ap
 

@@ -96,6 +96,9 @@ def main() -> int:
     ap.add_argument("--perspective", action="store_true",
                     help="a pinhole camera: her near and far sides at their own depths "
                          "(synth/perspective.py; the same walks otherwise)")
+    ap.add_argument("--lean", action="store_true",
+                    help="every walker's trunk leans, -8 to +10 deg per seed (synth/lean.py; "
+                         "the same walks otherwise)")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="tracker settings to change (TrackerSettings fields), e.g. swap_window=0")
     a = ap.parse_args()
@@ -116,13 +119,13 @@ def main() -> int:
             name = (f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_"
                     f"{size[0]}_{direction}{'_occ' if occ else ''}"
                     f"{'' if look == 'colour' else '_' + look}{'_pole' if a.pole else ''}"
-                    f"{'_persp' if a.perspective else ''}")
+                    f"{'_persp' if a.perspective else ''}{'_lean' if a.lean else ''}")
             seq = td / name
             synthesize(ROOT / "assets" / motion, seq,
                        SynthSettings(seed=seed, size=size, direction=direction, occluder=occ, pole=a.pole,
                                      far_shade=a.far_shade, radius_scale=a.radius_scale,
                                      fps=a.fps, height_frac=a.height_frac, look=look,
-                                     perspective=a.perspective))
+                                     perspective=a.perspective, lean=a.lean))
             est = td / (name + "_track")
             try:
                 summ = track_video(seq / "video.mp4", est, model=a.model, progress=False,

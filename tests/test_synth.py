@@ -260,3 +260,34 @@ def test_a_perspective_walk_is_the_same_walk_through_another_lens(tmp_path, asse
     assert np.allclose(ka[:, i("pelvis")], kb[:, i("pelvis")])
     moved = np.abs(ka[:, i("l_toe")] - kb[:, i("l_toe")]).max()
     assert 0.2 < moved < 0.05 * b["body_height_px"]
+
+
+def test_a_leaning_walk_is_the_same_walk_with_her_trunk_turned(tmp_path, assets):
+    """``SynthSettings(lean=True)``: the same angles and events; her neck, head and
+    shoulders turned about the pelvis by the seed's lean (pitching with the step), her
+    arms moved with the shoulders at the same angles, her legs where they were."""
+    from mocap_bench.synth.lean import LEAN_RANGE, draw_lean
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    src = assets / "deepmimic/0walk_forward.txt"
+    a = synthesize(src, tmp_path / "a", SynthSettings(seed=221, direction="left"))
+    b = synthesize(src, tmp_path / "b", SynthSettings(seed=221, direction="left", lean=True))
+    lean = draw_lean(221)
+    assert "lean" not in a and b["lean"]["mean_deg"] == round(lean.mean, 2)
+    assert LEAN_RANGE[0] <= lean.mean <= LEAN_RANGE[1]
+    for f in ("gt_posture.csv", "gt_gait_events.csv"):
+        assert (tmp_path / "a" / f).read_text() == (tmp_path / "b" / f).read_text()
+    ka = read_joints_csv(tmp_path / "a/gt_joints2d.csv")[1]
+    kb = read_joints_csv(tmp_path / "b/gt_joints2d.csv")[1]
+    i = KEYPOINT_NAMES.index
+    for n in ("pelvis", "l_knee", "r_ankle", "l_toe"):
+        assert np.allclose(ka[:, i(n)], kb[:, i(n)], atol=0.01)
+    trunk = kb[:, i("neck")] - kb[:, i("pelvis")]
+    up = np.degrees(np.arctan2(-trunk[:, 0], -trunk[:, 1]))   # from the upward vertical, dir -1
+    assert abs(up.mean() - lean.mean) < 0.3 and 0.4 < np.ptp(up) < 2 * 2.5 + 0.1
+    for s in "lr":   # the arm moved as a whole: the same upper arm and forearm vectors
+        for p, q in (("shoulder", "elbow"), ("elbow", "wrist")):
+            va = ka[:, i(f"{s}_{q}")] - ka[:, i(f"{s}_{p}")]
+            vb = kb[:, i(f"{s}_{q}")] - kb[:, i(f"{s}_{p}")]
+            assert np.allclose(va, vb, atol=0.01)
+    assert np.abs(kb[:, i("head")] - ka[:, i("head")]).max() > 0.05 * b["body_height_px"]

@@ -82,34 +82,40 @@ def test_pef_fast_paths_agree_with_the_reference(walks):
     give the reference evaluation's errors (pef._generic_errors, from the keypoints and
     body.cone_ends) to float32 rounding: every limb of both walks (both directions),
     postures scattered +-25 deg and +-4 px about the truth, with the orientation term
-    and without, with an occlusion map and without; and the body at 15 shifts."""
-    from dataclasses import replace
-
-    from mocap_bench.vision.pef import PefParams, _generic_errors, body_context, limb_errors
-
+    and without, with an occlusion map and without; and the body at 15 shifts -- upright
+    and leaning (``BodyShape.lean``: the shoulders, trunk and head turned)."""
     rng = np.random.default_rng(8)
     for d in walks:
         meta = json.loads((d / "meta.json").read_text())
         gt = read_posture_csv(d / "gt_posture.csv").posture
         o = [o for o in FramePipeline(d / "video.mp4").frames(0, 30)][-1]
         shape, dr = true_shape(d), meta["direction"]
-        P = np.tile(gt[29], (40, 1))
-        P[:, :2] += rng.normal(0, 4, (40, 2))
-        P[:, 2:] += rng.normal(0, 25, (40, 10))
-        sh = rng.normal(0, 6, (15, 2))
-        for p in (PefParams(), PefParams(orient=0.0)):
-            occl = (rng.random((o.feats.shape[0] + 2, o.feats.shape[1] + 2, 1)) > 0.6)
-            body = body_context(o.feats, dr, p)
-            ctxs = [limb_context(o.feats, gt[29], shape, dr, limb, p) for limb in LIMB_SEGMENTS]
-            for ctx in ctxs + [body, replace(body, omap=occl.astype(np.float32))]:
-                fast = limb_errors(o.feats, ctx, P, shape, dr, p)
-                ref = _generic_errors(o.feats, ctx, P, shape, dr, p)
-                # (remap reads at 1/32 pixel: a point 1e-5 px off can cross a step of it)
-                assert np.allclose(fast, ref, atol=5e-4), ctx.limb
-                assert np.ptp(ref[0]) > 0.05 and np.ptp(ref[1]) > 0.02   # not a flat case
-            fast = limb_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh)
-            ref = _generic_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh)
-            assert fast[0].shape == (15,) and np.allclose(fast, ref, atol=5e-4)
+        for sh in (shape, shape.leaning(-9.0 if dr > 0 else 7.0)):
+            _fast_paths_agree(o, gt[29], sh, dr, rng)
+
+
+def _fast_paths_agree(o, truth: np.ndarray, shape, dr: int, rng) -> None:
+    from dataclasses import replace
+
+    from mocap_bench.vision.pef import PefParams, _generic_errors, body_context, limb_errors
+
+    P = np.tile(truth, (40, 1))
+    P[:, :2] += rng.normal(0, 4, (40, 2))
+    P[:, 2:] += rng.normal(0, 25, (40, 10))
+    sh = rng.normal(0, 6, (15, 2))
+    for p in (PefParams(), PefParams(orient=0.0)):
+        occl = (rng.random((o.feats.shape[0] + 2, o.feats.shape[1] + 2, 1)) > 0.6)
+        body = body_context(o.feats, dr, p)
+        ctxs = [limb_context(o.feats, truth, shape, dr, limb, p) for limb in LIMB_SEGMENTS]
+        for ctx in ctxs + [body, replace(body, omap=occl.astype(np.float32))]:
+            fast = limb_errors(o.feats, ctx, P, shape, dr, p)
+            ref = _generic_errors(o.feats, ctx, P, shape, dr, p)
+            # (remap reads at 1/32 pixel: a point 1e-5 px off can cross a step of it)
+            assert np.allclose(fast, ref, atol=5e-4), ctx.limb
+            assert np.ptp(ref[0]) > 0.05 and np.ptp(ref[1]) > 0.02   # not a flat case
+        fast = limb_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh)
+        ref = _generic_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh)
+        assert fast[0].shape == (15,) and np.allclose(fast, ref, atol=5e-4)
 
 
 @pytest.mark.slow

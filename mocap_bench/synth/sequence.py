@@ -17,7 +17,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ..body import BodyShape, forward_keypoints
+from ..body import BodyShape, apply_lean, forward_keypoints
 from ..errors import MocapError
 from ..io.tables import (PostureTable, velocities, write_events_csv, write_joints_csv,
                          write_posture_csv)
@@ -31,6 +31,7 @@ from ..pose import KP
 from .appearance import random_appearance
 from .looks import LOOKS, arm_behaviour, cast_shadow, draw_look, dress, finish
 from .person import draw_person
+from .lean import draw_lean
 from .perspective import draw_camera, project
 from .scene import apply_shadow, camera, make_background, make_occluder, make_pole, vignette_map
 from .trajectory import contact_points, walk_trajectory
@@ -55,6 +56,8 @@ class SynthSettings:
     look: str = "colour"               # appearance class (synth/looks.py)
     perspective: bool = False          # a pinhole camera: her sides at their own depths
     #                                    (synth/perspective.py; default: orthographic)
+    lean: bool = False                 # her trunk leans per seed, pitching with the step
+    #                                    (synth/lean.py; default: upright)
 
 
 def standing_height(shape: BodyShape) -> float:
@@ -127,16 +130,19 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     x0 = margin + half_w if direction > 0 else W - margin - half_w
     xy = np.c_[x0 + direction * travel, ground_y - pel_h]
     post = np.hstack([xy, angles])
-    kps = forward_keypoints(post, shape, direction)
-    kps_true = kps   # her own joints in her mid-plane: where her feet touch the ground
-    cam = draw_camera(st.seed, W, body_h, ground_y) if st.perspective else None
-    if cam is not None:
-        kps = project(kps, cam, direction)
     strikes = foot_strikes(angles, st.fps, "l")
     try:
         period = estimate_period(seq.angles, st.fps) * st.fps
     except MocapError:
         period = None
+    kps = forward_keypoints(post, shape, direction)
+    kps_true = kps   # her own joints in her mid-plane: where her feet touch the ground
+    lean = draw_lean(st.seed) if st.lean else None
+    if lean is not None:   # the trunk moves the neck, head and arms; the feet stay
+        kps = apply_lean(kps, shape, lean.per_frame(n, period), direction)
+    cam = draw_camera(st.seed, W, body_h, ground_y) if st.perspective else None
+    if cam is not None:
+        kps = project(kps, cam, direction)
     phase = phase_from_strikes(n, strikes, period)
     bg = make_background(rng, W, Himg, ground_y, look.wall, look.floor)
     occ = make_occluder(rng, W, Himg, xy[:, 0], body_h, ground_y, direction) if st.occluder else None
@@ -210,6 +216,8 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             meta["camera"] = {"hfov_deg": round(cam.hfov_deg, 2), "height_m": round(cam.height_m, 3),
                               "depth_m": round(cam.depth_m, 3), "focal_px": round(cam.focal_px, 2),
                               "horizon_y": round(cam.horizon_y, 2)}
+        if lean is not None:
+            meta["lean"] = {"mean_deg": round(lean.mean, 2), "pitch_deg": round(lean.amp, 2)}
         (tmp / "meta.json").write_text(json.dumps(meta, indent=1))
         out.mkdir(parents=True, exist_ok=True)
         for f in ("video.mp4", "background.png", "gt_posture.csv", "gt_joints2d.csv",

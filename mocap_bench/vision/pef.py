@@ -374,7 +374,8 @@ def _chain_axes(post_w: np.ndarray, shape_w: BodyShape, direction: int, limb: st
     L = np.array([getattr(shape_w, n) for n in _LENGTHS[kind]], np.float32)
     rx, ry = post_w[:, 0], post_w[:, 1]
     if kind == "arm":
-        ry = ry - shape_w.trunk + shape_w.shoulder_drop
+        dx, dy = _shoulder_offset(shape_w)
+        rx, ry = rx + direction * dx, ry + dy
     x0 = np.empty_like(ex)
     y0 = np.empty_like(ey)
     x0[:, 0], y0[:, 0] = rx, ry
@@ -534,6 +535,7 @@ class _ChainPlan:
     off: np.ndarray          # (S,)
     lengths: np.ndarray      # (S,) float32 kinematic lengths (thigh, shank, foot / arm)
     root_dy: float           # the chain's root below the pelvis (arms: the shoulder)
+    root_dx: float           # ... and ahead of it in the walking direction (a leaning trunk)
     leg: bool
     sole: float              # heel -> toe along the sole (legs)
     foot_r: tuple[float, float]
@@ -594,7 +596,7 @@ def _chain_plan(shape_w: BodyShape, limb: str, t: Template, orient: float) -> _C
     wmat[1::2, 1] = w
     plan = _ChainPlan(
         shape_w, _MIX[:, idx].copy(), _OFF[idx].copy(), lengths,
-        (shape_w.shoulder_drop - shape_w.trunk) if kind == "arm" else 0.0, kind == "leg",
+        *(_shoulder_offset(shape_w)[::-1] if kind == "arm" else (0.0, 0.0)), kind == "leg",
         float(sole), fr, fe, wmat, float(area.sum()),
         _point_matrix(along[:, :ki], c.B[:, :ki]), _point_matrix(along[:, ki:], c.B[:, ki:]),
         _orient_matrix(c.k_cos, c.k_sin))
@@ -654,7 +656,7 @@ def _chain_frames(post_w: np.ndarray, pl: _ChainPlan, direction: int
     L = pl.lengths
     x0 = np.empty_like(ex)
     y0 = np.empty_like(ey)
-    x0[:, 0] = post_w[:, 0]
+    x0[:, 0] = post_w[:, 0] + direction * pl.root_dx if pl.root_dx else post_w[:, 0]
     y0[:, 0] = post_w[:, 1] + pl.root_dy
     x0[:, 1] = x0[:, 0] + L[0] * ex[:, 0]
     y0[:, 1] = y0[:, 0] + L[0] * ey[:, 0]
@@ -671,6 +673,15 @@ def _chain_frames(post_w: np.ndarray, pl: _ChainPlan, direction: int
         ex[:, 2] = ca * ux + cb * upx
         ey[:, 2] = ca * uy + cb * upy
     return x0, y0, ex, ey
+
+
+def _shoulder_offset(shape_w: BodyShape) -> tuple[float, float]:
+    """The shoulder joint from the pelvis, (ahead in the walking direction, down) in
+    pixels: on the trunk's axis ``trunk - shoulder_drop`` above the pelvis, the axis
+    turned by the body's lean (:func:`body.lean_shift`)."""
+    d = shape_w.trunk - shape_w.shoulder_drop
+    a = np.radians(shape_w.lean)
+    return float(d * np.sin(a)), float(-d * np.cos(a))
 
 
 def _chain_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
@@ -749,6 +760,7 @@ class _BodyPlan:
     seg: tuple            # the template's segment indices (SEGMENTS order)
     chains: tuple         # (limb, _ChainPlan, [positions of its cones in seg])
     trunk_pos: int | None
+    trunk_e: tuple        # the trunk cone's unit axis (pelvis -> neck), image pixels
     head_i: np.ndarray    # (25, 2) head interior offsets from the pelvis
     head_c: np.ndarray    # (12, 2) head outline offsets from the pelvis
     head_pc: np.ndarray   # (12,) orientation coefficients of the head outline
@@ -794,14 +806,17 @@ def _body_plan(shape_w: BodyShape, t: Template, orient: float, direction: int) -
     ki = c.ki
     area = L * (radii[:, 0] + radii[:, 1])
     hr = shape_w.head_radius
-    hy = -(shape_w.trunk + shape_w.neck + hr)
+    lean = np.radians(shape_w.lean)
+    up = np.array([direction * np.sin(lean), -np.cos(lean)])   # the trunk's axis, upward
+    hc = (shape_w.trunk + shape_w.neck + hr) * up
     ring = _RING.astype(float)
     offs = np.concatenate([[[0.0, 0.0]], 0.45 * hr * ring, 0.8 * hr * ring])
     ha = np.pi * hr ** 2
     w = np.concatenate([np.repeat(area / ki, ki), np.full(len(offs), ha / len(offs))])
     phi2 = 2.0 * np.arctan2(ring[:, 1], ring[:, 0])
     plan = _BodyPlan(
-        shape_w, seg, tuple(chains), trunk_pos, (offs + [0.0, hy]).astype(f32), (hr * ring + [0.0, hy]).astype(f32),
+        shape_w, seg, tuple(chains), trunk_pos, tuple(float(v) for v in up),
+        (offs + hc).astype(f32), (hr * ring + hc).astype(f32),
         (0.5 * orient * np.cos(phi2)).astype(f32), (0.5 * orient * np.sin(phi2)).astype(f32),
         w.astype(f32), float(area.sum() + ha),
         _point_matrix(along[:, :ki], c.B[:, :ki]), _point_matrix(along[:, ki:], c.B[:, ki:]),
@@ -867,7 +882,7 @@ def _body_points(bp: "_BodyPlan", pw: np.ndarray, direction: int, orient: bool
         x0[:, pos], y0[:, pos], ex[:, pos], ey[:, pos] = _chain_frames(pw, pl, direction)
     if bp.trunk_pos is not None:
         j = bp.trunk_pos
-        x0[:, j], y0[:, j], ex[:, j], ey[:, j] = pw[:, 0], pw[:, 1], 0.0, -1.0
+        x0[:, j], y0[:, j], ex[:, j], ey[:, j] = pw[:, 0], pw[:, 1], *bp.trunk_e
     frames = np.stack([x0, y0, ex, ey], -1).reshape(n, -1)
     pel = pw[:, None, :2].astype(np.float32)
     pts_i = np.concatenate([(frames @ bp.m_i).reshape(n, -1, 2), pel + bp.head_i], 1)
