@@ -779,3 +779,32 @@ def test_a_phase_rate_guessed_35_percent_fast_is_located_again(tmp_path, assets,
     s0, e0 = out[0.0]
     assert s0["rate_relocations"] == []
     assert e0.swap_rate > 0.2 and e0.legs > 1.5 * e.legs, e0
+
+
+@pytest.mark.parametrize("seed", [40, 46])   # leaning back 7.9 deg, forward 9.7 deg
+def test_a_leaning_walker_is_tracked_leaning(tmp_path, assets, seed):
+    """Real walkers are seldom upright.  With the trunk's lean estimated
+    (``estimate_lean``, the default) the tracker finds it within a few degrees and puts
+    her shoulders and head where they are; with an upright body (``estimate_lean=false``,
+    as before) the keypoints and the legs pay for it."""
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    seq = tmp_path / "seq"
+    meta = synthesize(assets / "deepmimic/0walk_forward.txt", seq,
+                      SynthSettings(seed=seed, lean=True, direction="left" if seed % 2 else "right"))
+    res = {}
+    for on in (True, False):
+        out = tmp_path / f"t{on}"
+        s = track_video(seq / "video.mp4", out, progress=False,
+                        settings=TrackerSettings(estimate_lean=on))
+        res[on] = (s, evaluate_files(seq / "gt_posture.csv", out / "posture.csv",
+                                     seq / "gt_joints2d.csv", out / "joints2d.csv"))
+    lean = meta["lean"]["mean_deg"]
+    assert abs(res[True][0]["trunk_lean_deg"] - lean) < 3.0
+    assert res[False][0]["trunk_lean_deg"] == 0.0
+    assert res[True][1].kp_error_pct < res[False][1].kp_error_pct
+    # measured: seed 40 lean -6.75 (true -7.9), legs 2.14 vs 3.16 upright, keypoints
+    # 1.03 vs 1.95 % H; seed 46 9.25 (9.67), legs 2.41 vs 3.43, 1.72 vs 2.87 % H
+    assert res[True][1].legs < res[False][1].legs and res[True][1].swap_rate == 0.0

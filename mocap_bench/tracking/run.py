@@ -10,6 +10,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from ..assets import asset
 from ..errors import Interrupted, MocapError
 from ..io.track_writer import TrackWriter
@@ -61,12 +63,15 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
     n = 0
     last_print = t0
     interrupted = False
+    leans: list[float] = []   # her trunk's lean per tracked frame (BodyShape.lean)
     try:
         for r in tracker.run(video, background, threads=threads):
             if writer is None:
                 writer = TrackWriter(out, tracker.pipeline.info.fps, height_m)
             writer.add(r)
             n += 1
+            if r.status != "lost" and r.shape is not None:
+                leans.append(getattr(r.shape, "lean", 0.0))
             for s in sinks or []:
                 s.add(r)
             now = time.perf_counter()
@@ -117,6 +122,9 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
         "frames": n, "fps": n / dt, "direction": tracker.direction,
         "body_height_px": tracker.body_height, "body_width_scale": tracker.width_scale,
         "body_height_evidence": tracker.body_evidence,
+        # the trunk's lean the tracker found (deg, + forward; median over tracked frames):
+        # it places her shoulders and head, the ten angles have no trunk (DESIGN.md §2)
+        "trunk_lean_deg": round(float(np.median(leans)), 2) if leans else None,
         "lr_decisions": tracker.lr_decisions,
         "rate_relocations": tracker.rate_relocations,
         "reinitializations": tracker.reinitializations,

@@ -58,7 +58,7 @@ from ..pose import ANGLE_IDX, LIMBS
 from ..vision.bodysize import width_scale
 from ..vision.features import working_to_video
 from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,
-                          occluding_contour_cost)
+                          occluding_contour_cost, torso_template)
 from ..vision.crossing import crossing_costs
 from ..vision.pipeline import FramePipeline, Observation
 from .condensation import ess, normalize, systematic_resample, weighted_mean
@@ -202,6 +202,11 @@ class TrackerSettings:
     explore_far: bool = False    # explore the far arm too (its PEF is flat behind the trunk)
     explore_elbow_only: bool = True  # the shoulder stays a tracked particle's
     estimate_width: bool = True  # scale the model's radii to the silhouette's trunk width
+    estimate_lean: bool = True   # her trunk's lean (BodyShape.lean), from the trunk and head
+    lean_every: int = 2          # frames between the lean's updates
+    lean_step: float = 2.0       # deg between its candidates (five, about the estimate)
+    lean_tau: float = 0.4        # s: the estimate's exponential average
+    lean_max: float = 20.0       # deg either way
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     pef: PefParams = field(default_factory=PefParams)
     no_recovery: bool = False
@@ -535,7 +540,7 @@ class Tracker:
         self.body_evidence["decision_height_px"] = H
         if abs(H / H0 - 1.0) <= tol:
             return
-        shape = BodyShape.from_height(H, width=self.width_scale)
+        shape = BodyShape.from_height(H, width=self.width_scale).leaning(state.shape.lean)
         a = state.posture[2:]
         state.posture = state.posture.copy()
         state.posture[1] += _foot_drop(a, state.shape) - _foot_drop(a, shape)
@@ -855,6 +860,7 @@ class Tracker:
             base = self._update_limb(o, s, limb, ctxs[limb], base, phase_prev, first)
         s.posture = base
         self._update_phase(s)
+        self._update_lean(o, s, fps)
         # while both L/R hypotheses run, they are compared directly: no mirror test
         event = self._check_swap(o, s) if status == "tracking" and not deciding else ""
         if event:
@@ -875,6 +881,65 @@ class Tracker:
         r = self._result(o, s, fps, status, pred_angles, grid, offs, err)
         r.event = event
         return r
+
+    def _update_lean(self, o: Observation, s: _State, fps: float) -> None:
+        """Follow her trunk's lean (``BodyShape.lean``) from the trunk and head.
+
+        The contract's body is upright (DESIGN.md §2), but walkers lean -- the shipped
+        clip's ~8 deg back, treadmill walkers a few degrees forward -- and an upright
+        model puts her shoulders and head ``sin(lean)`` of the trunk off, which the arms
+        and the global position then pay for.  Every ``lean_every`` frames the trunk's
+        cone and the head disc alone (eq. 8 on the whole silhouette, the pelvis at the
+        estimate) are scored at five leans ``lean_step`` apart about the estimate; the
+        best (refined by a parabola through its neighbours) enters an exponential
+        average of time constant ``lean_tau``.  The legs do not move with the lean, and
+        the arms are left out of the score: they were just fitted at the current lean
+        and would hold it where it is.
+        """
+        st = self.st
+        if (not st.estimate_lean or o.feats is None or o.index % max(1, st.lean_every)
+                or (self._follower is not None and self._follower.occluded)):
+            return
+        c = float(np.clip(np.round(s.shape.lean), -st.lean_max, st.lean_max))
+        cand = c + st.lean_step * np.arange(-2, 3)
+        ctx = self._torso_ctx(o, s.direction)
+        e = np.empty(len(cand))
+        for k, lean in enumerate(cand):
+            eb, er = limb_errors(o.feats, ctx, s.posture[None], self._leaning(s.shape, lean),
+                                 s.direction, st.pef)
+            e[k] = ctx.a * eb[0] + (1.0 - ctx.a) * er[0]
+        k = int(np.argmin(e))
+        best = cand[k]
+        if 0 < k < len(cand) - 1:   # the parabola's vertex through the best and its neighbours
+            den = e[k - 1] - 2.0 * e[k] + e[k + 1]
+            if den > 1e-9:
+                best += 0.5 * st.lean_step * (e[k - 1] - e[k + 1]) / den
+        r = min(1.0, st.lean_every / (st.lean_tau * fps))
+        new = float(np.clip(s.shape.lean + r * (best - s.shape.lean), -st.lean_max, st.lean_max))
+        q = round(new * 4.0) / 4.0   # a quarter degree: the PEF's plans are kept per body
+        if q != s.shape.lean:
+            s.shape = self._leaning(s.shape, q)
+
+    def _leaning(self, shape: BodyShape, lean: float) -> BodyShape:
+        """``shape.leaning(lean)``, one object per (body, lean), so that the PEF's plans,
+        cached per body object, are built once for each."""
+        key = (shape.height, shape.radii["trunk"], float(lean))
+        cache = self.__dict__.setdefault("_leans", {})
+        hit = cache.get(key)
+        if hit is None:
+            if len(cache) > 48:
+                cache.clear()
+            hit = cache[key] = shape.leaning(lean)
+        return hit
+
+    def _torso_ctx(self, o: Observation, direction: int):
+        """The trunk's cone and the head disc on the whole silhouette (the body context's
+        maps, its cones but the trunk left out)."""
+        body = self._body_ctx(o, direction)
+        cached = getattr(self, "_tctx", None)
+        if cached is None or cached[0] is not body:
+            self._tctx = (body, replace(body, limb="torso", template=torso_template(self.st.pef)))
+        return self._tctx[1]
 
     def _check_swap(self, o: Observation, s: _State) -> str:
         """Keep testing the other half-cycle hypothesis while tracking.

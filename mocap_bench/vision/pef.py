@@ -320,6 +320,12 @@ def body_context(feats: FrameFeatures, direction: int, p: PefParams = PefParams(
                        float(feats.sil.sum()), p.a_body, head=True)
 
 
+def torso_template(p: PefParams = PefParams()) -> Template:
+    """The trunk's cone alone (with the head, in a context whose ``head`` is set): what
+    the tracker scores its estimate of her lean on (:meth:`Tracker._update_lean`)."""
+    return _template(("trunk",), p)
+
+
 def _gather_xy(maps: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Bilinear values of padded (h + 2, w + 2, C) ``maps`` at crop points (x, y) (..., K).
 
