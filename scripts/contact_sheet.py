@@ -54,6 +54,7 @@ def _track_model(track: Path):
         summ = json.loads((track / "summary.json").read_text())
         shape = BodyShape.from_height(float(summ["body_height_px"]),
                                       width=float(summ.get("body_width_scale", 1.0)))
+        shape = shape.leaning(float(summ.get("trunk_lean_deg") or 0.0))   # its trunk's lean
         direction = int(summ["direction"])
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise MocapError(f"{track / 'summary.json'}: unreadable track summary ({e})") from None
