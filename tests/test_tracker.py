@@ -805,6 +805,6 @@ def test_a_leaning_walker_is_tracked_leaning(tmp_path, assets, seed):
     assert abs(res[True][0]["trunk_lean_deg"] - lean) < 3.0
     assert res[False][0]["trunk_lean_deg"] == 0.0
     assert res[True][1].kp_error_pct < res[False][1].kp_error_pct
-    # measured: seed 40 lean -6.75 (true -7.9), legs 2.14 vs 3.16 upright, keypoints
-    # 1.03 vs 1.95 % H; seed 46 9.25 (9.67), legs 2.41 vs 3.43, 1.72 vs 2.87 % H
+    # measured: seed 40 lean -5.75 (true -7.9), legs 2.48 vs 3.16 upright, keypoints
+    # 1.18 vs 1.95 % H; seed 46 8.38 (9.67), legs 2.78 vs 3.43, 1.88 vs 2.87 % H
     assert res[True][1].legs < res[False][1].legs and res[True][1].swap_rate == 0.0

@@ -97,7 +97,8 @@ def test_pef_fast_paths_agree_with_the_reference(walks):
 def _fast_paths_agree(o, truth: np.ndarray, shape, dr: int, rng) -> None:
     from dataclasses import replace
 
-    from mocap_bench.vision.pef import PefParams, _generic_errors, body_context, limb_errors
+    from mocap_bench.vision.pef import (PefParams, _generic_errors, body_context, lean_errors,
+                                        limb_errors, torso_template)
 
     P = np.tile(truth, (40, 1))
     P[:, :2] += rng.normal(0, 4, (40, 2))
@@ -116,6 +117,16 @@ def _fast_paths_agree(o, truth: np.ndarray, shape, dr: int, rng) -> None:
         fast = limb_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh)
         ref = _generic_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh)
         assert fast[0].shape == (15,) and np.allclose(fast, ref, atol=5e-4)
+        # the trunk and head at five leans in one pass (the tracker's lean estimate)
+        leans = np.array([-9.0, -3.0, 0.0, 2.5, 8.0])
+        for ctx in (replace(body, limb="torso", template=torso_template(p)),
+                    replace(body, limb="torso", template=torso_template(p),
+                            omap=occl.astype(np.float32))):
+            fast = lean_errors(o.feats, ctx, P[:1], shape, dr, leans, p)
+            ref = np.array([_generic_errors(o.feats, ctx, P[:1], shape.leaning(v), dr, p)
+                            for v in leans])[..., 0].T
+            assert fast[0].shape == (5,) and np.allclose(fast, ref, atol=5e-4)
+            assert np.ptp(ref[0]) > 0.01
 
 
 @pytest.mark.slow

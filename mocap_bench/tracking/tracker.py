@@ -57,8 +57,8 @@ from ..motion.model import MotionModel
 from ..pose import ANGLE_IDX, LIMBS
 from ..vision.bodysize import width_scale
 from ..vision.features import working_to_video
-from ..vision.pef import (PefParams, body_context, frame_contexts, limb_errors, log_pef,
-                          occluding_contour_cost, torso_template)
+from ..vision.pef import (PefParams, body_context, frame_contexts, lean_errors, limb_errors,
+                          log_pef, occluding_contour_cost, torso_template)
 from ..vision.crossing import crossing_costs
 from ..vision.pipeline import FramePipeline, Observation
 from .condensation import ess, normalize, systematic_resample, weighted_mean
@@ -261,6 +261,7 @@ class _State:
     offset: dict = field(default_factory=dict)  # near arm: her mean deviation from u_t
     steps: StepCheck = field(default_factory=StepCheck)
     swaps: int = 0
+    lean: float = 0.0   # the running estimate of her trunk's lean (shape.lean: the one used)
 
 
 @dataclass
@@ -423,6 +424,7 @@ class Tracker:
         """End a left/right decision: the winner's state and its results, its body
         height measured again over them and its first frames tracked again backward."""
         state, results, _ = self._choose(hyps)
+        self._settle_lean(state, results, fps)   # estimated while deciding, taken once decided
         self._remeasure_height(results, state)
         phases = self._relocate_rate(results, state, fps)
         self._retrack_backward(results, state, fps, phases)
@@ -583,7 +585,7 @@ class Tracker:
             dphi, phase0 = abs(state.dphi), float(phases[n - 1])
             filters, post0 = self._shift_phase(filters, post0, r0.phase, phase0)
         s = _State(state.shape, state.direction, phase0, -dphi, post0,
-                   filters, offset=dict(state.offset))
+                   filters, offset=dict(state.offset), lean=state.lean)
         live = self._follower
         try:
             for j in range(n - 2, -1, -1):
@@ -631,7 +633,7 @@ class Tracker:
         for ph in (phi, (phi + self.model.T / 2) % self.model.T):
             # each hypothesis runs on half the particles, so deciding costs one tracker
             state = self._start(buffer[0], shape, direction, ph, dphi, fraction=0.5)
-            results = [self._step(b, state, fps, "init", first=(k == 0))
+            results = [self._step(b, state, fps, "init", first=(k == 0), deciding=True)
                        for k, b in enumerate(buffer)]
             score = sum(self._lr_score(b, state) for b in buffer[-1:])
             hyps.append([state, results, score])
@@ -860,7 +862,7 @@ class Tracker:
             base = self._update_limb(o, s, limb, ctxs[limb], base, phase_prev, first)
         s.posture = base
         self._update_phase(s)
-        self._update_lean(o, s, fps)
+        self._update_lean(o, s, fps, apply=not deciding)
         # while both L/R hypotheses run, they are compared directly: no mirror test
         event = self._check_swap(o, s) if status == "tracking" and not deciding else ""
         if event:
@@ -882,7 +884,8 @@ class Tracker:
         r.event = event
         return r
 
-    def _update_lean(self, o: Observation, s: _State, fps: float) -> None:
+    def _update_lean(self, o: Observation, s: _State, fps: float, apply: bool = True,
+                     rate: float | None = None) -> None:
         """Follow her trunk's lean (``BodyShape.lean``) from the trunk and head.
 
         The contract's body is upright (DESIGN.md §2), but walkers lean -- the shipped
@@ -890,33 +893,69 @@ class Tracker:
         model puts her shoulders and head ``sin(lean)`` of the trunk off, which the arms
         and the global position then pay for.  Every ``lean_every`` frames the trunk's
         cone and the head disc alone (eq. 8 on the whole silhouette, the pelvis at the
-        estimate) are scored at five leans ``lean_step`` apart about the estimate; the
+        estimate) are scored at five leans ``lean_step`` apart about the estimate (in one
+        pass, :func:`~mocap_bench.vision.pef.lean_errors`); the
         best (refined by a parabola through its neighbours) enters an exponential
         average of time constant ``lean_tau``.  The legs do not move with the lean, and
         the arms are left out of the score: they were just fitted at the current lean
         and would hold it where it is.
+
+        ``apply=False`` (while both left/right hypotheses run): the estimate follows
+        the image but the body stays as it was, so that the decision weighs the same
+        evidence as without the lean (on the real clip's mirrored copy the lean taken
+        during the decision emptied its contour evidence and the crossing, wrong on
+        that clip, then chose the mirror); :meth:`_apply_lean` gives the winner its
+        lean once decided.
         """
         st = self.st
-        if (not st.estimate_lean or o.feats is None or o.index % max(1, st.lean_every)
+        if (not st.estimate_lean or o.feats is None
+                or (rate is None and o.index % max(1, st.lean_every))
                 or (self._follower is not None and self._follower.occluded)):
             return
-        c = float(np.clip(np.round(s.shape.lean), -st.lean_max, st.lean_max))
+        c = float(np.clip(np.round(s.lean), -st.lean_max, st.lean_max))
         cand = c + st.lean_step * np.arange(-2, 3)
         ctx = self._torso_ctx(o, s.direction)
-        e = np.empty(len(cand))
-        for k, lean in enumerate(cand):
-            eb, er = limb_errors(o.feats, ctx, s.posture[None], self._leaning(s.shape, lean),
-                                 s.direction, st.pef)
-            e[k] = ctx.a * eb[0] + (1.0 - ctx.a) * er[0]
+        eb, er = lean_errors(o.feats, ctx, s.posture, self._leaning(s.shape, 0.0), s.direction,
+                             cand, st.pef)
+        e = ctx.a * eb + (1.0 - ctx.a) * er
         k = int(np.argmin(e))
         best = cand[k]
         if 0 < k < len(cand) - 1:   # the parabola's vertex through the best and its neighbours
             den = e[k - 1] - 2.0 * e[k] + e[k + 1]
             if den > 1e-9:
                 best += 0.5 * st.lean_step * (e[k - 1] - e[k + 1]) / den
-        r = min(1.0, st.lean_every / (st.lean_tau * fps))
-        new = float(np.clip(s.shape.lean + r * (best - s.shape.lean), -st.lean_max, st.lean_max))
-        q = round(new * 4.0) / 4.0   # a quarter degree: the PEF's plans are kept per body
+        r = min(1.0, st.lean_every / (st.lean_tau * fps)) if rate is None else rate
+        s.lean = float(np.clip(s.lean + r * (best - s.lean), -st.lean_max, st.lean_max))
+        if apply:
+            self._apply_lean(s)
+
+    def _settle_lean(self, s: _State, results: list[FrameResult], fps: float) -> None:
+        """The decided hypothesis takes its lean: on the decision's last frame, up to
+        three rounds of the global position at the current lean, then the lean at that
+        position.  While deciding, the position was fitted on the upright body, her
+        head and trunk pulling it, which holds the estimate short of her lean (the
+        leaning walks of ``tests/test_tracker.py``, 7.9 deg back and 9.7 deg forward:
+        -4.2 -> -5.6 deg and 6.3 -> 6.9 deg over the rounds)."""
+        o = results[-1].obs if results else None
+        if not self.st.estimate_lean or o is None or o.feats is None:
+            self._apply_lean(s)
+            return
+        post = s.posture.copy()
+        for _ in range(3):
+            self._apply_lean(s)
+            base, _, _, _ = self._global_search(o, post, s.shape, s.direction)
+            before = s.lean
+            s.posture = base
+            self._update_lean(o, s, fps, apply=False, rate=1.0)
+            if abs(s.lean - before) < 0.25:
+                break
+        s.posture = post
+        self._apply_lean(s)
+
+    def _apply_lean(self, s: _State) -> None:
+        """The body takes the lean's estimate, in quarter degrees (the PEF's plans are
+        kept per body object)."""
+        q = round(s.lean * 4.0) / 4.0
         if q != s.shape.lean:
             s.shape = self._leaning(s.shape, q)
 

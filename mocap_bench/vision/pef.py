@@ -873,6 +873,71 @@ def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     return _errors(1.0 - near, vis, outside, covered, bp.area, ctx.R)
 
 
+def lean_errors(feats: FrameFeatures, ctx: LimbContext, posture: np.ndarray,
+                shape: BodyShape, direction: int, leans: np.ndarray,
+                p: PefParams = PefParams()) -> tuple[np.ndarray, np.ndarray]:
+    """E_b and E_r (each (L,)) of one posture with the trunk at each of L leans (deg),
+    for a whole-body context without arms, in one pass.
+
+    :func:`limb_errors` with ``shape.leaning(lean)`` for each lean -- but a lean moves
+    only the trunk's cone, which turns rigidly about the pelvis by ``dir * lean`` (its
+    points' edge orientations by twice that, in the doubled angle), and the head disc,
+    which moves with the trunk's top without turning.  So the upright points are placed
+    once, moved L ways, and looked up by two ``remap`` calls (the tracker scores five
+    leans every other frame, :meth:`Tracker._update_lean`).  Arms would move with the
+    shoulders, which this does not do: a context with an arm is refused.
+    """
+    upright = shape if shape.lean == 0.0 else shape.leaning(0.0)
+    shape_w = _scaled(upright, feats.scale)
+    bp = _body_plan(shape_w, ctx.template, p.orient, direction)
+    if any(limb.endswith("arm") for limb, _, _ in bp.chains):
+        raise ValueError("lean_errors: the context holds an arm, whose shoulder leans too")
+    pw = _padded(np.atleast_2d(posture)[:1], feats)
+    pts_i, pts_c, pc, ps = _body_points(bp, pw, direction, p.orient > 0)
+    phi = np.radians(np.asarray(leans, dtype=np.float64)) * direction
+    n = len(phi)
+    c, s_ = np.cos(phi).astype(np.float32)[:, None], np.sin(phi).astype(np.float32)[:, None]
+    pel = pw[0, :2].astype(np.float32)
+    S = len(bp.seg)
+    ki, kc = bp.m_i.shape[1] // (2 * S), bp.m_c.shape[1] // (2 * S)
+    hc = bp.head_c.mean(0)   # the head's centre from the pelvis (its outline is a ring)
+    head_d = np.stack([c[:, 0] * hc[0] - s_[:, 0] * hc[1],
+                       s_[:, 0] * hc[0] + c[:, 0] * hc[1]], -1) - hc   # (L, 2)
+
+    def moved(pts: np.ndarray, k: int) -> np.ndarray:
+        out = np.repeat(pts, n, axis=0)
+        if bp.trunk_pos is not None:   # the trunk's cone turns about the pelvis
+            sl = slice(bp.trunk_pos * k, (bp.trunk_pos + 1) * k)
+            d = pts[0, sl] - pel
+            out[:, sl, 0] = pel[0] + c * d[:, 0] - s_ * d[:, 1]
+            out[:, sl, 1] = pel[1] + s_ * d[:, 0] + c * d[:, 1]
+        out[:, S * k:] += head_d[:, None, :]   # the head moves with it
+        return out
+
+    pi, pcn = moved(pts_i, ki), moved(pts_c, kc)
+    gi = cv2.remap(ctx.imaps, pi, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    outside = bp.area - gi[..., 0] @ bp.w
+    covered = gi[..., 1] @ bp.w
+    gc = cv2.remap(ctx.cmaps, pcn, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    ow = None
+    if pc is not None:   # the trunk's doubled orientation angle turns by twice the lean
+        pcs, pss = np.repeat(pc, n, 0), np.repeat(ps, n, 0)
+        if bp.trunk_pos is not None:
+            sl = slice(bp.trunk_pos * kc, (bp.trunk_pos + 1) * kc)
+            c2, s2 = c * c - s_ * s_, 2.0 * s_ * c
+            pcs[:, sl] = c2 * pc[0, sl] - s2 * ps[0, sl]
+            pss[:, sl] = s2 * pc[0, sl] + c2 * ps[0, sl]
+        ow = (pcs, pss)
+    near = _nearness(gc, ow, p, shape_w.height)
+    vis = None
+    if ctx.omap is not None:   # the head's outline counts whole, as in _body_errors
+        vis = np.ones(near.shape, np.float32)
+        vis[:, :S * kc] = 1.0 - cv2.remap(ctx.omap, np.ascontiguousarray(pcn[:, :S * kc]), None,
+                                          cv2.INTER_LINEAR,
+                                          borderMode=cv2.BORDER_REPLICATE).reshape(n, -1)
+    return _errors(1.0 - near, vis, outside, covered, bp.area, ctx.R)
+
+
 def _body_points(bp: "_BodyPlan", pw: np.ndarray, direction: int, orient: bool
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
     """The whole body's interior and contour sample points (N, K, 2) of N padded
