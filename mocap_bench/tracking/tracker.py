@@ -114,8 +114,10 @@ class TrackerSettings:
     swap_window: int = 0
     # frames (at 25 fps) after an initialization that are tracked again backward in time
     # from the chosen hypothesis's state there (0 = off): the first frames are tracked
-    # from a phase located on a few silhouettes and lag the image until it has converged
-    backward_frames: int = 30
+    # from a phase located on a few silhouettes and lag the image until it has converged;
+    # 60, the longest decision, so that all its frames take the decided body and its lean
+    # (30 before: leaning tuning walks 3.04 -> 2.82 deg, upright 2.37 -> 2.36)
+    backward_frames: int = 60
     # at the end of a left/right decision the phase rate is located again over its frames'
     # silhouettes (refcycle.locate_rate); when the state's rate differs from it, and from
     # the silhouettes' own step period, by more than this fraction on the same side, the
