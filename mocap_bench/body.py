@@ -267,14 +267,21 @@ def forward_keypoints(posture: np.ndarray, shape: BodyShape, direction: int) -> 
     return out
 
 
+def trunk_axis(lean: np.ndarray | float, direction: int) -> np.ndarray:
+    """The trunk's unit axis, pelvis -> neck, in image pixels (y down) for a trunk at
+    ``lean`` degrees (scalar or (N,)): ``(dir sin lean, -cos lean)``, (..., 2); upright
+    ``(0, -1)``."""
+    a = np.radians(np.asarray(lean, dtype=float))[..., None]
+    return np.concatenate([direction * np.sin(a), -np.cos(a)], -1)
+
+
 def lean_shift(shape: BodyShape, lean: np.ndarray | float, direction: int
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """How far a trunk at ``lean`` degrees (scalar or (N,)) moves the shoulders, the
     neck and the head from where an upright trunk puts them: three (..., 2) pixel
     offsets.  A point ``d`` above the pelvis on the trunk's axis goes from ``(0, -d)``
-    to ``d (dir sin lean, -cos lean)``."""
-    a = np.radians(np.asarray(lean, dtype=float))[..., None]
-    u = np.concatenate([direction * np.sin(a), 1.0 - np.cos(a)], -1)   # per unit of d
+    to ``d`` times :func:`trunk_axis`."""
+    u = trunk_axis(lean, direction) + np.array([0.0, 1.0])   # per unit of d
     d_sh = shape.trunk - shape.shoulder_drop
     d_hd = shape.trunk + shape.neck + shape.head_radius
     return d_sh * u, shape.trunk * u, d_hd * u

@@ -310,6 +310,7 @@ class Tracker:
         self._follower = None
         self._k = 1  # frames per 1/25 s (run() sets it from the video)
         self._dyn = settings.dynamics  # eq. 6/7 per frame of this video (run())
+        self._leans: dict = {}  # (body, lean) -> its leaning BodyShape (_leaning)
 
     @staticmethod
     def _intervals(model: MotionModel, st: "TrackerSettings") -> np.ndarray:
@@ -426,7 +427,7 @@ class Tracker:
         """End a left/right decision: the winner's state and its results, its body
         height measured again over them and its first frames tracked again backward."""
         state, results, _ = self._choose(hyps)
-        self._settle_lean(state, results, fps)   # estimated while deciding, taken once decided
+        self._settle_lean(state, results)   # estimated while deciding, taken once decided
         self._remeasure_height(results, state)
         phases = self._relocate_rate(results, state, fps)
         self._retrack_backward(results, state, fps, phases)
@@ -886,8 +887,7 @@ class Tracker:
         r.event = event
         return r
 
-    def _update_lean(self, o: Observation, s: _State, fps: float, apply: bool = True,
-                     rate: float | None = None) -> None:
+    def _update_lean(self, o: Observation, s: _State, fps: float, apply: bool = True) -> None:
         """Follow her trunk's lean (``BodyShape.lean``) from the trunk and head.
 
         The contract's body is upright (DESIGN.md §2), but walkers lean -- the shipped
@@ -910,9 +910,18 @@ class Tracker:
         lean once decided.
         """
         st = self.st
-        if (not st.estimate_lean or o.feats is None
-                or (rate is None and o.index % max(1, st.lean_every))
-                or (self._follower is not None and self._follower.occluded)):
+        if not st.estimate_lean or o.index % max(1, st.lean_every):
+            return
+        self._lean_step(o, s, min(1.0, st.lean_every / (st.lean_tau * fps)))
+        if apply:
+            self._apply_lean(s)
+
+    def _lean_step(self, o: Observation, s: _State, rate: float) -> None:
+        """One measurement of the lean (:meth:`_update_lean`) moving the estimate
+        ``s.lean`` by ``rate`` of the way to it; none without features or while
+        something is in front of her."""
+        st = self.st
+        if o.feats is None or (self._follower is not None and self._follower.occluded):
             return
         c = float(np.clip(np.round(s.lean), -st.lean_max, st.lean_max))
         cand = c + st.lean_step * np.arange(-2, 3)
@@ -926,12 +935,9 @@ class Tracker:
             den = e[k - 1] - 2.0 * e[k] + e[k + 1]
             if den > 1e-9:
                 best += 0.5 * st.lean_step * (e[k - 1] - e[k + 1]) / den
-        r = min(1.0, st.lean_every / (st.lean_tau * fps)) if rate is None else rate
-        s.lean = float(np.clip(s.lean + r * (best - s.lean), -st.lean_max, st.lean_max))
-        if apply:
-            self._apply_lean(s)
+        s.lean = float(np.clip(s.lean + rate * (best - s.lean), -st.lean_max, st.lean_max))
 
-    def _settle_lean(self, s: _State, results: list[FrameResult], fps: float) -> None:
+    def _settle_lean(self, s: _State, results: list[FrameResult]) -> None:
         """The decided hypothesis takes its lean: on the decision's last frame, up to
         three rounds of the global position at the current lean, then the lean at that
         position.  While deciding, the position was fitted on the upright body, her
@@ -948,7 +954,7 @@ class Tracker:
             base, _, _, _ = self._global_search(o, post, s.shape, s.direction)
             before = s.lean
             s.posture = base
-            self._update_lean(o, s, fps, apply=False, rate=1.0)
+            self._lean_step(o, s, 1.0)
             if abs(s.lean - before) < 0.25:
                 break
         s.posture = post
@@ -965,12 +971,11 @@ class Tracker:
         """``shape.leaning(lean)``, one object per (body, lean), so that the PEF's plans,
         cached per body object, are built once for each."""
         key = (shape.height, shape.radii["trunk"], float(lean))
-        cache = self.__dict__.setdefault("_leans", {})
-        hit = cache.get(key)
+        hit = self._leans.get(key)
         if hit is None:
-            if len(cache) > 48:
-                cache.clear()
-            hit = cache[key] = shape.leaning(lean)
+            if len(self._leans) > 48:
+                self._leans.clear()
+            hit = self._leans[key] = shape.leaning(lean)
         return hit
 
     def _torso_ctx(self, o: Observation, direction: int):

@@ -36,7 +36,8 @@ import numpy as np
 
 from ..body import _MIX, _OFF  # the joint -> segment angle map (body.segment_angles)
 from ..body import (FOOT_TILT_DEG, SEGMENTS, SEGMENT_NAMES, BodyShape, cone_ends, depth_order,
-                    foot_cone, forward_keypoints, near_side, segment_angles, sole_length)
+                    foot_cone, forward_keypoints, near_side, segment_angles, sole_length,
+                    trunk_axis)
 from ..pose import ANGLE_IDX, KP, LIMBS
 from .features import FrameFeatures
 
@@ -683,11 +684,10 @@ def _chain_frames(post_w: np.ndarray, pl: _ChainPlan, direction: int
 
 def _shoulder_offset(shape_w: BodyShape) -> tuple[float, float]:
     """The shoulder joint from the pelvis, (ahead in the walking direction, down) in
-    pixels: on the trunk's axis ``trunk - shoulder_drop`` above the pelvis, the axis
-    turned by the body's lean (:func:`body.lean_shift`)."""
-    d = shape_w.trunk - shape_w.shoulder_drop
-    a = np.radians(shape_w.lean)
-    return float(d * np.sin(a)), float(-d * np.cos(a))
+    pixels: ``trunk - shoulder_drop`` along the leaning trunk's axis
+    (:func:`body.trunk_axis`)."""
+    dx, dy = (shape_w.trunk - shape_w.shoulder_drop) * trunk_axis(shape_w.lean, 1)
+    return float(dx), float(dy)
 
 
 def _chain_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
@@ -812,8 +812,7 @@ def _body_plan(shape_w: BodyShape, t: Template, orient: float, direction: int) -
     ki = c.ki
     area = L * (radii[:, 0] + radii[:, 1])
     hr = shape_w.head_radius
-    lean = np.radians(shape_w.lean)
-    up = np.array([direction * np.sin(lean), -np.cos(lean)])   # the trunk's axis, upward
+    up = trunk_axis(shape_w.lean, direction)
     hc = (shape_w.trunk + shape_w.neck + hr) * up
     ring = _RING.astype(float)
     offs = np.concatenate([[[0.0, 0.0]], 0.45 * hr * ring, 0.8 * hr * ring])
