@@ -68,19 +68,25 @@ def limb_confidence(sd: np.ndarray, sure: float = 3.0, unsure: float = 12.0,
 
 
 def draw_model(img: np.ndarray, posture: np.ndarray, shape, direction: int,
-               alpha: dict[str, float] | None = None, thickness: int = 1) -> np.ndarray:
+               alpha: dict[str, float] | None = None, thickness: int = 1,
+               lens=None) -> np.ndarray:
     """Draw the body model's outline (its cones, the feet as shoes, the head) for one
     posture (12,) on a BGR image in place; each limb blended at its ``alpha``
-    (:func:`limb_confidence`), left blue, right red, trunk and head green."""
+    (:func:`limb_confidence`), left blue, right red, trunk and head green; ``lens``
+    (:class:`~mocap_bench.pinhole.Lens`): each side's limbs as the tracker drew them."""
     from .body import SEGMENTS, project
 
     pr = project(np.asarray(posture, float)[None], shape, direction)
+    quads = pr.quads[0]
+    if lens is not None and lens.delta != 0.0:
+        c = np.asarray(lens.centre, float)
+        quads = c + lens.segment_scales(direction)[:, None, None] * (quads - c)
     alpha = alpha or {}
     for k, (name, *_rest) in enumerate(SEGMENTS):
         limb = segment_limb(name)
         side = name[0] if limb else "c"
         a = alpha.get(limb, 1.0) if limb else 1.0
-        q = np.round(pr.quads[0, k] * 16).astype(np.int32)
+        q = np.round(quads[k] * 16).astype(np.int32)
         if a >= 0.999:
             cv2.polylines(img, [q], True, SIDE_COLOURS[side], thickness, cv2.LINE_AA, shift=4)
             continue

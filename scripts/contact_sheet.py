@@ -49,6 +49,7 @@ def _track_model(track: Path):
 
     from mocap_bench.body import BodyShape
     from mocap_bench.io.tables import read_posture_csv, read_sd_csv
+    from mocap_bench.pinhole import Lens
 
     try:
         summ = json.loads((track / "summary.json").read_text())
@@ -56,6 +57,11 @@ def _track_model(track: Path):
                                       width=float(summ.get("body_width_scale", 1.0)))
         shape = shape.leaning(float(summ.get("trunk_lean_deg") or 0.0))   # its trunk's lean
         direction = int(summ["direction"])
+        lens = None
+        if summ.get("side_depth"):   # her sides at their depths (pinhole.py)
+            W, H = summ["video_size"]
+            lens = Lens(float(summ["side_depth"]), (0.5 * W, 0.5 * H),
+                        float(summ.get("settings", {}).get("depth_arms", 0.0)))
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise MocapError(f"{track / 'summary.json'}: unreadable track summary ({e})") from None
     t = read_posture_csv(track / "posture.csv")
@@ -64,7 +70,7 @@ def _track_model(track: Path):
     if (track / "posture_sd.csv").is_file():
         f, s, _ = read_sd_csv(track / "posture_sd.csv")
         sd = {int(a): b for a, b in zip(f, s)}
-    return shape, direction, post, sd
+    return shape, direction, post, sd, lens
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,11 +105,11 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             k = kps.get(i) if kps is not None else None
             if model is not None:
-                shape, direction, post, sd = model
+                shape, direction, post, sd, lens = model
                 if i in post and np.isfinite(post[i]).all():
                     draw_model(img, post[i], shape, direction,
                                limb_confidence(sd.get(i, np.full(10, np.nan))),
-                               thickness=max(1, info.height // 300))
+                               thickness=max(1, info.height // 300), lens=lens)
             elif k is not None and np.isfinite(k).all():
                 draw_skeleton(img, k, thickness=max(1, info.height // 250))
             if a.crop:  # every tile the same size, whatever the box's rounding

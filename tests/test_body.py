@@ -150,3 +150,32 @@ def test_integer_postures_and_keypoints_give_the_floats_answers():
     for side in "lr":
         a, b = foot_sole(k, shape, 1, side), foot_sole(k.astype(float), shape, 1, side)
         assert np.allclose(a[0], b[0]) and np.allclose(a[1], b[1])
+
+
+@settings(max_examples=30, deadline=None)
+@given(postures(4), st.sampled_from([1, -1]), st.floats(0.005, 0.06), st.floats(60, 900),
+       st.floats(40, 400))
+def test_the_trackers_lens_is_the_renderers_camera(p, direction, delta, cx, cy):
+    """pinhole.project_keypoints (the tracker's body through a lens) draws the keypoints
+    where synth/perspective.py's pinhole camera does for the same camera: her hips
+    ``SIDE_OFFSET["leg"]`` H and shoulders ``["arm"]`` H out at ``Z = d_hip / delta``;
+    head, neck and pelvis stay; the near side is drawn larger, and ``delta = 0`` or an
+    arm share of 0 leaves the one-plane body (or its arms) as they were."""
+    from mocap_bench.pinhole import SIDE_OFFSET, project_keypoints, side_scale
+    from mocap_bench.synth.perspective import WALKER_HEIGHT_M, Camera
+    from mocap_bench.synth.perspective import project as camera_project
+
+    kps = forward_keypoints(p, BodyShape.from_height(170.0), direction)
+    Z = SIDE_OFFSET["leg"] * WALKER_HEIGHT_M / delta
+    cam = Camera(1000.0, cx, cy, Z, 1.0, 60.0)
+    ours = project_keypoints(kps, delta, direction, (cx, cy))
+    assert np.allclose(ours, camera_project(kps, cam, direction), atol=1e-9)
+    mid = [KP["head"], KP["neck"], KP["pelvis"]]
+    assert np.array_equal(ours[:, mid], kps[:, mid])
+    assert side_scale(delta, True, "leg") > 1.0 > side_scale(delta, False, "leg")
+    assert side_scale(delta, True, "arm") > side_scale(delta, True, "leg")
+    assert np.array_equal(project_keypoints(kps, 0.0, direction, (cx, cy)), kps)
+    arms = [KP[f"{s}_{j}"] for s in "lr" for j in ("shoulder", "elbow", "wrist")]
+    flat = project_keypoints(kps, delta, direction, (cx, cy), arm_share=0.0)
+    assert np.array_equal(flat[:, arms], kps[:, arms])
+    assert np.allclose(np.delete(flat, arms, 1), np.delete(ours, arms, 1))

@@ -808,3 +808,39 @@ def test_a_leaning_walker_is_tracked_leaning(tmp_path, assets, seed):
     # measured: seed 40 lean -5.75 (true -7.9), legs 2.48 vs 3.16 upright, keypoints
     # 1.18 vs 1.95 % H; seed 46 8.38 (9.67), legs 2.78 vs 3.43, 1.88 vs 2.87 % H
     assert res[True][1].legs < res[False][1].legs and res[True][1].swap_rate == 0.0
+
+
+@pytest.mark.parametrize("seed", [40, 47])   # walking right and left
+def test_a_walker_through_a_lens_is_tracked_with_her_sides_apart(tmp_path, assets, seed):
+    """A camera sees her near and far sides at two depths (``synth --perspective``).
+    With the depth between them estimated (``estimate_depth``, the default; pinhole.py)
+    the tracker finds it near the camera's and tracks the legs and keypoints better than
+    its one-plane body (``estimate_depth=false``, as before); on the same walk drawn in
+    one plane it finds almost none."""
+    from mocap_bench.pinhole import SIDE_OFFSET
+    from mocap_bench.synth.perspective import WALKER_HEIGHT_M
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+    from mocap_bench.tracking.run import track_video
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    res = {}
+    for lens in (True, False):
+        seq = tmp_path / f"seq{lens}"
+        meta = synthesize(assets / "deepmimic/0walk_forward.txt", seq,
+                          SynthSettings(seed=seed, perspective=lens,
+                                        direction="left" if seed % 2 else "right"))
+        for on in ((True, False) if lens else (True,)):
+            out = tmp_path / f"t{lens}{on}"
+            s = track_video(seq / "video.mp4", out, progress=False,
+                            settings=TrackerSettings(estimate_depth=on))
+            res[lens, on] = (s, evaluate_files(seq / "gt_posture.csv", out / "posture.csv",
+                                               seq / "gt_joints2d.csv", out / "joints2d.csv"))
+        if lens:
+            true = SIDE_OFFSET["leg"] * WALKER_HEIGHT_M / meta["camera"]["depth_m"]
+    # measured: seed 40 delta 0.0225 (true 0.0265), legs 2.52 vs 2.80 in one plane,
+    # keypoints 1.84 vs 2.17 % H; seed 47 0.0246 (0.0246), 2.19 vs 2.80, 1.69 vs 2.07;
+    # drawn in one plane 0.0015 and -0.0003
+    (s, e), (s0, e0) = res[True, True], res[True, False]
+    assert abs(s["side_depth"] - true) < 0.4 * true and s0["side_depth"] == 0.0
+    assert e.legs < e0.legs and e.kp_error_pct < e0.kp_error_pct and e.swap_rate == 0.0
+    assert abs(res[False, True][0]["side_depth"]) < 0.005

@@ -6,6 +6,7 @@ import pytest
 
 from mocap_bench.body import forward_keypoints
 from mocap_bench.io.tables import read_posture_csv
+from mocap_bench.pinhole import Lens
 from mocap_bench.synth.sequence import SynthSettings, synthesize
 from mocap_bench.synth.truth import true_shape
 from mocap_bench.vision.background import median_background
@@ -83,18 +84,24 @@ def test_pef_fast_paths_agree_with_the_reference(walks):
     body.cone_ends) to float32 rounding: every limb of both walks (both directions),
     postures scattered +-25 deg and +-4 px about the truth, with the orientation term
     and without, with an occlusion map and without; and the body at 15 shifts -- upright
-    and leaning (``BodyShape.lean``: the shoulders, trunk and head turned)."""
+    and leaning (``BodyShape.lean``: the shoulders, trunk and head turned), and through a
+    lens (``pinhole.Lens``: each side's limbs scaled about a principal point)."""
     rng = np.random.default_rng(8)
     for d in walks:
         meta = json.loads((d / "meta.json").read_text())
         gt = read_posture_csv(d / "gt_posture.csv").posture
         o = [o for o in FramePipeline(d / "video.mp4").frames(0, 30)][-1]
         shape, dr = true_shape(d), meta["direction"]
+        W, H = meta["size"]
         for sh in (shape, shape.leaning(-9.0 if dr > 0 else 7.0)):
             _fast_paths_agree(o, gt[29], sh, dr, rng)
+        # her sides at their depths (pinhole.Lens): the limbs through a lens, the arms
+        # with the legs' share and without
+        for share in (1.0, 0.0):
+            _fast_paths_agree(o, gt[29], shape, dr, rng, Lens(0.03, (0.3 * W, 0.6 * H), share))
 
 
-def _fast_paths_agree(o, truth: np.ndarray, shape, dr: int, rng) -> None:
+def _fast_paths_agree(o, truth: np.ndarray, shape, dr: int, rng, lens=None) -> None:
     from dataclasses import replace
 
     from mocap_bench.vision.pef import (PefParams, _generic_errors, body_context, lean_errors,
@@ -109,14 +116,18 @@ def _fast_paths_agree(o, truth: np.ndarray, shape, dr: int, rng) -> None:
         body = body_context(o.feats, dr, p)
         ctxs = [limb_context(o.feats, truth, shape, dr, limb, p) for limb in LIMB_SEGMENTS]
         for ctx in ctxs + [body, replace(body, omap=occl.astype(np.float32))]:
-            fast = limb_errors(o.feats, ctx, P, shape, dr, p)
-            ref = _generic_errors(o.feats, ctx, P, shape, dr, p)
+            fast = limb_errors(o.feats, ctx, P, shape, dr, p, lens=lens)
+            ref = _generic_errors(o.feats, ctx, P, shape, dr, p, lens=lens)
             # (remap reads at 1/32 pixel: a point 1e-5 px off can cross a step of it)
             assert np.allclose(fast, ref, atol=5e-4), ctx.limb
             assert np.ptp(ref[0]) > 0.05 and np.ptp(ref[1]) > 0.02   # not a flat case
-        fast = limb_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh)
-        ref = _generic_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh)
+            if lens is not None and (lens.arm_share or not ctx.limb.endswith("arm")):
+                assert not np.allclose(fast, limb_errors(o.feats, ctx, P, shape, dr, p))
+        fast = limb_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh, lens=lens)
+        ref = _generic_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh, lens=lens)
         assert fast[0].shape == (15,) and np.allclose(fast, ref, atol=5e-4)
+        if lens is not None:
+            continue   # the lean's one pass is the trunk's and head's: on her mid-plane
         # the trunk and head at five leans in one pass (the tracker's lean estimate)
         leans = np.array([-9.0, -3.0, 0.0, 2.5, 8.0])
         for ctx in (replace(body, limb="torso", template=torso_template(p)),

@@ -22,17 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..pinhole import SIDE_OFFSET
 from ..pose import KEYPOINT_NAMES
 
 WALKER_HEIGHT_M = 1.7
 """The walker's standing height in metres: converts the camera's metric placement into
 body heights (only ratios matter)."""
-
-SIDE_OFFSET = {"leg": 0.053, "arm": 0.11}
-"""Lateral offsets of each side's joints from her mid-plane, in body heights: hip joint
-centres ~0.09 m and shoulder joints ~0.19 m either side for a 1.7 m adult (half the
-inter-hip and biacromial distances); knees, ankles and toes follow the hips, elbows and
-wrists the shoulders (arms hanging at the sides)."""
 
 
 @dataclass(frozen=True)

@@ -47,6 +47,7 @@ class FrameResult:
     scale: float = float("nan")
     obs: object | None = None    # the frame's Observation (image, features) for loggers
     shape: object | None = None  # the BodyShape used (video pixels)
+    lens: object | None = None   # her sides' depths the limbs were drawn with (pinhole.Lens)
 
     @staticmethod
     def unknown(index: int, time_s: float, status: str = "lost", event: str = "") -> "FrameResult":

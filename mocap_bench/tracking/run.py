@@ -64,6 +64,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
     last_print = t0
     interrupted = False
     leans: list[float] = []   # her trunk's lean per tracked frame (BodyShape.lean)
+    depths: list[float] = []  # her sides' depth (pinhole.py's delta) per tracked frame
     try:
         for r in tracker.run(video, background, threads=threads):
             if writer is None:
@@ -72,6 +73,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
             n += 1
             if r.status != "lost" and r.shape is not None:
                 leans.append(getattr(r.shape, "lean", 0.0))
+                depths.append(r.lens.delta if r.lens is not None else 0.0)
             for s in sinks or []:
                 s.add(r)
             now = time.perf_counter()
@@ -125,6 +127,9 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
         # the trunk's lean the tracker found (deg, + forward; median over tracked frames):
         # it places her shoulders and head, the ten angles have no trunk (DESIGN.md §2)
         "trunk_lean_deg": round(float(np.median(leans)), 2) if leans else None,
+        # her sides' depths the tracker found (pinhole.py: the hips' lateral offset over
+        # her distance; 0 = both sides in one plane; median over tracked frames)
+        "side_depth": round(float(np.median(depths)), 4) if depths else None,
         "lr_decisions": tracker.lr_decisions,
         "rate_relocations": tracker.rate_relocations,
         "reinitializations": tracker.reinitializations,

@@ -54,6 +54,7 @@ from ..body import BodyShape, foot_sole, forward_keypoints, near_side
 from ..errors import MocapError
 from ..motion.events import ankle_forward
 from ..motion.model import MotionModel
+from ..pinhole import Lens, project_keypoints
 from ..pose import ANGLE_IDX, LIMBS
 from ..vision.bodysize import width_scale
 from ..vision.features import working_to_video
@@ -209,6 +210,24 @@ class TrackerSettings:
     lean_step: float = 2.0       # deg between its candidates (five, about the estimate)
     lean_tau: float = 0.4        # s: the estimate's exponential average
     lean_max: float = 20.0       # deg either way
+    # her two sides at their own depths (pinhole.py): delta, the hips' lateral offset over
+    # her distance, measured on the legs every depth_every frames (five candidates
+    # depth_step apart about the estimate, a parabola, a depth_tau s average), taken
+    # once the left/right decision is made
+    estimate_depth: bool = True
+    depth_every: int = 2
+    depth_step: float = 0.01
+    depth_tau: float = 0.5
+    depth_range: tuple = (-0.03, 0.08)
+    # the arms' share of it (0: the arms drawn in her mid-plane).  The real clip (tracker
+    # seeds 0-7, real_video_check.py / label_check.py) with the legs' depths: arms 1 ->
+    # 8.84 / 7.50 deg, 0.5 -> 8.61 / 7.10, 0 -> 8.25 / 6.74 (one-plane body 8.43 / 7.04),
+    # though our pinhole walks draw the shoulders 0.11 H out (8 walks: near arm 5.07 ->
+    # 5.54 deg at 0): her arms swing close to her sides and in front of a trunk the
+    # model draws in one plane
+    depth_arms: float = 0.0
+    depth_contexts: bool = True  # the other parts, under each limb's evidence, drawn so too
+    depth_search: bool = True    # and the whole body in the global position's search
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     pef: PefParams = field(default_factory=PefParams)
     no_recovery: bool = False
@@ -264,6 +283,8 @@ class _State:
     steps: StepCheck = field(default_factory=StepCheck)
     swaps: int = 0
     lean: float = 0.0   # the running estimate of her trunk's lean (shape.lean: the one used)
+    depth: float = 0.0  # the running estimate of pinhole.py's delta ...
+    depth_used: float = 0.0  # ... and the one the limbs are drawn with
 
 
 @dataclass
@@ -428,6 +449,7 @@ class Tracker:
         height measured again over them and its first frames tracked again backward."""
         state, results, _ = self._choose(hyps)
         self._settle_lean(state, results)   # estimated while deciding, taken once decided
+        state.depth_used = state.depth       # the same for her sides' depths
         self._remeasure_height(results, state)
         phases = self._relocate_rate(results, state, fps)
         self._retrack_backward(results, state, fps, phases)
@@ -588,7 +610,8 @@ class Tracker:
             dphi, phase0 = abs(state.dphi), float(phases[n - 1])
             filters, post0 = self._shift_phase(filters, post0, r0.phase, phase0)
         s = _State(state.shape, state.direction, phase0, -dphi, post0,
-                   filters, offset=dict(state.offset), lean=state.lean)
+                   filters, offset=dict(state.offset), lean=state.lean,
+                   depth=state.depth, depth_used=state.depth_used)
         live = self._follower
         try:
             for j in range(n - 2, -1, -1):
@@ -604,6 +627,9 @@ class Tracker:
                 results[j] = r
         finally:
             self._follower = live
+        # her sides' depth measured again over these frames: the forward track goes on
+        # from it (the estimate is slow to converge from the one-plane start)
+        state.depth = state.depth_used = s.depth
 
     # --- initialization ----------------------------------------------------------------------
     def _initialize(self, buffer: list[Observation], follower, fps: float) -> list[list]:
@@ -781,7 +807,7 @@ class Tracker:
 
     # --- global position -----------------------------------------------------------------
     def _global_search(self, o: Observation, post: np.ndarray, shape: BodyShape,
-                       direction: int, narrow: bool = False
+                       direction: int, narrow: bool = False, lens: Lens | None = None
                        ) -> tuple[np.ndarray, float, np.ndarray, tuple]:
         """Refine (x, y) by the whole-body PEF around the prediction, coarse to fine.
 
@@ -800,7 +826,7 @@ class Tracker:
             P[:, 0] = cx + DX.ravel()
             P[:, 1] = cy + DY.ravel()
             lp = log_pef(o.feats, ctx, post[None], shape, direction, self.st.pef,
-                         shifts=P[:, :2] - post[:2])
+                         shifts=P[:, :2] - post[:2], lens=lens)
             return P, lp, DX.shape
 
         cs = 1 if narrow else 2
@@ -850,8 +876,9 @@ class Tracker:
             base = np.r_[x_pred, s.posture[1], pred_angles]
         occluded = self._follower is not None and self._follower.occluded
         if xy is None:
-            base, _, grid, offs = self._global_search(o, base, s.shape, s.direction,
-                                                      narrow=occluded)
+            base, _, grid, offs = self._global_search(
+                o, base, s.shape, s.direction, narrow=occluded,
+                lens=self._lens(s) if st.depth_search else None)
         else:
             base[:2], grid, offs = xy, None, None
         if st.model_only:
@@ -860,12 +887,14 @@ class Tracker:
             return self._result(o, s, fps, status, pred_angles, grid, offs, err)
         # one set of contexts per frame, from the predicted posture: the arms' residual
         # silhouette barely depends on the legs (they overlap only at the hands)
-        ctxs = frame_contexts(o.feats, base, s.shape, s.direction, LEG_ORDER + ARM_ORDER, st.pef)
+        ctxs = frame_contexts(o.feats, base, s.shape, s.direction, LEG_ORDER + ARM_ORDER, st.pef,
+                              lens=self._lens(s) if st.depth_contexts else None)
         for limb in LEG_ORDER + ARM_ORDER:
             base = self._update_limb(o, s, limb, ctxs[limb], base, phase_prev, first)
         s.posture = base
         self._update_phase(s)
         self._update_lean(o, s, fps, apply=not deciding)
+        self._update_depth(o, s, fps, ctxs, apply=not deciding)
         # while both L/R hypotheses run, they are compared directly: no mirror test
         event = self._check_swap(o, s) if status == "tracking" and not deciding else ""
         if event:
@@ -978,6 +1007,67 @@ class Tracker:
             hit = self._leans[key] = shape.leaning(lean)
         return hit
 
+    def _centre(self) -> np.ndarray:
+        """The principal point (video pixels): the frame's centre (pinhole.py)."""
+        info = self.pipeline.info
+        return np.array([0.5 * info.width, 0.5 * info.height])
+
+    def _lens(self, s: _State, delta: float | None = None) -> Lens | None:
+        """Her sides at their depths as the PEF draws them (pinhole.py): at ``delta``
+        (default: the state's ``depth_used``), the principal point at the frame's
+        centre; None for the one-plane body."""
+        d = s.depth_used if delta is None else delta
+        if d == 0.0:
+            return None
+        return Lens(float(d), tuple(self._centre()), self.st.depth_arms)
+
+    def _update_depth(self, o: Observation, s: _State, fps: float, ctxs: dict,
+                      apply: bool = True) -> None:
+        """Follow how far apart her sides are in depth (pinhole.py's ``delta``) from the
+        legs.
+
+        A camera draws her near leg larger than the far one and both scaled about the
+        principal point (``synth --perspective``): the one-plane body then fits the near
+        leg with too little flexion and the far one with too much (tuning walks through
+        a lens: the near knee's bias -1.4 -> -2.9 deg, the far knee's -1.2 -> +0.1).
+        Every ``depth_every`` frames both legs' particle sets are scored at five values
+        of ``delta`` ``depth_step`` apart about the estimate, each leg by its best particle (the
+        angles fitted with the scale, not held at those the current ``delta`` gave),
+        and the best (a parabola's vertex) enters an exponential average of time
+        constant ``depth_tau``.  ``apply=False`` (while both left/right hypotheses run):
+        the estimate follows the image, the limbs stay as they were drawn; the decided
+        hypothesis takes it (:meth:`_conclude`).
+        """
+        st = self.st
+        if (not st.estimate_depth or o.index % max(1, st.depth_every) or o.feats is None
+                or (self._follower is not None and self._follower.occluded)):
+            if apply:
+                s.depth_used = s.depth if st.estimate_depth else 0.0
+            return
+        lo, hi = st.depth_range
+        h = st.depth_step
+        c = float(np.clip(np.round(s.depth / h) * h, lo + 2 * h, hi - 2 * h))
+        cand = c + h * np.arange(-2, 3)
+        score = np.zeros(len(cand))
+        for limb in LEG_ORDER:
+            f = s.filters[limb]
+            cols = [2 + ANGLE_IDX[n] for n in f.names]
+            P = np.tile(s.posture, (len(f.particles), 1))
+            P[:, cols] = f.particles
+            for j, d in enumerate(cand):
+                score[j] += float(np.max(log_pef(o.feats, ctxs[limb], P, s.shape, s.direction,
+                                                 st.pef, lens=self._lens(s, float(d)))))
+        k = int(np.argmax(score))
+        best = float(cand[k])
+        if 0 < k < len(cand) - 1:
+            den = score[k - 1] - 2.0 * score[k] + score[k + 1]
+            if den < -1e-12:
+                best += 0.5 * h * (score[k - 1] - score[k + 1]) / den
+        rate = min(1.0, st.depth_every / (st.depth_tau * fps))
+        s.depth = float(np.clip(s.depth + rate * (best - s.depth), lo, hi))
+        if apply:
+            s.depth_used = s.depth
+
     def _torso_ctx(self, o: Observation, direction: int):
         """The trunk's cone and the head disc on the whole silhouette (the body context's
         maps, its cones but the trunk left out)."""
@@ -1041,10 +1131,12 @@ class Tracker:
                               self.rng, scale=spread, intervals=self.intervals,
                               near=near, offset=self._offset(s, limb))
 
+        lens = self._lens(s)
+
         def weigh(pp: np.ndarray) -> np.ndarray:
             P = np.tile(base, (len(pp), 1))
             P[:, cols] = pp
-            lp = log_pef(o.feats, ctx, P, s.shape, s.direction, st.pef)
+            lp = log_pef(o.feats, ctx, P, s.shape, s.direction, st.pef, lens=lens)
             if st.linear_weights:  # no radial term: the weight falls linearly with the error
                 return np.log(np.clip(1.0 + lp * st.pef.s2, 1e-6, 1.0))
             return st.beta * lp
@@ -1169,7 +1261,8 @@ class Tracker:
 
     def _body_error(self, o: Observation, post: np.ndarray, s: _State) -> float:
         ctx = self._body_ctx(o, s.direction)
-        eb, er = limb_errors(o.feats, ctx, post[None], s.shape, s.direction, self.st.pef)
+        eb, er = limb_errors(o.feats, ctx, post[None], s.shape, s.direction, self.st.pef,
+                             lens=self._lens(s) if self.st.depth_search else None)
         return float(ctx.a * eb[0] + (1 - ctx.a) * er[0])
 
     def _result(self, o, s, fps, status, pred_angles, grid, offs, err) -> FrameResult:
@@ -1177,7 +1270,9 @@ class Tracker:
         pred = np.r_[post[:2], pred_angles]
         return FrameResult(
             o.index, o.time_s, status, post, float(s.phase),
-            forward_keypoints(post[None], s.shape, s.direction)[0], pred,
+            project_keypoints(forward_keypoints(post[None], s.shape, s.direction)[0],
+                              s.depth_used, s.direction, self._centre(), self.st.depth_arms),
+            pred,
             {k: v for k, v in s.filters.items()}, grid, offs, err, s.shape.height,
             s.direction, "", None if o.feats is None else o.feats.origin.copy(), o.scale,
-            o, s.shape)
+            o, s.shape, self._lens(s))

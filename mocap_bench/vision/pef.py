@@ -38,6 +38,7 @@ from ..body import _MIX, _OFF  # the joint -> segment angle map (body.segment_an
 from ..body import (FOOT_TILT_DEG, SEGMENTS, SEGMENT_NAMES, BodyShape, cone_ends, depth_order,
                     foot_cone, forward_keypoints, near_side, segment_angles, sole_length,
                     trunk_axis)
+from ..pinhole import Lens, project_keypoints, scale_points
 from ..pose import ANGLE_IDX, KP, LIMBS
 from .features import FrameFeatures
 
@@ -261,6 +262,32 @@ def to_working(postures: np.ndarray, feats: FrameFeatures) -> np.ndarray:
     return p
 
 
+def _lens_centre(lens: Lens, feats: FrameFeatures) -> np.ndarray:
+    """The lens's principal point in the crop's working pixels."""
+    return feats.to_crop(np.asarray(lens.centre, float))
+
+
+def _through_lens(pts: np.ndarray, seg, K: int, lens: Lens | None, feats: FrameFeatures,
+                  direction: int) -> np.ndarray:
+    """Sample points (N, M, 2) in the padded maps' pixels (:func:`_padded`, the fast
+    paths') whose first ``S K`` are ``K`` per segment of ``seg`` (S segment indices, in
+    order; any after them -- the head's -- stay), each segment's
+    scaled about the principal point by its side's ``k`` (``c + k (p - c)``,
+    :mod:`~mocap_bench.pinhole`).  None or ``delta == 0``: the points themselves."""
+    if lens is None or lens.delta == 0.0:
+        return pts
+    S = len(seg)
+    ks = lens.segment_scales(direction)[np.asarray(seg, int)]
+    if np.all(ks == 1.0):   # only parts on her mid-plane (or an arm share of 0)
+        return pts
+    k = np.repeat(ks, K).astype(np.float32)
+    c = (_lens_centre(lens, feats) + 1.0).astype(np.float32)   # the maps' padding
+    out = np.array(pts, dtype=np.float32, copy=True)
+    head = out[:, :S * K]
+    out[:, :S * K] = c + k[None, :, None] * (head - c)
+    return out
+
+
 def limb_context(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, direction: int,
                  limb: str, p: PefParams = PefParams()) -> LimbContext:
     """Context of ``limb`` with the rest of the body at posture ``base`` (video pixels)."""
@@ -268,16 +295,20 @@ def limb_context(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, direc
 
 
 def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, direction: int,
-                   limbs: tuple[str, ...] = tuple(LIMB_SEGMENTS), p: PefParams = PefParams()
-                   ) -> dict[str, LimbContext]:
+                   limbs: tuple[str, ...] = tuple(LIMB_SEGMENTS), p: PefParams = PefParams(),
+                   lens: Lens | None = None) -> dict[str, LimbContext]:
     """Contexts of several limbs for one frame, sharing the kinematics and the rasters.
 
     For each limb: the residual silhouette (silhouette minus the model of every other
     part), the occlusion mask (the parts drawn in front of it, ``body.depth_order``), and
-    the residual area within its reach.
+    the residual area within its reach.  ``lens``: the parts drawn with her sides at
+    their depths (:class:`~mocap_bench.pinhole.Lens`); None: in one plane.
     """
     shape_w = _scaled(shape, feats.scale)
     kps = forward_keypoints(to_working(base[None], feats), shape_w, direction)[0]
+    if lens is not None and lens.delta != 0.0:
+        kps = project_keypoints(kps, lens.delta, direction, _lens_centre(lens, feats),
+                                lens.arm_share)
     order = depth_order(direction)
     if len(limbs) > 1:
         front_i, back_i = _depth_paint(feats.shape, kps, shape_w, direction, order)
@@ -691,7 +722,7 @@ def _shoulder_offset(shape_w: BodyShape) -> tuple[float, float]:
 
 
 def _chain_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
-                  shape: BodyShape, direction: int, p: PefParams
+                  shape: BodyShape, direction: int, p: PefParams, lens: Lens | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`limb_errors` of a limb's context (no head, no shifts) from its plan: the
     same sample points, lookups and sums, with the constant parts precomputed and the
@@ -703,11 +734,14 @@ def _chain_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     x0, y0, ex, ey = _chain_frames(pw, pl, direction)
     frames = np.stack([x0, y0, ex, ey], -1).reshape(n, -1)     # (N, 4 S)
     pts_i = (frames @ pl.m_i).reshape(n, -1, 2)                 # (N, S Ki, (x, y))
+    S = len(ctx.template.seg)
+    pts_i = _through_lens(pts_i, ctx.template.seg, pts_i.shape[1] // S, lens, feats, direction)
     gi = cv2.remap(ctx.imaps, pts_i, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     sums = gi.reshape(n, -1) @ pl.wmat                  # (N, 2): silhouette, residual
     outside = pl.area - sums[:, 0]
     covered = sums[:, 1]
     pts_c = (frames @ pl.m_c).reshape(n, -1, 2)
+    pts_c = _through_lens(pts_c, ctx.template.seg, pts_c.shape[1] // S, lens, feats, direction)
     gc = cv2.remap(ctx.cmaps, pts_c, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     o = np.concatenate([ex * ex - ey * ey, 2.0 * ex * ey], 1) @ pl.m_o if p.orient > 0 else None
     kc = pl.m_c.shape[1] // 2
@@ -832,7 +866,8 @@ def _body_plan(shape_w: BodyShape, t: Template, orient: float, direction: int) -
 
 def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
                  shape: BodyShape, direction: int, p: PefParams,
-                 shifts: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+                 shifts: np.ndarray | None, lens: Lens | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`limb_errors` of the whole-body context from its plan: the cones' frames
     from the limbs' chains (the trunk upright above the pelvis, the head above it), the
     head's points among the cones', two lookups in all."""
@@ -854,6 +889,10 @@ def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
         pts_i, pts_c, pc, ps = _body_points(bp, pw, direction, p.orient > 0)
         if key is not None:
             ctx._points = (bp, key, (pts_i, pts_c, pc, ps))
+    if lens is not None and lens.delta != 0.0:   # each side's limbs through the lens
+        S = len(bp.seg)
+        pts_i = _through_lens(pts_i, bp.seg, bp.m_i.shape[1] // (2 * S), lens, feats, direction)
+        pts_c = _through_lens(pts_c, bp.seg, bp.m_c.shape[1] // (2 * S), lens, feats, direction)
     if shifts is not None:   # one posture at G positions: its points moved alike
         sh = (np.asarray(shifts, np.float32) * np.float32(feats.scale))[:, None, :]
         pts_i, pts_c = pts_i + sh, pts_c + sh
@@ -968,8 +1007,12 @@ def _body_points(bp: "_BodyPlan", pw: np.ndarray, direction: int, orient: bool
 
 def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
                 shape: BodyShape, direction: int, p: PefParams = PefParams(),
-                shifts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                shifts: np.ndarray | None = None,
+                lens: Lens | None = None) -> tuple[np.ndarray, np.ndarray]:
     """E_b and E_r (each (N,), in [0, 1]) for N postures in video pixels.
+
+    ``lens``: her sides at their depths (:class:`~mocap_bench.pinhole.Lens`), each side's
+    limbs scaled about the principal point; None: the one-plane body.
 
     ``shifts`` (G, 2), video pixels: evaluate one posture moved by each shift instead
     (G results), as the global-position search does -- the sample points are placed once
@@ -988,19 +1031,23 @@ def limb_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     tested against, and serves any other context.
     """
     if not ctx.head and shifts is None:
-        return _chain_errors(feats, ctx, postures, shape, direction, p)
+        return _chain_errors(feats, ctx, postures, shape, direction, p, lens)
     if ctx.head and _is_body(ctx.template):
-        return _body_errors(feats, ctx, postures, shape, direction, p, shifts)
-    return _generic_errors(feats, ctx, postures, shape, direction, p, shifts)
+        return _body_errors(feats, ctx, postures, shape, direction, p, shifts, lens)
+    return _generic_errors(feats, ctx, postures, shape, direction, p, shifts, lens)
 
 
 def _generic_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
                     shape: BodyShape, direction: int, p: PefParams = PefParams(),
-                    shifts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                    shifts: np.ndarray | None = None, lens: Lens | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`limb_errors` of any context, from the keypoints (or the limb's chain)."""
     shape_w, radii, (x0, y0, ex, ey, L), kps = _cones(feats, ctx, postures, shape, direction)
     c = _coefficients(ctx.template, radii, p.orient)
     x, y = _points(x0, y0, ex, ey, L, c)
+    if lens is not None and lens.delta != 0.0:   # each side's limbs through the lens
+        k = lens.segment_scales(direction)[np.asarray(ctx.template.seg, int)]
+        x, y = scale_points(x, y, k, _lens_centre(lens, feats))
     if shifts is not None:
         if len(x) != 1:
             raise ValueError("shifts need exactly one posture")
@@ -1075,11 +1122,12 @@ def edge_support(feats: FrameFeatures, ctx: LimbContext, posture: np.ndarray,
 
 
 def log_pef(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray, shape: BodyShape,
-            direction: int, p: PefParams = PefParams(), shifts: np.ndarray | None = None
-            ) -> np.ndarray:
+            direction: int, p: PefParams = PefParams(), shifts: np.ndarray | None = None,
+            lens: Lens | None = None) -> np.ndarray:
     """log PEF (eq. 8) of N postures: ``-(a E_b + (1 - a) E_r) / s^2``, shape (N,)
-    (or (G,) for one posture at G ``shifts``, see :func:`limb_errors`)."""
-    e_b, e_r = limb_errors(feats, ctx, postures, shape, direction, p, shifts)
+    (or (G,) for one posture at G ``shifts``, see :func:`limb_errors`; ``lens``: her
+    sides at their depths, :class:`~mocap_bench.pinhole.Lens`)."""
+    e_b, e_r = limb_errors(feats, ctx, postures, shape, direction, p, shifts, lens)
     return -(ctx.a * e_b + (1.0 - ctx.a) * e_r) / p.s2
 
 

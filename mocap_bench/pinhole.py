@@ -1,0 +1,116 @@
+"""The body through a pinhole camera: her near and far sides at their own depths.
+
+The paper's body (and the contract's angles) lie in one sagittal plane; a camera sees
+her two sides at two depths.  Walking parallel to the image at distance ``Z`` with her
+hip joints ``d`` either side of her mid-plane, each side's joints lie in a plane parallel
+to the image, so each side is the one-plane drawing scaled about the principal point
+``c`` by ``Z / (Z -+ d)``: ``p' = c + k (p - c)``.  Angles in a plane parallel to the
+image are unchanged, so the ten angles mean what they meant; only where the limbs are
+drawn moves -- the near leg a little larger and lower, the far one smaller and toward
+the image centre, by up to ~3 % of her height near the frame's edges with a 60 deg lens
+(``synth --perspective`` draws it so; ``synth/perspective.py``).
+
+One number describes it: ``delta = d_hip / Z``, the hip joint's lateral offset over her
+distance (``0``: the one-plane body; ~0.025 for a walker half the frame's height through
+a 60 deg lens; the shoulders sit :data:`ARM_RATIO` times as far out).  The tracker
+measures it from the image (``Tracker._update_depth``); nothing about the camera is read
+from a file.  The principal point is taken at the frame's centre, as for any camera whose
+lens is not shifted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .body import SEGMENTS
+from .pose import KEYPOINT_NAMES
+
+SIDE_OFFSET = {"leg": 0.053, "arm": 0.11}
+"""Lateral offsets of each side's joints from her mid-plane, in body heights: hip joint
+centres ~0.09 m and shoulder joints ~0.19 m either side for a 1.7 m adult (half the
+inter-hip and biacromial distances); knees, ankles and toes follow the hips, elbows and
+wrists the shoulders (arms hanging at the sides)."""
+
+ARM_RATIO = SIDE_OFFSET["arm"] / SIDE_OFFSET["leg"]
+
+_KIND = {"hip": "leg", "knee": "leg", "ankle": "leg", "toe": "leg",
+         "shoulder": "arm", "elbow": "arm", "wrist": "arm"}
+_SIDE_KPS = {(side, kind): np.array([i for i, n in enumerate(KEYPOINT_NAMES)
+                                     if n[:2] == side + "_" and _KIND.get(n[2:]) == kind])
+             for side in "lr" for kind in ("leg", "arm")}
+
+
+def side_scale(delta: float, near: bool, kind: str) -> float:
+    """``k = Z / (Z -+ d)`` of one side's leg or arm: ``1 / (1 - delta)`` for the near
+    leg, ``1 / (1 + delta)`` for the far one, the arms' ``delta`` times
+    :data:`ARM_RATIO`."""
+    d = delta * (ARM_RATIO if kind == "arm" else 1.0)
+    return 1.0 / (1.0 - d) if near else 1.0 / (1.0 + d)
+
+
+def limb_view(delta: float, near: bool, kind: str, root: np.ndarray, centre: np.ndarray
+              ) -> tuple[float, np.ndarray]:
+    """How one limb is drawn through the lens: ``(k, shift)`` -- the limb of a body
+    scaled by ``k`` hung from the pelvis moved by ``shift = (k - 1) (root - c)`` is the
+    one-plane limb scaled by ``k`` about ``c`` (every joint ``p = root + v`` goes to
+    ``c + k (p - c) = root + shift + k v``)."""
+    k = side_scale(delta, near, kind)
+    return k, (k - 1.0) * (np.asarray(root, float) - np.asarray(centre, float))
+
+
+def project_keypoints(kps: np.ndarray, delta: float, direction: int, centre: np.ndarray,
+                      arm_share: float = 1.0) -> np.ndarray:
+    """One-plane keypoints (..., 17, 2) as the lens draws them: each side's leg and arm
+    keypoints scaled about ``centre`` by :func:`side_scale` (head, neck and pelvis, on
+    her mid-plane, stay; the arms' ``delta`` times ``arm_share``).  ``delta == 0``: the
+    keypoints unchanged."""
+    out = np.array(kps, dtype=float, copy=True)
+    if delta == 0.0:
+        return out
+    c = np.asarray(centre, float)
+    near = "r" if direction > 0 else "l"
+    for (side, kind), idx in _SIDE_KPS.items():
+        d = delta * (arm_share if kind == "arm" else 1.0)
+        if d != 0.0:
+            k = side_scale(d, side == near, kind)
+            out[..., idx, :] = c + k * (out[..., idx, :] - c)
+    return out
+
+
+@dataclass(frozen=True)
+class Lens:
+    """Her sides' depths as the PEF draws them: ``delta`` (see the module), the principal
+    point ``centre`` in video pixels, and the arms' share of ``delta``."""
+
+    delta: float
+    centre: tuple[float, float]
+    arm_share: float = 1.0
+
+    def segment_scales(self, direction: int) -> np.ndarray:
+        """(len(SEGMENTS),) ``k`` of every model segment (1 for the trunk)."""
+        return _segment_scales(float(self.delta), int(direction), float(self.arm_share))
+
+
+@lru_cache(maxsize=256)
+def _segment_scales(delta: float, direction: int, arm_share: float) -> np.ndarray:
+    near = "r" if direction > 0 else "l"
+    out = np.ones(len(SEGMENTS))
+    for i, (name, *_rest) in enumerate(SEGMENTS):
+        if name[:2] in ("l_", "r_"):
+            kind = "arm" if name.endswith(("upper_arm", "forearm")) else "leg"
+            d = delta * (arm_share if kind == "arm" else 1.0)
+            out[i] = side_scale(d, name[0] == near, kind)
+    out.flags.writeable = False
+    return out
+
+
+def scale_points(x: np.ndarray, y: np.ndarray, k: np.ndarray, centre: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Sample points (..., S, K) of S segments scaled about ``centre`` by their
+    segment's ``k`` (S,): ``c + k (p - c)``."""
+    kk = np.asarray(k, np.float32)[:, None]
+    cx, cy = np.float32(centre[0]), np.float32(centre[1])
+    return cx + kk * (x - cx), cy + kk * (y - cy)
