@@ -78,7 +78,7 @@ def draw_model(img: np.ndarray, posture: np.ndarray, shape, direction: int,
 
     pr = project(np.asarray(posture, float)[None], shape, direction)
     quads = pr.quads[0]
-    if lens is not None and lens.delta != 0.0:
+    if lens is not None and not lens.is_flat():
         c = np.asarray(lens.centre, float)
         quads = c + lens.segment_scales(direction)[:, None, None] * (quads - c)
     alpha = alpha or {}

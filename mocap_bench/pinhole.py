@@ -82,35 +82,49 @@ def project_keypoints(kps: np.ndarray, delta: float, direction: int, centre: np.
 
 @dataclass(frozen=True)
 class Lens:
-    """Her sides' depths as the PEF draws them: ``delta`` (see the module), the principal
-    point ``centre`` in video pixels, and the arms' share of ``delta``."""
+    """Her sides' depths as the PEF draws them: ``delta`` (see the module; a float, or
+    one per posture of an evaluation, (N,)), the principal point ``centre`` in video
+    pixels, and the arms' share of ``delta``."""
 
-    delta: float
+    delta: float | np.ndarray
     centre: tuple[float, float]
     arm_share: float = 1.0
 
+    def is_flat(self) -> bool:
+        """Whether it draws the one-plane body (``delta`` 0 everywhere)."""
+        d = self.delta
+        if isinstance(d, float):   # the tracker's own: asked on every PEF call
+            return d == 0.0
+        return bool(np.all(np.asarray(d) == 0.0))
+
     def segment_scales(self, direction: int) -> np.ndarray:
-        """(len(SEGMENTS),) ``k`` of every model segment (1 for the trunk)."""
-        return _segment_scales(float(self.delta), int(direction), float(self.arm_share))
+        """``k`` of every model segment (``SEGMENTS`` order; 1 for the trunk): (S,) for
+        one ``delta``, (N, S) for one per posture."""
+        sign, ratio = _segment_sides(int(direction), float(self.arm_share))
+        d = np.asarray(self.delta, float)[..., None]
+        return 1.0 / (1.0 - sign * ratio * d)
 
 
-@lru_cache(maxsize=256)
-def _segment_scales(delta: float, direction: int, arm_share: float) -> np.ndarray:
+@lru_cache(maxsize=16)
+def _segment_sides(direction: int, arm_share: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per model segment: +1 on her near side, -1 on the far one, 0 on her mid-plane
+    (the trunk), and how far out its side's joints sit in units of the hips' offset (the
+    arms :data:`ARM_RATIO` times ``arm_share``), so that ``k = 1 / (1 - sign ratio
+    delta)`` is :func:`side_scale`."""
     near = "r" if direction > 0 else "l"
-    out = np.ones(len(SEGMENTS))
+    sign, ratio = np.zeros(len(SEGMENTS)), np.zeros(len(SEGMENTS))
     for i, (name, *_rest) in enumerate(SEGMENTS):
         if name[:2] in ("l_", "r_"):
-            kind = "arm" if name.endswith(("upper_arm", "forearm")) else "leg"
-            d = delta * (arm_share if kind == "arm" else 1.0)
-            out[i] = side_scale(d, name[0] == near, kind)
-    out.flags.writeable = False
-    return out
+            sign[i] = 1.0 if name[0] == near else -1.0
+            ratio[i] = ARM_RATIO * arm_share if name.endswith(("upper_arm", "forearm")) else 1.0
+    sign.flags.writeable = ratio.flags.writeable = False
+    return sign, ratio
 
 
 def scale_points(x: np.ndarray, y: np.ndarray, k: np.ndarray, centre: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
-    """Sample points (..., S, K) of S segments scaled about ``centre`` by their
-    segment's ``k`` (S,): ``c + k (p - c)``."""
-    kk = np.asarray(k, np.float32)[:, None]
+    """Sample points (N, S, K) of S segments scaled about ``centre`` by their
+    segment's ``k`` (S,), or each posture's own (N, S): ``c + k (p - c)``."""
+    kk = np.asarray(k, np.float32)[..., None]
     cx, cy = np.float32(centre[0]), np.float32(centre[1])
     return cx + kk * (x - cx), cy + kk * (y - cy)

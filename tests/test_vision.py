@@ -127,6 +127,18 @@ def _fast_paths_agree(o, truth: np.ndarray, shape, dr: int, rng, lens=None) -> N
         ref = _generic_errors(o.feats, body, P[:1], shape, dr, p, shifts=sh, lens=lens)
         assert fast[0].shape == (15,) and np.allclose(fast, ref, atol=5e-4)
         if lens is not None:
+            # a delta per posture (the tracker's five candidates in one call) is each
+            # posture at its own delta
+            ds = np.linspace(0.0, 0.05, len(P))
+            many = replace(lens, delta=ds)
+            for ctx in ctxs:
+                fast = np.array(limb_errors(o.feats, ctx, P, shape, dr, p, lens=many))
+                ref = np.array([limb_errors(o.feats, ctx, P[i:i + 1], shape, dr, p,
+                                            lens=replace(lens, delta=float(d)))
+                                for i, d in enumerate(ds)])[..., 0].T
+                assert np.allclose(fast, ref, atol=5e-4), ctx.limb
+                assert np.allclose(fast, _generic_errors(o.feats, ctx, P, shape, dr, p,
+                                                         lens=many), atol=5e-4), ctx.limb
             continue   # the lean's one pass is the trunk's and head's: on her mid-plane
         # the trunk and head at five leans in one pass (the tracker's lean estimate)
         leans = np.array([-9.0, -3.0, 0.0, 2.5, 8.0])

@@ -219,6 +219,13 @@ class TrackerSettings:
     depth_step: float = 0.01
     depth_tau: float = 0.5
     depth_range: tuple = (-0.03, 0.08)
+    # each leg's heaviest particles it is scored on, and whether it is measured while both
+    # L/R hypotheses run (else from the backward pass on).  8 pinhole tuning walks
+    # (colour, gray, seeds 221-222): all and while deciding legs 2.71 deg, the 12
+    # heaviest 2.79, and not while deciding 2.82; their cost is within this VM's noise
+    # on the bench (two copies pinned to the two cores, -2 to -6 %)
+    depth_particles: int = 100
+    depth_deciding: bool = True
     # the arms' share of it (0: the arms drawn in her mid-plane).  The real clip (tracker
     # seeds 0-7, real_video_check.py / label_check.py) with the legs' depths: arms 1 ->
     # 8.84 / 7.50 deg, 0.5 -> 8.61 / 7.10, 0 -> 8.25 / 6.74 (one-plane body 8.43 / 7.04),
@@ -1039,6 +1046,8 @@ class Tracker:
         hypothesis takes it (:meth:`_conclude`).
         """
         st = self.st
+        if not apply and not st.depth_deciding:
+            return
         if (not st.estimate_depth or o.index % max(1, st.depth_every) or o.feats is None
                 or (self._follower is not None and self._follower.occluded)):
             if apply:
@@ -1052,11 +1061,12 @@ class Tracker:
         for limb in LEG_ORDER:
             f = s.filters[limb]
             cols = [2 + ANGLE_IDX[n] for n in f.names]
-            P = np.tile(s.posture, (len(f.particles), 1))
-            P[:, cols] = f.particles
-            for j, d in enumerate(cand):
-                score[j] += float(np.max(log_pef(o.feats, ctxs[limb], P, s.shape, s.direction,
-                                                 st.pef, lens=self._lens(s, float(d)))))
+            top = np.argsort(f.logw)[-st.depth_particles:]   # the heaviest: where the max is
+            P = np.tile(s.posture, (len(top) * len(cand), 1))
+            P[:, cols] = np.tile(f.particles[top], (len(cand), 1))
+            lens = Lens(np.repeat(cand, len(top)), tuple(self._centre()), st.depth_arms)
+            lp = log_pef(o.feats, ctxs[limb], P, s.shape, s.direction, st.pef, lens=lens)
+            score += lp.reshape(len(cand), len(top)).max(axis=1)   # all candidates at once
         k = int(np.argmax(score))
         best = float(cand[k])
         if 0 < k < len(cand) - 1:

@@ -273,19 +273,65 @@ def _through_lens(pts: np.ndarray, seg, K: int, lens: Lens | None, feats: FrameF
     paths') whose first ``S K`` are ``K`` per segment of ``seg`` (S segment indices, in
     order; any after them -- the head's -- stay), each segment's
     scaled about the principal point by its side's ``k`` (``c + k (p - c)``,
-    :mod:`~mocap_bench.pinhole`).  None or ``delta == 0``: the points themselves."""
-    if lens is None or lens.delta == 0.0:
+    :mod:`~mocap_bench.pinhole`; a ``delta`` per posture: each posture's points at
+    its own).  None or ``delta == 0``: the points themselves."""
+    if lens is None or lens.is_flat():
         return pts
     S = len(seg)
-    ks = lens.segment_scales(direction)[np.asarray(seg, int)]
-    if np.all(ks == 1.0):   # only parts on her mid-plane (or an arm share of 0)
+    k = _lens_scales(lens, tuple(int(i) for i in seg), K, direction)
+    if k is None:   # only parts on her mid-plane (or an arm share of 0)
         return pts
-    k = np.repeat(ks, K).astype(np.float32)
     c = (_lens_centre(lens, feats) + 1.0).astype(np.float32)   # the maps' padding
     out = np.array(pts, dtype=np.float32, copy=True)
-    head = out[:, :S * K]
-    out[:, :S * K] = c + k[None, :, None] * (head - c)
+    out[:, :S * K] = c + k * (out[:, :S * K] - c)
     return out
+
+
+def _lens_frames(x0: np.ndarray, y0: np.ndarray, ex: np.ndarray, ey: np.ndarray, seg,
+                 lens: Lens | None, feats: FrameFeatures, direction: int) -> np.ndarray:
+    """The cone frames (N, S, 4) ``(x0, y0, ex, ey)`` a point matrix (:func:`_point_matrix`)
+    turns into sample points, through the lens: a point ``p0 + a e + b e_perp`` scaled
+    about ``c`` by ``k`` is ``(c + k (p0 - c)) + a (k e) + b (k e)_perp``, so scaling
+    each cone's origin about the principal point and its axis by ``k`` scales all its
+    points (:func:`_through_lens`, four numbers per cone instead of every point).  The
+    unit axes the orientation term reads stay the caller's."""
+    frames = np.stack([x0, y0, ex, ey], -1)
+    if lens is None or lens.is_flat():
+        return frames
+    k = _lens_scales(lens, tuple(int(i) for i in seg), 1, direction)
+    if k is None:
+        return frames
+    k = k[..., 0]                                   # (1, S) or (N, S)
+    c = (_lens_centre(lens, feats) + 1.0).astype(np.float32)   # the maps' padding
+    out = np.empty_like(frames)
+    out[..., 0] = c[0] + k * (x0 - c[0])
+    out[..., 1] = c[1] + k * (y0 - c[1])
+    out[..., 2] = k * ex
+    out[..., 3] = k * ey
+    return out
+
+
+_LENS_K: dict = {}
+
+
+def _lens_scales(lens: Lens, seg: tuple, K: int, direction: int) -> np.ndarray | None:
+    """Each sample point's ``k`` for :func:`_through_lens`, (1, S K, 1) float32 (or (N,
+    S K, 1) for a ``delta`` per posture); None when every ``k`` is 1.  Kept per lens and
+    template for a float ``delta`` (the tracker asks for the same few every frame)."""
+    key = None
+    if isinstance(lens.delta, float):
+        key = (lens.delta, lens.arm_share, direction, seg, K)
+        if key in _LENS_K:
+            return _LENS_K[key]
+    ks = lens.segment_scales(direction)[..., list(seg)]
+    k = None
+    if not np.all(ks == 1.0):
+        k = np.repeat(np.atleast_2d(ks), K, axis=-1).astype(np.float32)[..., None]
+    if key is not None:
+        if len(_LENS_K) > 512:
+            _LENS_K.clear()
+        _LENS_K[key] = k
+    return k
 
 
 def limb_context(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, direction: int,
@@ -306,8 +352,8 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     """
     shape_w = _scaled(shape, feats.scale)
     kps = forward_keypoints(to_working(base[None], feats), shape_w, direction)[0]
-    if lens is not None and lens.delta != 0.0:
-        kps = project_keypoints(kps, lens.delta, direction, _lens_centre(lens, feats),
+    if lens is not None and not lens.is_flat():
+        kps = project_keypoints(kps, float(lens.delta), direction, _lens_centre(lens, feats),
                                 lens.arm_share)
     order = depth_order(direction)
     if len(limbs) > 1:
@@ -732,16 +778,14 @@ def _chain_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
     pw = _padded(postures, feats)
     n = len(pw)
     x0, y0, ex, ey = _chain_frames(pw, pl, direction)
-    frames = np.stack([x0, y0, ex, ey], -1).reshape(n, -1)     # (N, 4 S)
+    frames = _lens_frames(x0, y0, ex, ey, ctx.template.seg, lens, feats, direction)
+    frames = frames.reshape(n, -1)                              # (N, 4 S)
     pts_i = (frames @ pl.m_i).reshape(n, -1, 2)                 # (N, S Ki, (x, y))
-    S = len(ctx.template.seg)
-    pts_i = _through_lens(pts_i, ctx.template.seg, pts_i.shape[1] // S, lens, feats, direction)
     gi = cv2.remap(ctx.imaps, pts_i, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     sums = gi.reshape(n, -1) @ pl.wmat                  # (N, 2): silhouette, residual
     outside = pl.area - sums[:, 0]
     covered = sums[:, 1]
     pts_c = (frames @ pl.m_c).reshape(n, -1, 2)
-    pts_c = _through_lens(pts_c, ctx.template.seg, pts_c.shape[1] // S, lens, feats, direction)
     gc = cv2.remap(ctx.cmaps, pts_c, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     o = np.concatenate([ex * ex - ey * ey, 2.0 * ex * ey], 1) @ pl.m_o if p.orient > 0 else None
     kc = pl.m_c.shape[1] // 2
@@ -889,7 +933,7 @@ def _body_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray,
         pts_i, pts_c, pc, ps = _body_points(bp, pw, direction, p.orient > 0)
         if key is not None:
             ctx._points = (bp, key, (pts_i, pts_c, pc, ps))
-    if lens is not None and lens.delta != 0.0:   # each side's limbs through the lens
+    if lens is not None and not lens.is_flat():   # each side's limbs through the lens
         S = len(bp.seg)
         pts_i = _through_lens(pts_i, bp.seg, bp.m_i.shape[1] // (2 * S), lens, feats, direction)
         pts_c = _through_lens(pts_c, bp.seg, bp.m_c.shape[1] // (2 * S), lens, feats, direction)
@@ -1045,8 +1089,8 @@ def _generic_errors(feats: FrameFeatures, ctx: LimbContext, postures: np.ndarray
     shape_w, radii, (x0, y0, ex, ey, L), kps = _cones(feats, ctx, postures, shape, direction)
     c = _coefficients(ctx.template, radii, p.orient)
     x, y = _points(x0, y0, ex, ey, L, c)
-    if lens is not None and lens.delta != 0.0:   # each side's limbs through the lens
-        k = lens.segment_scales(direction)[np.asarray(ctx.template.seg, int)]
+    if lens is not None and not lens.is_flat():   # each side's limbs through the lens
+        k = lens.segment_scales(direction)[..., np.asarray(ctx.template.seg, int)]
         x, y = scale_points(x, y, k, _lens_centre(lens, feats))
     if shifts is not None:
         if len(x) != 1:
