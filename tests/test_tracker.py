@@ -837,9 +837,9 @@ def test_a_walker_through_a_lens_is_tracked_with_her_sides_apart(tmp_path, asset
                                                seq / "gt_joints2d.csv", out / "joints2d.csv"))
         if lens:
             true = SIDE_OFFSET["leg"] * WALKER_HEIGHT_M / meta["camera"]["depth_m"]
-    # measured: seed 40 delta 0.0225 (true 0.0265), legs 2.52 vs 2.80 in one plane,
-    # keypoints 1.84 vs 2.17 % H; seed 47 0.0246 (0.0246), 2.19 vs 2.80, 1.69 vs 2.07;
-    # drawn in one plane 0.0015 and -0.0003
+    # measured: seed 40 delta 0.0220 (true 0.0265), legs 2.29 vs 2.80 in one plane,
+    # keypoints 1.81 vs 2.17 % H; seed 47 0.0247 (0.0246), 2.20 vs 2.80, 1.70 vs 2.07;
+    # drawn in one plane 0.0004 and -0.0004
     (s, e), (s0, e0) = res[True, True], res[True, False]
     assert abs(s["side_depth"] - true) < 0.4 * true and s0["side_depth"] == 0.0
     assert e.legs < e0.legs and e.kp_error_pct < e0.kp_error_pct and e.swap_rate == 0.0
