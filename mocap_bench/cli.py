@@ -23,12 +23,11 @@ def _size(s: str) -> tuple[int, int]:
 
 
 def cmd_synth(a: argparse.Namespace) -> int:
+    from .synth.flags import render_settings
     from .synth.sequence import SynthSettings, synthesize
 
-    st = SynthSettings(seed=a.seed, direction=a.direction, size=a.size, fps=a.fps,
-                       occluder=a.occluder, pole=a.pole, cycles=a.cycles, max_frames=a.frames,
-                       far_shade=a.far_shade, radius_scale=a.radius_scale, look=a.look,
-                       perspective=a.perspective, lean=a.lean)
+    st = SynthSettings(seed=a.seed, direction=a.direction, size=a.size, occluder=a.occluder,
+                       cycles=a.cycles, max_frames=a.frames, look=a.look, **render_settings(a))
     meta = synthesize(a.motion, a.out, st)
     print(f"wrote {a.out}: {meta['frames']} frames {meta['size'][0]}x{meta['size'][1]} "
           f"@ {meta['fps']:g} fps, direction {meta['direction']:+d}, "
@@ -357,25 +356,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--direction", choices=["left", "right"], default="right")
     p.add_argument("--size", type=_size, default=(384, 288), help="WxH (default 384x288)")
-    p.add_argument("--fps", type=float, default=25.0)
     p.add_argument("--occluder", action="store_true", help="something passes in front")
-    p.add_argument("--pole", action="store_true", help="a pole or tree stands in front of her path")
     p.add_argument("--cycles", type=int, default=None, help="loops of a one-cycle clip")
     p.add_argument("--frames", type=int, default=None, help="at most this many frames")
-    p.add_argument("--far-shade", type=float, default=None,
-                   help="brightness of the far arm and leg, 0.3 to 1 (1: not darkened; default: the look's, 0.75 for colour, 0.6 to 1 for the others)")
-    p.add_argument("--radius-scale", type=float, default=None,
-                   help="how wide the walker is, 0.5 to 2 (default: random per seed)")
     from .synth import LOOKS
+    from .synth.flags import add_render_flags
     p.add_argument("--look", choices=LOOKS, default="colour",
                    help="appearance class: grayscale, dark clothes on a light floor, clothes "
                         "the background's colour, a low sun's shadow, other arm behaviour ...")
-    p.add_argument("--perspective", action="store_true",
-                   help="a pinhole camera (45-75 deg lens, 0.7-1.6 m high, per seed): her near "
-                        "and far sides at their own depths; default orthographic")
-    p.add_argument("--lean", action="store_true",
-                   help="her trunk leans (-8 to +10 deg per seed, pitching with the step); "
-                        "default upright")
+    add_render_flags(p)   # --fps --pole --far-shade --radius-scale --perspective --lean
     p.set_defaults(func=cmd_synth)
     return ap
 

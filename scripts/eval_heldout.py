@@ -30,6 +30,7 @@ from mocap_bench.errors import MocapError  # noqa: E402
 from mocap_bench.evaluate import evaluate_files, score_gait, tracked_span  # noqa: E402
 from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
 from mocap_bench.motion.gait import match_events  # noqa: E402
+from mocap_bench.synth.flags import add_render_flags, render_settings  # noqa: E402
 from mocap_bench.synth.looks import LOOKS  # noqa: E402
 from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
 from mocap_bench.tracking.run import track_video  # noqa: E402
@@ -80,25 +81,13 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", type=int, nargs="+", default=[201, 202, 203])
     ap.add_argument("--out", default=None)
-    ap.add_argument("--far-shade", type=float, default=None,
-                    help="brightness of the far limbs in the renderer (1.0: not darkened; default: the look's)")
-    ap.add_argument("--radius-scale", type=float, default=None,
-                    help="every walker this wide (default: random per seed, 0.85 to 1.2)")
-    ap.add_argument("--fps", type=float, default=25.0)
+    add_render_flags(ap)   # --fps --pole --far-shade --radius-scale --perspective --lean:
+    #                        every walk drawn so, the same walks otherwise
     ap.add_argument("--height-frac", type=float, default=None,
                     help="body height / frame height (default: 0.5 to 0.6 per seed)")
     ap.add_argument("--looks", nargs="+", default=["colour"],
                     help=f"appearance classes ({', '.join(LOOKS)}, or all)")
     ap.add_argument("--model", default=None, help="motion model .npz (default: the shipped one)")
-    ap.add_argument("--pole", action="store_true",
-                    help="every walk passes behind a pole or tree standing in her path "
-                         "(synth's static occluder; the same walks otherwise)")
-    ap.add_argument("--perspective", action="store_true",
-                    help="a pinhole camera: her near and far sides at their own depths "
-                         "(synth/perspective.py; the same walks otherwise)")
-    ap.add_argument("--lean", action="store_true",
-                    help="every walker's trunk leans, -8 to +10 deg per seed (synth/lean.py; "
-                         "the same walks otherwise)")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="tracker settings to change (TrackerSettings fields), e.g. swap_window=0")
     a = ap.parse_args()
@@ -122,10 +111,9 @@ def main() -> int:
                     f"{'_persp' if a.perspective else ''}{'_lean' if a.lean else ''}")
             seq = td / name
             synthesize(ROOT / "assets" / motion, seq,
-                       SynthSettings(seed=seed, size=size, direction=direction, occluder=occ, pole=a.pole,
-                                     far_shade=a.far_shade, radius_scale=a.radius_scale,
-                                     fps=a.fps, height_frac=a.height_frac, look=look,
-                                     perspective=a.perspective, lean=a.lean))
+                       SynthSettings(seed=seed, size=size, direction=direction, occluder=occ,
+                                     height_frac=a.height_frac, look=look,
+                                     **render_settings(a)))
             est = td / (name + "_track")
             try:
                 summ = track_video(seq / "video.mp4", est, model=a.model, progress=False,
