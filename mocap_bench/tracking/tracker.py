@@ -228,7 +228,7 @@ class TrackerSettings:
     depth_deciding: bool = True
     # the arms' share of it (0: the arms drawn in her mid-plane).  The real clip (tracker
     # seeds 0-7, real_video_check.py / label_check.py) with the legs' depths: arms 1 ->
-    # 8.84 / 7.50 deg, 0.5 -> 8.61 / 7.10, 0 -> 8.25 / 6.74 (one-plane body 8.43 / 7.04),
+    # 8.61 / 7.50 deg, 0.5 -> 8.61 / 7.10, 0 -> 8.25 / 6.74 (one-plane body 8.43 / 7.04),
     # though our pinhole walks draw the shoulders 0.11 H out (8 walks: near arm 5.07 ->
     # 5.54 deg at 0): her arms swing close to her sides and in front of a trunk the
     # model draws in one plane
