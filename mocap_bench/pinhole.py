@@ -36,29 +36,37 @@ wrists the shoulders (arms hanging at the sides)."""
 
 ARM_RATIO = SIDE_OFFSET["arm"] / SIDE_OFFSET["leg"]
 
-_KIND = {"hip": "leg", "knee": "leg", "ankle": "leg", "toe": "leg",
-         "shoulder": "arm", "elbow": "arm", "wrist": "arm"}
-_SIDE_KPS = {(side, kind): np.array([i for i, n in enumerate(KEYPOINT_NAMES)
-                                     if n[:2] == side + "_" and _KIND.get(n[2:]) == kind])
-             for side in "lr" for kind in ("leg", "arm")}
+_ARM_PARTS = ("shoulder", "elbow", "wrist", "upper_arm", "forearm")
 
 
 def side_scale(delta: float, near: bool, kind: str) -> float:
     """``k = Z / (Z -+ d)`` of one side's leg or arm: ``1 / (1 - delta)`` for the near
     leg, ``1 / (1 + delta)`` for the far one, the arms' ``delta`` times
     :data:`ARM_RATIO`."""
-    d = delta * (ARM_RATIO if kind == "arm" else 1.0)
-    return 1.0 / (1.0 - d) if near else 1.0 / (1.0 + d)
+    return 1.0 / (1.0 - (1.0 if near else -1.0) * (ARM_RATIO if kind == "arm" else 1.0) * delta)
 
 
-def limb_view(delta: float, near: bool, kind: str, root: np.ndarray, centre: np.ndarray
-              ) -> tuple[float, np.ndarray]:
-    """How one limb is drawn through the lens: ``(k, shift)`` -- the limb of a body
-    scaled by ``k`` hung from the pelvis moved by ``shift = (k - 1) (root - c)`` is the
-    one-plane limb scaled by ``k`` about ``c`` (every joint ``p = root + v`` goes to
-    ``c + k (p - c) = root + shift + k v``)."""
-    k = side_scale(delta, near, kind)
-    return k, (k - 1.0) * (np.asarray(root, float) - np.asarray(centre, float))
+@lru_cache(maxsize=32)
+def _sides(names: tuple[str, ...], direction: int, arm_share: float
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Per named part (keypoints or model segments): +1 on her near side, -1 on the far
+    one, 0 on her mid-plane (head, neck, pelvis, trunk), and how far out its side's
+    joints sit in units of the hips' offset (the arms :data:`ARM_RATIO` times
+    ``arm_share``), so that ``k = 1 / (1 - sign ratio delta)`` is :func:`side_scale`."""
+    near = "r" if direction > 0 else "l"
+    sign, ratio = np.zeros(len(names)), np.zeros(len(names))
+    for i, name in enumerate(names):
+        if name[:2] in ("l_", "r_"):
+            sign[i] = 1.0 if name[0] == near else -1.0
+            ratio[i] = ARM_RATIO * arm_share if name[2:] in _ARM_PARTS else 1.0
+    sign.flags.writeable = ratio.flags.writeable = False
+    return sign, ratio
+
+
+def _scales(names: tuple[str, ...], delta, direction: int, arm_share: float) -> np.ndarray:
+    """``k`` of every named part: (P,) for one ``delta``, (N, P) for one per posture."""
+    sign, ratio = _sides(names, int(direction), float(arm_share))
+    return 1.0 / (1.0 - sign * ratio * np.asarray(delta, float)[..., None])
 
 
 def project_keypoints(kps: np.ndarray, delta: float, direction: int, centre: np.ndarray,
@@ -71,12 +79,9 @@ def project_keypoints(kps: np.ndarray, delta: float, direction: int, centre: np.
     if delta == 0.0:
         return out
     c = np.asarray(centre, float)
-    near = "r" if direction > 0 else "l"
-    for (side, kind), idx in _SIDE_KPS.items():
-        d = delta * (arm_share if kind == "arm" else 1.0)
-        if d != 0.0:
-            k = side_scale(d, side == near, kind)
-            out[..., idx, :] = c + k * (out[..., idx, :] - c)
+    k = _scales(KEYPOINT_NAMES, delta, direction, arm_share)
+    moved = np.flatnonzero(k != 1.0)   # the parts on her mid-plane (or arms of share 0) stay
+    out[..., moved, :] = c + k[moved, None] * (out[..., moved, :] - c)
     return out
 
 
@@ -100,25 +105,16 @@ class Lens:
     def segment_scales(self, direction: int) -> np.ndarray:
         """``k`` of every model segment (``SEGMENTS`` order; 1 for the trunk): (S,) for
         one ``delta``, (N, S) for one per posture."""
-        sign, ratio = _segment_sides(int(direction), float(self.arm_share))
-        d = np.asarray(self.delta, float)[..., None]
-        return 1.0 / (1.0 - sign * ratio * d)
+        return _scales(_SEGMENT_NAMES, self.delta, direction, self.arm_share)
+
+    def keypoints(self, kps: np.ndarray, direction: int, centre=None) -> np.ndarray:
+        """:func:`project_keypoints` through this lens (one ``delta``); ``centre``: its
+        principal point in the keypoints' pixels, when they are not video pixels."""
+        return project_keypoints(kps, float(self.delta), direction,
+                                 self.centre if centre is None else centre, self.arm_share)
 
 
-@lru_cache(maxsize=16)
-def _segment_sides(direction: int, arm_share: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per model segment: +1 on her near side, -1 on the far one, 0 on her mid-plane
-    (the trunk), and how far out its side's joints sit in units of the hips' offset (the
-    arms :data:`ARM_RATIO` times ``arm_share``), so that ``k = 1 / (1 - sign ratio
-    delta)`` is :func:`side_scale`."""
-    near = "r" if direction > 0 else "l"
-    sign, ratio = np.zeros(len(SEGMENTS)), np.zeros(len(SEGMENTS))
-    for i, (name, *_rest) in enumerate(SEGMENTS):
-        if name[:2] in ("l_", "r_"):
-            sign[i] = 1.0 if name[0] == near else -1.0
-            ratio[i] = ARM_RATIO * arm_share if name.endswith(("upper_arm", "forearm")) else 1.0
-    sign.flags.writeable = ratio.flags.writeable = False
-    return sign, ratio
+_SEGMENT_NAMES = tuple(name for name, *_rest in SEGMENTS)
 
 
 def scale_points(x: np.ndarray, y: np.ndarray, k: np.ndarray, centre: np.ndarray

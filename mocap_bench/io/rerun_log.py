@@ -28,7 +28,6 @@ import cv2
 import numpy as np
 
 from ..body import SEGMENTS, foot_sole, forward_keypoints, project
-from ..pinhole import project_keypoints
 from ..draw import SIDE_COLOURS, limb_confidence, segment_limb
 from .track_writer import limb_spread
 from ..pose import ANGLE_NAMES, KEYPOINT_NAMES, KP, SKELETON_EDGES
@@ -260,8 +259,7 @@ class RerunSink:
             P[:, cols] = st.particles
             k = forward_keypoints(P, r.shape, r.direction)
             if r.lens is not None:   # her sides at their depths, as the PEF drew them
-                k = project_keypoints(k, r.lens.delta, r.direction, r.lens.centre,
-                                      r.lens.arm_share)
+                k = r.lens.keypoints(k, r.direction)
             ends = np.concatenate([k[:, KP[e]] for e in LIMB_ENDS[limb]])
             w = np.exp(st.logw - st.logw.max())
             w = w / w.max()

@@ -54,7 +54,7 @@ from ..body import BodyShape, foot_sole, forward_keypoints, near_side
 from ..errors import MocapError
 from ..motion.events import ankle_forward
 from ..motion.model import MotionModel
-from ..pinhole import Lens, project_keypoints
+from ..pinhole import Lens
 from ..pose import ANGLE_IDX, LIMBS
 from ..vision.bodysize import width_scale
 from ..vision.features import working_to_video
@@ -1014,19 +1014,17 @@ class Tracker:
             hit = self._leans[key] = shape.leaning(lean)
         return hit
 
-    def _centre(self) -> np.ndarray:
-        """The principal point (video pixels): the frame's centre (pinhole.py)."""
-        info = self.pipeline.info
-        return np.array([0.5 * info.width, 0.5 * info.height])
-
-    def _lens(self, s: _State, delta: float | None = None) -> Lens | None:
+    def _lens(self, s: _State, delta: float | np.ndarray | None = None) -> Lens | None:
         """Her sides at their depths as the PEF draws them (pinhole.py): at ``delta``
-        (default: the state's ``depth_used``), the principal point at the frame's
-        centre; None for the one-plane body."""
+        (default: the state's ``depth_used``; an array: one per posture), the principal
+        point at the frame's centre; None for the one-plane body."""
         d = s.depth_used if delta is None else delta
-        if d == 0.0:
-            return None
-        return Lens(float(d), tuple(self._centre()), self.st.depth_arms)
+        if np.ndim(d) == 0:
+            if d == 0.0:
+                return None
+            d = float(d)
+        info = self.pipeline.info
+        return Lens(d, (0.5 * info.width, 0.5 * info.height), self.st.depth_arms)
 
     def _update_depth(self, o: Observation, s: _State, fps: float, ctxs: dict,
                       apply: bool = True) -> None:
@@ -1046,13 +1044,17 @@ class Tracker:
         hypothesis takes it (:meth:`_conclude`).
         """
         st = self.st
-        if not apply and not st.depth_deciding:
-            return
-        if (not st.estimate_depth or o.index % max(1, st.depth_every) or o.feats is None
-                or (self._follower is not None and self._follower.occluded)):
-            if apply:
-                s.depth_used = s.depth if st.estimate_depth else 0.0
-            return
+        if (st.estimate_depth and (apply or st.depth_deciding)
+                and not o.index % max(1, st.depth_every) and o.feats is not None
+                and not (self._follower is not None and self._follower.occluded)):
+            self._depth_step(o, s, fps, ctxs)
+        if apply:
+            s.depth_used = s.depth
+
+    def _depth_step(self, o: Observation, s: _State, fps: float, ctxs: dict) -> None:
+        """One measurement of her sides' depth (:meth:`_update_depth`) moving the
+        estimate ``s.depth`` toward it."""
+        st = self.st
         lo, hi = st.depth_range
         h = st.depth_step
         c = float(np.clip(np.round(s.depth / h) * h, lo + 2 * h, hi - 2 * h))
@@ -1064,8 +1066,8 @@ class Tracker:
             top = np.argsort(f.logw)[-st.depth_particles:]   # the heaviest: where the max is
             P = np.tile(s.posture, (len(top) * len(cand), 1))
             P[:, cols] = np.tile(f.particles[top], (len(cand), 1))
-            lens = Lens(np.repeat(cand, len(top)), tuple(self._centre()), st.depth_arms)
-            lp = log_pef(o.feats, ctxs[limb], P, s.shape, s.direction, st.pef, lens=lens)
+            lp = log_pef(o.feats, ctxs[limb], P, s.shape, s.direction, st.pef,
+                         lens=self._lens(s, np.repeat(cand, len(top))))
             score += lp.reshape(len(cand), len(top)).max(axis=1)   # all candidates at once
         k = int(np.argmax(score))
         best = float(cand[k])
@@ -1075,8 +1077,6 @@ class Tracker:
                 best += 0.5 * h * (score[k - 1] - score[k + 1]) / den
         rate = min(1.0, st.depth_every / (st.depth_tau * fps))
         s.depth = float(np.clip(s.depth + rate * (best - s.depth), lo, hi))
-        if apply:
-            s.depth_used = s.depth
 
     def _torso_ctx(self, o: Observation, direction: int):
         """The trunk's cone and the head disc on the whole silhouette (the body context's
@@ -1278,11 +1278,11 @@ class Tracker:
     def _result(self, o, s, fps, status, pred_angles, grid, offs, err) -> FrameResult:
         post = s.posture.copy()
         pred = np.r_[post[:2], pred_angles]
+        lens = self._lens(s)
+        kps = forward_keypoints(post[None], s.shape, s.direction)[0]
         return FrameResult(
             o.index, o.time_s, status, post, float(s.phase),
-            project_keypoints(forward_keypoints(post[None], s.shape, s.direction)[0],
-                              s.depth_used, s.direction, self._centre(), self.st.depth_arms),
-            pred,
+            kps if lens is None else lens.keypoints(kps, s.direction), pred,
             {k: v for k, v in s.filters.items()}, grid, offs, err, s.shape.height,
             s.direction, "", None if o.feats is None else o.feats.origin.copy(), o.scale,
-            o, s.shape, self._lens(s))
+            o, s.shape, lens)

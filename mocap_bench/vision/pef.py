@@ -38,7 +38,7 @@ from ..body import _MIX, _OFF  # the joint -> segment angle map (body.segment_an
 from ..body import (FOOT_TILT_DEG, SEGMENTS, SEGMENT_NAMES, BodyShape, cone_ends, depth_order,
                     foot_cone, forward_keypoints, near_side, segment_angles, sole_length,
                     trunk_axis)
-from ..pinhole import Lens, project_keypoints, scale_points
+from ..pinhole import Lens, scale_points
 from ..pose import ANGLE_IDX, KP, LIMBS
 from .features import FrameFeatures
 
@@ -262,9 +262,11 @@ def to_working(postures: np.ndarray, feats: FrameFeatures) -> np.ndarray:
     return p
 
 
-def _lens_centre(lens: Lens, feats: FrameFeatures) -> np.ndarray:
-    """The lens's principal point in the crop's working pixels."""
-    return feats.to_crop(np.asarray(lens.centre, float))
+def _lens_centre(lens: Lens, feats: FrameFeatures, padded: bool = False) -> np.ndarray:
+    """The lens's principal point in the crop's working pixels (``padded``: in the
+    padded maps' pixels the fast paths place their points in, float32)."""
+    c = feats.to_crop(np.asarray(lens.centre, float))
+    return (c + 1.0).astype(np.float32) if padded else c
 
 
 def _through_lens(pts: np.ndarray, seg, K: int, lens: Lens | None, feats: FrameFeatures,
@@ -281,7 +283,7 @@ def _through_lens(pts: np.ndarray, seg, K: int, lens: Lens | None, feats: FrameF
     k = _lens_scales(lens, tuple(int(i) for i in seg), K, direction)
     if k is None:   # only parts on her mid-plane (or an arm share of 0)
         return pts
-    c = (_lens_centre(lens, feats) + 1.0).astype(np.float32)   # the maps' padding
+    c = _lens_centre(lens, feats, padded=True)
     out = np.array(pts, dtype=np.float32, copy=True)
     out[:, :S * K] = c + k * (out[:, :S * K] - c)
     return out
@@ -302,7 +304,7 @@ def _lens_frames(x0: np.ndarray, y0: np.ndarray, ex: np.ndarray, ey: np.ndarray,
     if k is None:
         return frames
     k = k[..., 0]                                   # (1, S) or (N, S)
-    c = (_lens_centre(lens, feats) + 1.0).astype(np.float32)   # the maps' padding
+    c = _lens_centre(lens, feats, padded=True)
     out = np.empty_like(frames)
     out[..., 0] = c[0] + k * (x0 - c[0])
     out[..., 1] = c[1] + k * (y0 - c[1])
@@ -353,8 +355,7 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     shape_w = _scaled(shape, feats.scale)
     kps = forward_keypoints(to_working(base[None], feats), shape_w, direction)[0]
     if lens is not None and not lens.is_flat():
-        kps = project_keypoints(kps, float(lens.delta), direction, _lens_centre(lens, feats),
-                                lens.arm_share)
+        kps = lens.keypoints(kps, direction, _lens_centre(lens, feats))
     order = depth_order(direction)
     if len(limbs) > 1:
         front_i, back_i = _depth_paint(feats.shape, kps, shape_w, direction, order)
