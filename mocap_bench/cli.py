@@ -229,10 +229,25 @@ def cmd_eval(a: argparse.Namespace) -> int:
         g = score_gait(read_events_csv(gt_ev), read_events_csv(est_ev),
                        gt.angles if whole else None, fps, first_frame=int(gt.frame[0]),
                        est_cadence=cad if isinstance(cad, (int, float)) else None,
-                       span_s=tracked_span(read_posture_csv(a.est)))
+                       span_s=tracked_span(read_posture_csv(a.est)),
+                       true_clock=_step_clock(Path(a.gt).parent / "meta.json"))
         if g:
             print(gait_table(g))
     return 0
+
+
+def _step_clock(meta: Path):
+    """A synthetic folder's exact step clock (meta.json ``step_clock``), or None: no
+    meta.json, an older one without it, or one that is not JSON (the cadence's truth is
+    then the true angles' strikes)."""
+    import json
+
+    from .motion.stepclock import clock_from_json
+
+    try:
+        return clock_from_json(json.loads(meta.read_text()).get("step_clock"))
+    except (OSError, ValueError, AttributeError):
+        return None
 
 
 def cmd_demo(a: argparse.Namespace) -> int:

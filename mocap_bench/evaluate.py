@@ -98,7 +98,8 @@ def evaluate_files(gt_path, est_path, gt_joints=None, est_joints=None) -> EvalRe
 
 def score_gait(gt_events: list, est_events: list, gt_angles: np.ndarray | None, fps: float,
                tol: int = 2, first_frame: int = 0, est_cadence: float | None = None,
-               span_s: tuple[float, float] | None = None) -> dict:
+               span_s: tuple[float, float] | None = None,
+               true_clock: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
     """Events and cadence of a track against ground truth (DESIGN.md §3 gait_events.csv).
 
     ``foot_strike`` / ``foot_off``: :func:`~mocap_bench.motion.gait.match_events`.
@@ -110,8 +111,13 @@ def score_gait(gt_events: list, est_events: list, gt_angles: np.ndarray | None, 
     own (summary.json ``gait``, from its phase over the tracked frames) instead of its
     strikes', with ``span_s`` (seconds) the tracked span it covers, where the truth's
     steps are counted; empty when either has fewer than two strikes there.
+    ``true_clock``: the walker's exact step clock (meta.json ``step_clock``,
+    :mod:`~mocap_bench.motion.stepclock`), which then gives the truth's cadence over
+    the span instead of the strikes found again in the true angles (``true_from``
+    says which).
     """
     from .motion.gait import cadence_between, match_events, strikes_from_angles
+    from .motion.stepclock import cadence_over
 
     out = match_events(gt_events, est_events, tol)
     est_st = [e for e in est_events if e.event == "foot_strike"]
@@ -124,10 +130,13 @@ def score_gait(gt_events: list, est_events: list, gt_angles: np.ndarray | None, 
         t0 = first_frame / fps
         truth = [replace(e, frame=e.frame + first_frame, time_s=e.time_s + t0)
                  for e in strikes_from_angles(gt_angles, fps)]
-        c_gt = cadence_between(truth, lo, hi, fps)
+        c_gt, src = cadence_between(truth, lo, hi, fps), "strikes"
+        exact = cadence_over(true_clock, lo, hi) if true_clock is not None else None
+        if exact is not None:
+            c_gt, src = exact, "step_clock"
         if c_est and c_gt:
             out["cadence"] = {"est_spm": c_est, "true_spm": c_gt,
-                              "error_pct": 100.0 * (c_est / c_gt - 1.0)}
+                              "error_pct": 100.0 * (c_est / c_gt - 1.0), "true_from": src}
     return out
 
 
@@ -148,6 +157,7 @@ def gait_table(g: dict) -> str:
                          f"2 frames, mean offset {k['mean_offset']:+.2f} frames")
     if "cadence" in g:
         c = g["cadence"]
-        lines.append(f"cadence      {c['est_spm']:.1f} steps/min, true {c['true_spm']:.1f} "
+        how = " by her step clock" if c.get("true_from") == "step_clock" else ""
+        lines.append(f"cadence      {c['est_spm']:.1f} steps/min, true {c['true_spm']:.1f}{how} "
                      f"({c['error_pct']:+.1f} %)")
     return "\n".join(lines)

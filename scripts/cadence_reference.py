@@ -6,8 +6,11 @@ two references and by several slope estimators (issue 13).
 
 DIR: an ``eval_heldout.py --out`` folder (sequence folders and their ``*_track``
 folders).  Per walk: the track's cadence (summary.json ``cadence_spm``, as ``track``
-reported it) against the truth as ``eval`` takes it (the walker's strides between its
-strikes over the tracked span) and against the true phase's slope over the same frames;
+reported it) against the walker's strides between her true angles' strikes over the
+tracked span (``strikes_ref``, what ``eval`` took before the step clock), against the true
+phase's slope over the same frames (``phase_ref``) and against her exact step clock
+(``clock_ref``: meta.json ``step_clock``, what ``eval`` takes now); the others below
+against ``strikes_ref``'s truth;
 the track's phase slope by several estimators (median of the per-frame increments, 25
 %-trimmed mean, Theil-Sen over all frame pairs, one least-squares line per pass, whole
 strides only); the tracked hips' stride rate (``legs``) and the mean of Theil-Sen and
@@ -26,6 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.evaluate import score_gait, tracked_span  # noqa: E402
 from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
+from mocap_bench.motion.stepclock import cadence_over, clock_from_json  # noqa: E402
 from mocap_bench.motion.gait import (_directed_runs, cadence_estimates,  # noqa: E402
                                      cadence_from_phase, choose_cadence)
 from mocap_bench.pose import ANGLE_IDX  # noqa: E402
@@ -105,7 +109,8 @@ def main() -> int:
         for est in tracks:
             seq = est.with_name(est.name[:-len("_track")])
             try:
-                fps = json.loads((seq / "meta.json").read_text())["fps"]
+                meta = json.loads((seq / "meta.json").read_text())
+                fps = meta["fps"]
                 summ = json.loads((est / "summary.json").read_text())
                 gt = read_posture_csv(seq / "gt_posture.csv")
                 t = read_posture_csv(est / "posture.csv")
@@ -121,8 +126,12 @@ def main() -> int:
             ok = np.all(np.isfinite(t.angles), axis=1)
             ph = np.asarray(t.phase, float)
             true_phase = cadence_from_phase(np.asarray(gt.phase, float), ok, summ["direction"], fps)
+            clock = clock_from_json(meta.get("step_clock"))
+            span = tracked_span(t)
+            exact = cadence_over(clock, *span) if clock is not None and span else None
             e = {"strikes_ref": c["error_pct"],
-                 "phase_ref": 100 * (c["est_spm"] / true_phase - 1) if true_phase else np.nan}
+                 "phase_ref": 100 * (c["est_spm"] / true_phase - 1) if true_phase else np.nan,
+                 "clock_ref": 100 * (c["est_spm"] / exact - 1) if exact else np.nan}
             e.update({k: 100 * (v / c["true_spm"] - 1)
                       for k, v in robust(ph, ok, summ["direction"], fps, t.angles).items()})
             rows.append((est.name[:-len("_track")], e))

@@ -28,6 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.errors import MocapError  # noqa: E402
 from mocap_bench.evaluate import evaluate_files, score_gait, tracked_span  # noqa: E402
+from mocap_bench.motion.stepclock import clock_from_json  # noqa: E402
 from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
 from mocap_bench.motion.gait import match_events  # noqa: E402
 from mocap_bench.synth.flags import add_render_flags, render_settings  # noqa: E402
@@ -66,13 +67,15 @@ def recovery_frames(seq: Path, est: Path) -> float:
 
 def cadence_error(gt_ev: list, est_ev: list, seq: Path, est: Path, meta: dict, summ: dict
                   ) -> float:
-    """% error of the track's cadence (summary.json) against the walker's own over the span the track's
-    strikes cover (``evaluate.score_gait``: the truth's strikes from the true angles at
+    """% error of the track's cadence (summary.json) against the walker's own over the
+    tracked span (``evaluate.score_gait``: her exact step clock, meta.json
+    ``step_clock``; a folder without one, the truth's strikes from the true angles at
     sub-frame instants); NaN when either has no cadence there."""
     gt = read_posture_csv(seq / "gt_posture.csv")
     c = score_gait(gt_ev, est_ev, gt.angles, meta["fps"],
                    est_cadence=summ.get("gait", {}).get("cadence_spm"),
-                   span_s=tracked_span(read_posture_csv(est / "posture.csv"))).get("cadence")
+                   span_s=tracked_span(read_posture_csv(est / "posture.csv")),
+                   true_clock=clock_from_json(meta.get("step_clock"))).get("cadence")
     return c["error_pct"] if c else float("nan")
 
 
@@ -172,7 +175,7 @@ def main() -> int:
               f"{strikes[1]} ({100 * strikes[0] / strikes[1]:.0f} %)")
     if cadences:
         c = np.array(cadences)
-        print(f"cadence error against the walker's own strikes over the tracked span: "
+        print(f"cadence error against the walker's own (her step clock) over the tracked span: "
               f"{c.min():+.1f} .. {c.max():+.1f} %, within 2 % in {np.sum(np.abs(c) <= 2)} of {len(c)}")
     print(f"sequences and tracks in {td}")
     return 0

@@ -340,3 +340,64 @@ def test_a_phase_that_drifted_from_the_strikes_gives_way_to_them():
     assert g["cadence_source"] == "phase" and g["cadence_spm"] == pytest.approx(near, rel=1e-3)
     far = 100.0 * (1 + 1.1 * CADENCE_AGREE)
     assert gait_parameters(ev, kps, phase=_step_phase(n, fps, far), **ok)["cadence_source"] == "strikes"
+
+
+def test_the_step_clock_counts_her_steps_exactly():
+    """A looped clip's cycle starts count two steps a cycle and a recording's alternate
+    strikes one step each; the cadence over a span is the steps in it over its time,
+    linear between the knots, never extrapolated."""
+    from mocap_bench.motion.stepclock import (cadence_over, clock_from_json, clock_to_json,
+                                              shifted, step_clock)
+
+    c = step_clock({"cycle_start": np.array([0.0, 1.2, 2.5, 3.7])})
+    assert np.allclose(c[1], [0, 2, 4, 6])
+    assert abs(cadence_over(c, 0.0, 1.2) - 100.0) < 1e-9          # 2 steps in 1.2 s
+    assert abs(cadence_over(c, 0.6, 1.85) - 60 * 2.0 / 1.25) < 1e-9   # a half cycle of each
+    # only the part of a span within the knots counts, and it must last a second
+    assert abs(cadence_over(c, -0.5, 1.2) - 100.0) < 1e-9
+    assert cadence_over(c, -0.1, 0.8) is None and cadence_over(c, 1.0, 1.0) is None
+    s = step_clock({"l_foot_strike": [0.5, 1.7], "r_foot_strike": [1.1, 2.3]})
+    assert np.allclose(s[0], [0.5, 1.1, 1.7, 2.3]) and np.allclose(s[1], [0, 1, 2, 3])
+    assert step_clock({"l_foot_strike": [0.5, 1.1], "r_foot_strike": [1.7]}) is None  # l, l
+    assert step_clock({}) is None and step_clock({"l_foot_strike": [0.5, 1.6]}) is None
+    m = shifted(s, 0.5)
+    assert np.allclose(m[0], [0.0, 0.6, 1.2, 1.8])
+    back = clock_from_json(clock_to_json(m))
+    assert np.allclose(back[0], m[0]) and np.allclose(back[1], m[1])
+    assert clock_from_json(None) is None and clock_from_json({"time_s": [0.0]}) is None
+    assert clock_from_json({"time_s": [0, 1], "steps": [0]}) is None
+
+
+@pytest.mark.parametrize("fps", [25.0, 30.0])
+def test_a_synthetic_walk_carries_her_step_clock(tmp_path, assets, fps):
+    """meta.json ``step_clock`` is the cadence the walk was built with: a looped clip's
+    cycles agree with the true angles' left strikes (the gt phase's slope) within what
+    their detection at the video's rate allows, and the C3D's annotated strikes within
+    the clip, at 25 and 30 fps; ``eval`` reports the truth it used."""
+    import json
+
+    from mocap_bench.motion.stepclock import cadence_over, clock_from_json
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    for motion in ("deepmimic/0walk_forward.txt", "treadmill_events.c3d@8:"):
+        seq = tmp_path / motion.split("/")[-1].split(".")[0]
+        meta = synthesize(assets / motion if "@" not in motion else f"{assets}/{motion}", seq,
+                          SynthSettings(seed=7, fps=fps, max_frames=70))
+        clock = clock_from_json(json.loads((seq / "meta.json").read_text())["step_clock"])
+        gt = read_posture_csv(seq / "gt_posture.csv")
+        span = (0.0, float(gt.time_s[-1]))
+        assert clock is not None and min(clock[0][-1], span[1]) - max(clock[0][0], 0.0) > 1.5
+        exact = cadence_over(clock, *span)
+        by_phase = cadence_from_phase(gt.phase, np.ones(len(gt.phase), bool), meta["direction"], fps)
+        assert 80.0 < exact < 130.0 and abs(exact / by_phase - 1.0) < 0.02, (exact, by_phase)
+        g = score_gait(read_events_csv(seq / "gt_gait_events.csv"),
+                       read_events_csv(seq / "gt_gait_events.csv"), gt.angles, fps,
+                       est_cadence=by_phase, span_s=span, true_clock=clock)
+        assert g["cadence"]["true_from"] == "step_clock"
+        assert abs(g["cadence"]["true_spm"] - exact) < 1e-9
+    r = subprocess.run([sys.executable, "-m", "mocap_bench.cli", "eval", "--gt",
+                        str(seq / "gt_posture.csv"), "--est", str(seq / "gt_posture.csv"),
+                        "--est-events", str(seq / "gt_gait_events.csv")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "by her step clock" in r.stdout

@@ -512,11 +512,15 @@ def test_track_folder_has_events_confidence_and_gait(held_out):
     gt = read_events_csv(seq / "gt_gait_events.csv")
     est = read_events_csv(out / "gait_events.csv")
     # issue 13's targets: strikes within +-2 frames of the walker's own contacts for
-    # >= 95 % of strikes, cadence within 2 % of the walker's own (its true angles' strikes
-    # at sub-frame instants; the track's from its phase over every tracked frame)
+    # >= 95 % of strikes, cadence within 2 % of the walker's own (her exact step clock,
+    # meta.json step_clock; the track's from its phase over every tracked frame)
+    from mocap_bench.motion.stepclock import clock_from_json
+
     meta = json.loads((seq / "meta.json").read_text())
     sc = score_gait(gt, est, read_posture_csv(seq / "gt_posture.csv").angles, meta["fps"],
-                    est_cadence=g["cadence_spm"], span_s=tracked_span(t))
+                    est_cadence=g["cadence_spm"], span_s=tracked_span(t),
+                    true_clock=clock_from_json(meta.get("step_clock")))
+    assert sc["cadence"]["true_from"] == "step_clock"
     assert g["cadence_source"] == "phase+legs"
     assert sc["foot_strike"]["n"] >= 3 and sc["foot_strike"]["recall"] >= 0.95, sc
     assert abs(sc["cadence"]["error_pct"]) < 2.0, sc["cadence"]

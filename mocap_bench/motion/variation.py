@@ -43,7 +43,9 @@ def loop_cycles(seq: MotionSequence, cycles: int, rng: np.random.Generator,
     mean = np.nanmean(a, axis=0)
     out = np.nan_to_num(mean) + g * (base - np.nan_to_num(mean)) + o
     out[:, ~cov] = np.nan
-    return MotionSequence(out, seq.fps, f"{seq.source} x{cycles} cycles", None, {}, False)
+    # when each cycle begins (seconds): the walk's exact step clock (motion/stepclock.py)
+    return MotionSequence(out, seq.fps, f"{seq.source} x{cycles} cycles", None,
+                          {"cycle_start": edges / seq.fps}, False)
 
 
 def add_arm_swing(seq: MotionSequence) -> MotionSequence:

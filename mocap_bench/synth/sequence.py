@@ -24,6 +24,7 @@ from ..io.tables import (PostureTable, velocities, write_events_csv, write_joint
 from ..motion.gait import events_from_contacts, sole_sliding
 from ..motion.cycles import estimate_period
 from ..motion.events import foot_strikes, phase_from_strikes
+from ..motion.stepclock import clock_to_json, shifted, step_clock
 from ..motion.io import load_motion
 from ..motion.sequence import MotionSequence
 from ..motion.variation import add_arm_swing, loop_cycles
@@ -144,6 +145,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     if cam is not None:
         kps = project(kps, cam, direction)
     phase = phase_from_strikes(n, strikes, period)
+    clock = shifted(step_clock(seq.events), start / st.fps)   # her exact steps, this walk's time
     bg = make_background(rng, W, Himg, ground_y, look.wall, look.floor)
     occ = make_occluder(rng, W, Himg, xy[:, 0], body_h, ground_y, direction) if st.occluder else None
     pole = make_pole(st.seed, W, Himg, xy[:, 0], body_h, ground_y) if st.pole else None
@@ -218,6 +220,8 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
                               "horizon_y": round(cam.horizon_y, 2)}
         if lean is not None:
             meta["lean"] = {"mean_deg": round(lean.mean, 2), "pitch_deg": round(lean.amp, 2)}
+        if clock is not None:   # the cadence's truth for `eval` (motion/stepclock.py)
+            meta["step_clock"] = clock_to_json(clock)
         (tmp / "meta.json").write_text(json.dumps(meta, indent=1))
         out.mkdir(parents=True, exist_ok=True)
         for f in ("video.mp4", "background.png", "gt_posture.csv", "gt_joints2d.csv",

@@ -695,6 +695,8 @@ class Tracker:
             "arm_log_ratio": sign * arm, "crossing_log_ratio": sign * cross,
             "log_ratio": sign * total,
             "clear": self._clear(hyps),
+            "side_depth": [float(best[0].depth),
+                           float((hyps[1] if best is hyps[0] else hyps[0])[0].depth)],
             "frames_without_legs": int(getattr(self, "_gap_frames", 0))})
         return best
 
