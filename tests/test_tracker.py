@@ -61,6 +61,8 @@ def test_track_folder_follows_the_contract(held_out):
         assert 1 <= d["evidence_frames"] <= d["frames"] <= s["settings"]["decide_frames"]
         assert 0 <= d["frames_without_legs"] <= d["frames"]
         assert d["clear"] == (d["log_ratio"] < np.log(s["settings"]["decide_margin"]))
+        lo, hi = st["depth_range"]    # each hypothesis's side depth while both ran
+        assert len(d["side_depth"]) == 2 and all(lo <= v <= hi for v in d["side_depth"])
     t = read_posture_csv(out / "posture.csv")
     assert len(t.frame) == meta["frames"] and set(t.status) <= {"init", "tracking", "lost"}
     first = t.status.index("init")
@@ -848,3 +850,8 @@ def test_a_walker_through_a_lens_is_tracked_with_her_sides_apart(tmp_path, asset
     assert abs(s["side_depth"] - true) < 0.4 * true and s0["side_depth"] == 0.0
     assert e.legs < e0.legs and e.kp_error_pct < e0.kp_error_pct and e.swap_rate == 0.0
     assert abs(res[False, True][0]["side_depth"]) < 0.005
+    # while both left/right hypotheses ran, the right one measured her sides apart and
+    # the mirrored one (her far leg called the near one) less (summary.json
+    # lr_decisions side_depth: winner, loser; 126 of 128 pinhole tuning walks so)
+    win, lose = s["lr_decisions"][0]["side_depth"]
+    assert win > 0.0 and win > lose + 0.005, (win, lose)
