@@ -10,7 +10,7 @@ reported it) against the walker's strides between her true angles' strikes over 
 tracked span (``strikes_ref``, what ``eval`` took before the step clock), against the true
 phase's slope over the same frames (``phase_ref``) and against her exact step clock
 (``clock_ref``: meta.json ``step_clock``, what ``eval`` takes now); the others below
-against ``strikes_ref``'s truth;
+against the clock's truth (the strides' where a folder has no clock);
 the track's phase slope by several estimators (median of the per-frame increments, 25
 %-trimmed mean, Theil-Sen over all frame pairs, one least-squares line per pass, whole
 strides only); the tracked hips' stride rate (``legs``) and the mean of Theil-Sen and
@@ -132,7 +132,8 @@ def main() -> int:
             e = {"strikes_ref": c["error_pct"],
                  "phase_ref": 100 * (c["est_spm"] / true_phase - 1) if true_phase else np.nan,
                  "clock_ref": 100 * (c["est_spm"] / exact - 1) if exact else np.nan}
-            e.update({k: 100 * (v / c["true_spm"] - 1)
+            ref = exact or c["true_spm"]   # the estimators against the exact truth where known
+            e.update({k: 100 * (v / ref - 1)
                       for k, v in robust(ph, ok, summ["direction"], fps, t.angles).items()})
             rows.append((est.name[:-len("_track")], e))
     if not rows:
