@@ -127,13 +127,13 @@ def score_gait(gt_events: list, est_events: list, gt_angles: np.ndarray | None, 
         if est_cadence and span_s is not None:
             lo, hi = span_s
         c_est = est_cadence or cadence_between(est_st, lo, hi, fps)
-        t0 = first_frame / fps
-        truth = [replace(e, frame=e.frame + first_frame, time_s=e.time_s + t0)
-                 for e in strikes_from_angles(gt_angles, fps)]
-        c_gt, src = cadence_between(truth, lo, hi, fps), "strikes"
-        exact = cadence_over(true_clock, lo, hi) if true_clock is not None else None
-        if exact is not None:
-            c_gt, src = exact, "step_clock"
+        c_gt = cadence_over(true_clock, lo, hi) if true_clock is not None else None
+        src = "step_clock"
+        if c_gt is None:   # no clock, or one that does not cover the span: the strikes
+            t0 = first_frame / fps
+            truth = [replace(e, frame=e.frame + first_frame, time_s=e.time_s + t0)
+                     for e in strikes_from_angles(gt_angles, fps)]
+            c_gt, src = cadence_between(truth, lo, hi, fps), "strikes"
         if c_est and c_gt:
             out["cadence"] = {"est_spm": c_est, "true_spm": c_gt,
                               "error_pct": 100.0 * (c_est / c_gt - 1.0), "true_from": src}

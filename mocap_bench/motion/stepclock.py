@@ -35,7 +35,7 @@ def step_clock(events: dict) -> tuple[np.ndarray, np.ndarray] | None:
         return cs, 2.0 * np.arange(cs.size, dtype=float)
     lt = np.asarray(events.get("l_foot_strike", []), float)
     rt = np.asarray(events.get("r_foot_strike", []), float)
-    if lt.size + rt.size < 2 or not (lt.size and rt.size):
+    if not (lt.size and rt.size):
         return None
     t = np.concatenate([lt, rt])
     side = np.concatenate([np.zeros(lt.size), np.ones(rt.size)])
@@ -90,6 +90,7 @@ def clock_from_json(d) -> tuple[np.ndarray, np.ndarray] | None:
         n = np.asarray(d["steps"], float)
     except (KeyError, TypeError, ValueError):
         return None
-    if t.ndim != 1 or t.shape != n.shape or t.size < 2 or not np.all(np.isfinite(t)):
+    if (t.ndim != 1 or t.shape != n.shape or t.size < 2
+            or not (np.all(np.isfinite(t)) and np.all(np.isfinite(n)))):
         return None
     return t, n
