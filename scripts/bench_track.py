@@ -10,7 +10,9 @@ the tracker lose the walker and re-initialize, as a long video with several pass
 pipeline in a fresh process (background estimation, initialization, tracking, writing)
 and prints frames, wall time, frames per second and peak resident memory, the median of
 ``--repeats`` runs (a shared virtual machine's timing wanders by ~5 %).  Last line:
-``fps=<N> peak_rss_mb=<M> frames=<F>`` for the longest video.
+``fps=<N> peak_rss_mb=<M> frames=<F>`` for the longest video.  Each length's line also
+gives the frames tracked (not lost) per second: a tracker that loses the walker near
+the frame's edges does less work per video and reads faster in frames/s.
 
     python scripts/bench_track.py --video FILE [--threads 1]
 
@@ -167,7 +169,8 @@ def main() -> int:
             r["all_fps"] = [round(x["fps"], 1) for x in runs]
             print(f"{K} crossing(s): {r['frames']} frames ({r['tracked']} tracked, "
                   f"{r['reinit']} re-initializations) in {r['seconds']:.2f} s = "
-                  f"{r['fps']:.1f} frames/s (median of {r['all_fps']}), "
+                  f"{r['fps']:.1f} frames/s (median of {r['all_fps']}; "
+                  f"{r['tracked'] / r['seconds']:.1f} tracked frames/s), "
                   f"peak RSS {r['peak_rss_mb']:.0f} MB")
             last = r
     print(f"fps={last['fps']:.1f} peak_rss_mb={last['peak_rss_mb']:.0f} frames={last['frames']}")

@@ -61,6 +61,8 @@ def test_track_folder_follows_the_contract(held_out):
         assert 1 <= d["evidence_frames"] <= d["frames"] <= s["settings"]["decide_frames"]
         assert 0 <= d["frames_without_legs"] <= d["frames"]
         assert d["clear"] == (d["log_ratio"] < np.log(s["settings"]["decide_margin"]))
+        if d["frames"] - d["frames_without_legs"] < st["decide_early"]:   # chosen early
+            assert d["frames"] >= st["decide_min"] and -d["log_ratio"] >= st["decide_sure"]
         lo, hi = st["depth_range"]    # each hypothesis's side depth while both ran
         assert len(d["side_depth"]) == 2 and all(lo <= v <= hi for v in d["side_depth"])
     t = read_posture_csv(out / "posture.csv")
@@ -855,3 +857,46 @@ def test_a_walker_through_a_lens_is_tracked_with_her_sides_apart(tmp_path, asset
     # lr_decisions side_depth: winner, loser; 126 of 128 pinhole tuning walks so)
     win, lose = s["lr_decisions"][0]["side_depth"]
     assert win > 0.0 and win > lose + 0.005, (win, lose)
+
+
+def _evidence(contour_ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """Two hypotheses' evidence whose occluding contours alone say ``log(c_A / c_B)``:
+    A's own outline and B's mirror cost ``c_A`` a point, B's and A's mirror ``c_B``."""
+    ca, cb = 0.1 * np.exp(contour_ratio), 0.1
+    a = np.zeros(10)
+    b = np.zeros(10)
+    a[:4] = (10 * ca, 10, 10 * cb, 10)   # own cost, points, mirror cost, points
+    b[:4] = (10 * cb, 10, 10 * ca, 10)
+    return a, b
+
+
+def test_a_decision_beyond_doubt_drops_the_loser_early_and_concludes_at_the_usual_length(assets):
+    """``decide_sure``: from ``decide_min`` frames a log-ratio beyond it stops the loser;
+    the winner alone is decided at ``decide_early`` frames (its rate and backward pass
+    want them); a doubtful lead waits as before, and frames without legs count toward
+    neither length."""
+    from mocap_bench.tracking.tracker import Tracker, TrackerSettings
+    st = TrackerSettings()
+    tr = Tracker(MotionModel.load(assets / "model_default.npz"), st)
+    tr._k, tr._gap_frames = 1, 0
+
+    def hyps(n: int, ratio: float) -> list[list]:
+        a, b = _evidence(ratio)
+        return [[None, [None] * n, a], [None, [None] * n, b]]
+
+    sure = -1.5 * st.decide_sure
+    doubt = 0.5 * (np.log(st.decide_margin) - st.decide_sure)   # clear, not sure
+    assert tr._log_ratio(hyps(20, sure)) == pytest.approx(sure)
+    assert not tr._sure(hyps(st.decide_min - 1, sure))
+    assert tr._sure(hyps(st.decide_min, sure))
+    assert not tr._sure(hyps(st.decide_min, doubt)) and not tr._decided(hyps(st.decide_min, doubt))
+    assert not tr._sure(hyps(st.decide_early, sure))            # from then on the usual test
+    assert tr._decided(hyps(st.decide_early, doubt))
+    one = hyps(st.decide_early - 1, sure)[:1]                   # the winner alone
+    assert not tr._decided(one)
+    assert tr._decided(hyps(st.decide_early, sure)[:1])
+    tr._gap_frames = 3
+    assert not tr._sure(hyps(st.decide_min + 2, sure)) and tr._sure(hyps(st.decide_min + 3, sure))
+    assert not tr._decided(hyps(st.decide_early + 2, sure)[:1])
+    tr.st = TrackerSettings(decide_sure=0.0)
+    assert not tr._sure(hyps(st.decide_min, 5 * sure))

@@ -88,6 +88,14 @@ class TrackerSettings:
     decide_frames: int = 60
     decide_early: int = 30
     decide_margin: float = 0.85  # its mean occluding-contour cost below this fraction
+    # ... and at decide_min frames already when the evidence is beyond doubt (|log-ratio|
+    # >= decide_sure): on the tuning walks (one plane 221-228, through a lens 241-244,
+    # every look, 193 decisions) the leader at 15 frames with |log-ratio| >= 0.5 was
+    # the 30-60-frame winner in 113 of 114 decisions, and that walk was tracked
+    # mirrored (0.4: 136 of 137, the other a lens walk tracked right).  The loser then
+    # stops; the winner runs on alone to decide_early (Tracker._sure)
+    decide_min: int = 15
+    decide_sure: float = 0.5
     # the model's near arm at each hypothesis's phase against the image, in the L/R
     # decision (0 = occluding contours only; 1 took the same tuning walks 5.3 -> 4.7 %)
     lr_arm_weight: float = 1.0
@@ -213,9 +221,12 @@ class TrackerSettings:
     # her two sides at their own depths (pinhole.py): delta, the hips' lateral offset over
     # her distance, measured on the legs every depth_every frames (five candidates
     # depth_step apart about the estimate, a parabola, a depth_tau s average), taken
-    # once the left/right decision is made
+    # once the left/right decision is made.  Every 4th frame on each leg's 50 heaviest
+    # particles instead of every 2nd on 100 (a quarter of its work): pinhole tuning
+    # 221-224 legs 2.79 -> 2.76 deg, one plane 241-244 2.79 -> 2.79, the real clip
+    # (seeds 0-7) 7.46 -> 7.50 against MediaPipe
     estimate_depth: bool = True
-    depth_every: int = 2
+    depth_every: int = 4
     depth_step: float = 0.01
     depth_tau: float = 0.5
     depth_range: tuple = (-0.03, 0.08)
@@ -224,7 +235,7 @@ class TrackerSettings:
     # (colour, gray, seeds 221-222): all and while deciding legs 2.71 deg, the 12
     # heaviest 2.79, and not while deciding 2.82; their cost is within this VM's noise
     # on the bench (two copies pinned to the two cores, -2 to -6 %)
-    depth_particles: int = 100
+    depth_particles: int = 50
     depth_deciding: bool = True
     # the arms' share of it (0: the arms drawn in her mid-plane).  The real clip (tracker
     # seeds 0-7, real_video_check.py / label_check.py) with the legs' depths: arms 1 ->
@@ -389,8 +400,12 @@ class Tracker:
                 for h in hyps:
                     r = self._step(obs, h[0], fps, "tracking", deciding=True)
                     h[1].append(r)
-                    if len(h[1]) % self.st.lr_every == 0:  # neighbouring frames agree
-                        h[2] += self._lr_score(obs, h[0])
+                    if len(hyps) == 2 and len(h[1]) % self.st.lr_every == 0:
+                        h[2] += self._lr_score(obs, h[0])  # neighbouring frames agree
+                if len(hyps) == 2 and self._sure(hyps):
+                    # chosen early: the loser stops, the winner runs on to the usual
+                    # length before the conclusion (its rate and backward pass want it)
+                    hyps = [self._choose(hyps)]
                 if (self._blob_lost(hyps[0][0], follower) and self.st.decide_fails
                         and not self.st.no_recovery):
                     # her blob lost while both ran (found half behind a pole, she came
@@ -454,7 +469,7 @@ class Tracker:
     def _conclude(self, hyps: list[list], fps: float) -> tuple[_State, list[FrameResult]]:
         """End a left/right decision: the winner's state and its results, its body
         height measured again over them and its first frames tracked again backward."""
-        state, results, _ = self._choose(hyps)
+        state, results, _ = self._choose(hyps) if len(hyps) == 2 else hyps[0]
         self._settle_lean(state, results)   # estimated while deciding, taken once decided
         state.depth_used = state.depth       # the same for her sides' depths
         self._remeasure_height(results, state)
@@ -682,7 +697,7 @@ class Tracker:
         many frames had no legs in the silhouette (no evidence, see ``_no_legs``)."""
         st = self.st
         ev = (hyps[0][2], hyps[1][2])
-        total = log_ratio(*ev, st.lr_arm_weight, st.lr_cross_weight, st.lr_cross_tiebreak)
+        total = self._log_ratio(hyps)
         if st.lr_combine == "log":
             best = hyps[0] if total <= 0 else hyps[1]
         else:
@@ -704,9 +719,7 @@ class Tracker:
         """Whether one hypothesis leads by ``decide_margin`` (by the log-ratio, or by
         the summed costs with ``lr_combine="sum"``)."""
         if self.st.lr_combine == "log":
-            lr = log_ratio(hyps[0][2], hyps[1][2], self.st.lr_arm_weight,
-                           self.st.lr_cross_weight, self.st.lr_cross_tiebreak)
-            return abs(lr) > -np.log(self.st.decide_margin)
+            return abs(self._log_ratio(hyps)) > -np.log(self.st.decide_margin)
         a, b = sorted(hypothesis_costs(hyps[0][2], hyps[1][2], self.st.lr_arm_weight))
         return bool(a < self.st.decide_margin * b)
 
@@ -715,9 +728,8 @@ class Tracker:
 
         A sequential test: after ``decide_early`` frames, stop as soon as one
         hypothesis's mean occluding-contour cost is below ``decide_margin`` times the
-        other's; otherwise run both for ``decide_frames``.  On the tuning walks (seeds
-        201-203) the leader after 15 frames was always the final winner, and two thirds
-        of the decisions were clear by then, which halves the time spent running both.
+        other's; otherwise run both for ``decide_frames``.  One hypothesis left (chosen
+        early, :meth:`_sure`): decided at ``decide_early`` frames.
         """
         n = len(hyps[0][1])
         if n >= self.st.decide_frames * self._k:
@@ -726,7 +738,32 @@ class Tracker:
         # count toward the early stop either
         if n - getattr(self, "_gap_frames", 0) < self.st.decide_early * self._k:
             return False
-        return self._clear(hyps)
+        return len(hyps) == 1 or self._clear(hyps)
+
+    def _sure(self, hyps: list[list]) -> bool:
+        """Whether the left/right evidence is beyond doubt before ``decide_early``
+        frames: from ``decide_min`` frames, |log-ratio| >= ``decide_sure``.
+
+        Each hypothesis runs on half the particles, but each frame's costs that do
+        not scale with them (the global search, the contexts, the evidence itself) are
+        paid twice; on a clear walk the frames after the 15th only confirm the leader.
+        The winner then runs on alone to ``decide_early`` frames, and the decision's
+        conclusion (:meth:`_conclude`: the height, the rate located again over at least
+        1.2 s, the backward pass from a converged state) is as if both had run.  Frames
+        without legs count toward neither length.
+        """
+        st = self.st
+        m = len(hyps[0][1]) - getattr(self, "_gap_frames", 0)
+        return bool(st.decide_sure > 0 and st.lr_combine == "log"
+                    and st.decide_min * self._k <= m < st.decide_early * self._k
+                    and abs(self._log_ratio(hyps)) >= st.decide_sure)
+
+    def _log_ratio(self, hyps: list[list]) -> float:
+        """The decision's evidence so far as one log-ratio (negative: the first
+        hypothesis is better; :func:`~.leftright.log_ratio`)."""
+        st = self.st
+        return log_ratio(hyps[0][2], hyps[1][2], st.lr_arm_weight, st.lr_cross_weight,
+                         st.lr_cross_tiebreak)
 
     def _no_legs(self, o: Observation) -> bool:
         """The frame's blob is a trunk and shoes joined across a leg-length gap."""
