@@ -724,7 +724,8 @@ def test_locate_rate_reads_phase_and_rate_over_a_run_of_frames():
     rate (plus noise, three frames missing): the rate within 2 % and the first frame's
     phase within 2 units; a cycle whose two steps look alike: its step period from the
     frames' self-similarity within 3 %."""
-    from mocap_bench.tracking.refcycle import IMG_H, IMG_W, locate_rate, step_frames
+    from mocap_bench.tracking.refcycle import (IMG_H, IMG_W, locate_phase, locate_rate,
+                                               step_frames)
 
     rng = np.random.default_rng(4)
     T = 100
@@ -744,6 +745,11 @@ def test_locate_rate_reads_phase_and_rate_over_a_run_of_frames():
         imgs[k] = None
     phi, rate, score = locate_rate(imgs, V.astype(np.float32), fps)
     assert abs(rate / d - 1) < 0.02 and abs(phi - phi0) <= 2 and score > 0.8
+    # the initialization's five frames (paper §3.1): the phase within 2 units, the rate
+    # on its coarse grid of 14 cycles, best first, and the best half a cycle away next
+    (p1, r1, s1), (p2, _, s2) = locate_phase(imgs[:5], V.astype(np.float32), fps)
+    assert abs(p1 - phi0) <= 2 and abs(r1 / d - 1) < 0.06 and s1 >= s2
+    assert abs(((p2 - p1) % T) - T / 2) <= 5
     with pytest.raises(ValueError, match="no silhouette"):
         locate_rate([None, None], V, fps)
     # the same frames' own step period: the half-cycle repeats (T/2 / rate frames)

@@ -92,12 +92,14 @@ def locate_phase(images: list[np.ndarray], V: np.ndarray, fps: float,
     """
     T = len(V)
     ks, C = _correlations(images, V, "initialize from")
+    rows = np.arange(len(ks))[None, :]
+    phis = np.arange(T, dtype=float)[:, None]
     best = []
-    for per in periods_s:
+    for per in periods_s:   # every phase at once, as locate_rate
         d = T / (per * fps)
-        for phi in range(T):
-            idx = np.rint(phi + ks * d).astype(int) % T
-            best.append((float(C[np.arange(len(ks)), idx].mean()), float(phi), float(d)))
+        idx = np.rint(phis + ks[None, :] * d).astype(int) % T               # (T, n)
+        sc = C[rows, idx].mean(axis=1)
+        best.extend(zip(sc.tolist(), phis[:, 0].tolist(), [float(d)] * T))
     best.sort(reverse=True)
     score, phi, d = best[0]
     half = [b for b in best if abs(((b[1] - phi - T / 2) + T / 2) % T - T / 2) <= 5]
