@@ -30,7 +30,12 @@ def test_quick_report_has_every_table_and_figure_with_the_computed_numbers(tmp_p
         assert f"{arms[0]:.2f} ± {arms[1]:.2f}" in row
     m = re.search(r"within 0.5 degrees of the best legs error: \*\*(\d+)\*\*", md)
     assert m and int(m.group(1)) == res["smallest_within_0.5"]
-    # the ablation that drops the image evidence is worse than the full tracker
-    full = res["ablations"]["full"]["mean_std"]["legs"][0]
-    alone = res["ablations"]["motion model alone (Fig. 6)"]["mean_std"]["legs"][0]
-    assert alone > full
+    # the ablation that drops the image evidence is worse than the full tracker, in the
+    # angles (legs and arms) and the keypoints.  Not in the legs alone: on this
+    # training-like quick walk they come within the tracker seed's spread of the
+    # prior's (full 1.95-2.34 deg over seeds 0-2, the motion model alone 2.26; the arms
+    # 3.1-3.8 against 5.5)
+    full = res["ablations"]["full"]["mean_std"]
+    alone = res["ablations"]["motion model alone (Fig. 6)"]["mean_std"]
+    assert alone["legs"][0] + alone["arms"][0] > full["legs"][0] + full["arms"][0]
+    assert alone["kp"][0] > full["kp"][0]
