@@ -63,6 +63,9 @@ def test_track_folder_follows_the_contract(held_out):
         assert d["clear"] == (d["log_ratio"] < np.log(s["settings"]["decide_margin"]))
         if d["frames"] - d["frames_without_legs"] < st["decide_early"]:   # chosen early
             assert d["frames"] >= st["decide_min"] and -d["log_ratio"] >= st["decide_sure"]
+            assert d["contour_log_ratio"] <= 0                     # no source against it
+            assert st["lr_arm_weight"] <= 0 or d["arm_log_ratio"] <= 0
+            assert st["lr_cross_weight"] <= 0 or d["crossing_log_ratio"] <= 0
         lo, hi = st["depth_range"]    # each hypothesis's side depth while both ran
         assert len(d["side_depth"]) == 2 and all(lo <= v <= hi for v in d["side_depth"])
     t = read_posture_csv(out / "posture.csv")
@@ -877,10 +880,10 @@ def _evidence(contour_ratio: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_a_decision_beyond_doubt_drops_the_loser_early_and_concludes_at_the_usual_length(assets):
-    """``decide_sure``: from ``decide_min`` frames a log-ratio beyond it stops the loser;
-    the winner alone is decided at ``decide_early`` frames (its rate and backward pass
-    want them); a doubtful lead waits as before, and frames without legs count toward
-    neither length."""
+    """``decide_sure``: from ``decide_min`` frames a log-ratio beyond it, with no source
+    against it, stops the loser; the winner alone is decided at ``decide_early`` frames
+    (its rate and backward pass want them); a doubtful lead waits as before, and frames
+    without legs count toward neither length."""
     from mocap_bench.tracking.tracker import Tracker, TrackerSettings
     st = TrackerSettings()
     tr = Tracker(MotionModel.load(assets / "model_default.npz"), st)
@@ -901,6 +904,11 @@ def test_a_decision_beyond_doubt_drops_the_loser_early_and_concludes_at_the_usua
     one = hyps(st.decide_early - 1, sure)[:1]                   # the winner alone
     assert not tr._decided(one)
     assert tr._decided(hyps(st.decide_early, sure)[:1])
+    # a sure total with one source reading the other order is not beyond doubt: the
+    # crossing edges a little for B (log(1.1) at weight 2) against the contours for A
+    h = hyps(st.decide_min, sure)
+    h[0][2][7:10], h[1][2][7:10] = (1.1, 1.0, 1.0), (1.0, 1.1, 1.0)
+    assert tr._log_ratio(h) <= -st.decide_sure and not tr._sure(h)
     tr._gap_frames = 3
     assert not tr._sure(hyps(st.decide_min + 2, sure)) and tr._sure(hyps(st.decide_min + 3, sure))
     assert not tr._decided(hyps(st.decide_early + 2, sure)[:1])

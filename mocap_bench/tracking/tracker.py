@@ -84,7 +84,8 @@ class TrackerSettings:
     # frames (init included) both L/R hypotheses run at most, and at least when one of
     # them is clearly better (on tuning walks, seeds 221-223 of every look, 60/30 instead
     # of 30/15 cut the walks tracked mirrored from 7.6 % to 5.3 % of frames; each runs
-    # on half the particles, so the longer test costs no tracking time)
+    # on half the particles, but a frame's costs that do not scale with them are paid
+    # twice: see decide_sure)
     decide_frames: int = 60
     decide_early: int = 30
     decide_margin: float = 0.85  # its mean occluding-contour cost below this fraction
@@ -747,16 +748,27 @@ class Tracker:
         Each hypothesis runs on half the particles, but each frame's costs that do
         not scale with them (the global search, the contexts, the evidence itself) are
         paid twice; on a clear walk the frames after the 15th only confirm the leader.
-        The winner then runs on alone to ``decide_early`` frames, and the decision's
-        conclusion (:meth:`_conclude`: the height, the rate located again over at least
+        Not while one of the sources (occluding contours, near arm, crossing edges)
+        reads the other order.  The winner then runs on alone to ``decide_early``
+        frames, and the decision's conclusion (:meth:`_conclude`: the height, the rate located again over at least
         1.2 s, the backward pass from a converged state) is as if both had run.  Frames
         without legs count toward neither length.
         """
         st = self.st
         m = len(hyps[0][1]) - getattr(self, "_gap_frames", 0)
-        return bool(st.decide_sure > 0 and st.lr_combine == "log"
-                    and st.decide_min * self._k <= m < st.decide_early * self._k
-                    and abs(self._log_ratio(hyps)) >= st.decide_sure)
+        if not (st.decide_sure > 0 and st.lr_combine == "log"
+                and st.decide_min * self._k <= m < st.decide_early * self._k):
+            return False
+        lr = self._log_ratio(hyps)
+        if abs(lr) < st.decide_sure:
+            return False
+        # beyond doubt only when no source reads the other order: the log-ratio leaves
+        # the crossing out where the outlines agree (leftright.log_ratio), so a sure
+        # total can hide a crossing against it, and the decision's later frames are
+        # where the three settle
+        contour, arm, cross, _ = lr_parts(hyps[0][2], hyps[1][2])
+        weights = (1.0, st.lr_arm_weight, st.lr_cross_weight)
+        return all(w <= 0 or v * lr >= 0 for v, w in zip((contour, arm, cross), weights))
 
     def _log_ratio(self, hyps: list[list]) -> float:
         """The decision's evidence so far as one log-ratio (negative: the first
