@@ -93,8 +93,10 @@ class TrackerSettings:
     # >= decide_sure): on the tuning walks (one plane 221-228, through a lens 241-244,
     # every look, 193 decisions) the leader at 15 frames with |log-ratio| >= 0.5 was
     # the 30-60-frame winner in 113 of 114 decisions, and that walk was tracked
-    # mirrored (0.4: 136 of 137, the other a lens walk tracked right).  The loser then
-    # stops; the winner runs on alone to decide_early (Tracker._sure)
+    # mirrored (0.4: 136 of 137, the other a lens walk tracked right).  Only when no
+    # source reads the other order (a report walk was mirrored by a stop at 15 frames
+    # with its crossing against the outlines; rule added after, tuning walks neutral).
+    # The loser then stops; the winner runs on alone to decide_early (Tracker._sure)
     decide_min: int = 15
     decide_sure: float = 0.5
     # the model's near arm at each hypothesis's phase against the image, in the L/R
