@@ -94,12 +94,13 @@ def locate_phase(images: list[np.ndarray], V: np.ndarray, fps: float,
     ks, C = _correlations(images, V, "initialize from")
     rows = np.arange(len(ks))[None, :]
     phis = np.arange(T, dtype=float)[:, None]
+    phi_list = phis[:, 0].tolist()
     best = []
     for per in periods_s:   # every phase at once, as locate_rate
         d = T / (per * fps)
         idx = np.rint(phis + ks[None, :] * d).astype(int) % T               # (T, n)
         sc = C[rows, idx].mean(axis=1)
-        best.extend(zip(sc.tolist(), phis[:, 0].tolist(), [float(d)] * T))
+        best.extend(zip(sc.tolist(), phi_list, [float(d)] * T))
     best.sort(reverse=True)
     score, phi, d = best[0]
     half = [b for b in best if abs(((b[1] - phi - T / 2) + T / 2) % T - T / 2) <= 5]

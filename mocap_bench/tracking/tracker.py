@@ -737,11 +737,14 @@ class Tracker:
         n = len(hyps[0][1])
         if n >= self.st.decide_frames * self._k:
             return True
-        # frames without her legs in the silhouette bring no evidence: they do not
-        # count toward the early stop either
-        if n - getattr(self, "_gap_frames", 0) < self.st.decide_early * self._k:
+        if self._counted(hyps) < self.st.decide_early * self._k:
             return False
         return len(hyps) == 1 or self._clear(hyps)
+
+    def _counted(self, hyps: list[list]) -> int:
+        """The decision's frames that count toward its lengths: frames without her
+        legs in the silhouette bring no evidence, so they count toward no stop."""
+        return len(hyps[0][1]) - getattr(self, "_gap_frames", 0)
 
     def _sure(self, hyps: list[list]) -> bool:
         """Whether the left/right evidence is beyond doubt before ``decide_early``
@@ -752,12 +755,12 @@ class Tracker:
         paid twice; on a clear walk the frames after the 15th only confirm the leader.
         Not while one of the sources (occluding contours, near arm, crossing edges)
         reads the other order.  The winner then runs on alone to ``decide_early``
-        frames, and the decision's conclusion (:meth:`_conclude`: the height, the rate located again over at least
-        1.2 s, the backward pass from a converged state) is as if both had run.  Frames
-        without legs count toward neither length.
+        frames, and the decision's conclusion (:meth:`_conclude`: the height, the rate
+        located again over at least 1.2 s, the backward pass from a converged state) is
+        as if both had run.  Frames without legs count toward neither length.
         """
         st = self.st
-        m = len(hyps[0][1]) - getattr(self, "_gap_frames", 0)
+        m = self._counted(hyps)
         if not (st.decide_sure > 0 and st.lr_combine == "log"
                 and st.decide_min * self._k <= m < st.decide_early * self._k):
             return False
