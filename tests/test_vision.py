@@ -584,3 +584,23 @@ def test_a_walker_going_behind_a_pole_keeps_her_pace():
     assert f.walker is not None and all(occ[-5:]) and vx[-1] == vx[-5]
     _, vx0, occ0 = follow(min_part=0.0)
     assert not any(occ0) and vx0[-1] < vx[-1] - 0.1
+
+
+def test_median32_and_exposure_gain_are_numpy_s_median_and_channel_sums():
+    """The silhouette's fast median (a partition) and channel sums give NumPy's values
+    exactly: odd and even lengths, ties, a frame of another exposure."""
+    from mocap_bench.vision.silhouette import exposure_gain, median32
+
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 3, 50, 51, 6912):
+        x = (rng.random(n) * 3).astype(np.float32)
+        assert median32(x) == float(np.median(x))
+        x = rng.integers(0, 4, n).astype(np.float32)   # ties
+        assert median32(x) == float(np.median(x))
+    bg = rng.integers(20, 230, (96, 128, 3)).astype(np.uint8)
+    frame = cv2.convertScaleAbs(bg, alpha=0.8)
+    g = bg[::4, ::4].astype(np.float32).sum(axis=-1).ravel()
+    f = frame[::4, ::4].astype(np.float32).sum(axis=-1).ravel()
+    ok = g > 48
+    assert exposure_gain(frame, bg) == float(np.median(f[ok] / g[ok]))
+    assert abs(exposure_gain(frame, bg) - 0.8) < 0.01

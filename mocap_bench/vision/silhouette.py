@@ -89,14 +89,28 @@ def exposure_gain(frame: np.ndarray, bg: np.ndarray, step: int = 4) -> float:
     in the background) say little and are left out.
     """
     def grey(img: np.ndarray) -> np.ndarray:  # channel sum per grid pixel, flat
-        g = img[::step, ::step].astype(np.float32)
-        return (g.sum(axis=-1) if g.ndim == 3 else g).ravel()
+        g = img[::step, ::step]
+        if g.ndim == 3:  # integer sums (exact), added channel by channel: 3x faster
+            g = g.astype(np.uint16)
+            g = g[..., 0] + g[..., 1] + g[..., 2]
+        return g.astype(np.float32).ravel()
 
     f, b = grey(frame), grey(bg)
     ok = b > 16.0 * (bg.shape[-1] if bg.ndim == 3 else 1)
     if ok.sum() < 50:
         return 1.0
-    return float(np.median(f[ok] / b[ok]))
+    return median32(f[ok] / b[ok])
+
+
+def median32(x: np.ndarray) -> float:
+    """``float(np.median(x))`` of a flat float32 array without NaN, from a partition (the
+    same middle values and the same float32 mean of the two; a fifth of the time)."""
+    n = x.size
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    part = np.partition(x, [k - 1, k])
+    return float((part[k - 1] + part[k]) / np.float32(2.0))
 
 
 def compensate_exposure(frame: np.ndarray, bg: np.ndarray, tol: float = 0.03) -> np.ndarray:
@@ -171,13 +185,15 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
     if idx.size:
         f = frame.reshape(-1, 3)[idx].astype(np.float32)
         b = bg.reshape(-1, 3)[idx].astype(np.float32)
-        fs = f.sum(axis=1) + 1.0
-        bs = b.sum(axis=1) + 1.0
+        fs = _sum3(f) + 1.0
+        bs = _sum3(b) + 1.0
         ratio = fs / bs
         cand = (ratio > p.shadow_lo) & (ratio < p.shadow_hi)
         if cand.any():
-            chroma = np.abs(f / fs[:, None] - b / bs[:, None]).sum(axis=1)
-            cand &= chroma < p.shadow_chroma
+            # only the candidates' chromaticity (the same float32 sums, element by element)
+            ci = np.flatnonzero(cand)
+            chroma = _sum3(np.abs(f[ci] / fs[ci, None] - b[ci] / bs[ci, None]))
+            cand[ci[chroma >= p.shadow_chroma]] = False
         if cand.any():
             # the texture test only where shadow candidates are: their bounding box,
             # padded by the window (a shadow is a small part of the frame)
@@ -193,7 +209,9 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             bstd = np.zeros(idx.size, np.float32)
             ncc[inside] = nc[iy[inside] - y0, ix[inside] - x0]
             bstd[inside] = bs_[iy[inside] - y0, ix[inside] - x0]
-            sat = np.abs(b / bs[:, None] - 1.0 / 3.0).sum(axis=1)
+            sat = np.zeros(idx.size, np.float32)   # read only where cand
+            ci = np.flatnonzero(cand)
+            sat[ci] = _sum3(np.abs(b[ci] / bs[ci, None] - 1.0 / 3.0))
             floor = p.flat_std if noise is None else np.maximum(p.flat_std,
                                                                 p.k_flat * noise.ravel()[idx])
             textured = bstd >= floor
@@ -224,6 +242,12 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
     if p.fill_holes:
         m = _fill_holes(m)
     return m
+
+
+def _sum3(a: np.ndarray) -> np.ndarray:
+    """Row sums of an (n, 3) array, ``(a0 + a1) + a2`` as ``a.sum(axis=1)`` adds them
+    (NumPy's reduction over a short last axis costs several times as much)."""
+    return a[:, 0] + a[:, 1] + a[:, 2]
 
 
 def _hysteresis(strong: np.ndarray, weak: np.ndarray) -> np.ndarray:
