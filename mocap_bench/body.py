@@ -294,8 +294,8 @@ def apply_lean(kps: np.ndarray, shape: BodyShape, lean: np.ndarray | float, dire
     step): the arms' keypoints by the shoulders' shift, the neck and head by theirs."""
     out = np.array(kps, dtype=float, copy=True)
     sh, nk, hd = lean_shift(shape, lean, direction)
-    sh, nk, hd = (np.broadcast_to(v, (len(out), 2)) for v in (sh, nk, hd))
-    out[:, _ARM_KPS] += sh[:, None, :]
+    # one lean for all: (2,) offsets broadcast as they are (the same sums, fewer calls)
+    out[:, _ARM_KPS] += sh if sh.ndim == 1 else sh[:, None, :]
     out[:, KP["neck"]] += nk
     out[:, KP["head"]] += hd
     return out
@@ -342,9 +342,12 @@ def sole_frame(ankle: np.ndarray, toe: np.ndarray, direction: int
     # the ankle -> toe direction turned by the tilt: direction_vectors(absolute_angles(v)
     # + FOOT_TILT_DEG) without the arctan2 and its inverse (the PEF asks this of every
     # particle's feet); a zero vector points straight down, as atan2(0, 0) = 0 does
-    safe = np.where(n > 0, n, 1.0)
-    cx = np.where(n > 0, v[..., 0] / safe, 0.0)
-    cy = np.where(n > 0, v[..., 1] / safe, 1.0)
+    if np.all(n > 0):   # the usual case: no foot of zero length
+        cx, cy = v[..., 0] / n, v[..., 1] / n
+    else:
+        safe = np.where(n > 0, n, 1.0)
+        cx = np.where(n > 0, v[..., 0] / safe, 0.0)
+        cy = np.where(n > 0, v[..., 1] / safe, 1.0)
     u = np.empty(v.shape, np.result_type(v, np.float32))
     u[..., 0] = cx * _TILT_COS + direction * cy * _TILT_SIN
     u[..., 1] = cy * _TILT_COS - direction * cx * _TILT_SIN

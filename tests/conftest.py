@@ -40,7 +40,7 @@ def _fresh_caches():
     code computes now."""
     from mocap_bench.vision import pef, silhouette
 
-    for cache in (pef._TEMPLATES, pef._COEFFS, pef._SCALED, silhouette._DISCS):
+    for cache in (pef._TEMPLATES, pef._COEFFS, pef._SCALED, pef._DRAW_TABLES, silhouette._DISCS):
         cache.clear()
     yield
 

@@ -179,3 +179,30 @@ def test_the_trackers_lens_is_the_renderers_camera(p, direction, delta, cx, cy):
     flat = project_keypoints(kps, delta, direction, (cx, cy), arm_share=0.0)
     assert np.array_equal(flat[:, arms], kps[:, arms])
     assert np.allclose(np.delete(flat, arms, 1), np.delete(ours, arms, 1))
+
+
+def test_sole_frame_of_a_zero_length_foot_points_down_and_lean_moves_the_upper_body():
+    """sole_frame: a zero ankle -> toe vector is the straight-down direction turned by the
+    tilt (as atan2(0, 0) = 0), in a batch with ordinary feet; apply_lean with one lean
+    and with a lean per frame moves the same keypoints by the same offsets."""
+    from mocap_bench.body import (FOOT_TILT_DEG, KP, BodyShape, apply_lean,
+                                  forward_keypoints, lean_shift, sole_frame)
+
+    ankle = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])
+    toe = np.array([[0.0, 0.0], [1.0, 1.0], [3.0, 2.0]])   # zero, zero, forward
+    u, up = sole_frame(ankle, toe, 1)
+    t = np.radians(FOOT_TILT_DEG)
+    down = np.array([np.sin(t), np.cos(t)])   # (0, 1) turned by the tilt, direction +1
+    assert np.allclose(u[0], down) and np.allclose(u[1], down)
+    assert np.allclose(u[2], [np.cos(t), -np.sin(t)])
+    assert np.allclose(np.hypot(up[..., 0], up[..., 1]), 1.0)
+    shape = BodyShape.from_height(170.0)
+    k = forward_keypoints(np.zeros((2, 12)), shape, 1)
+    one = apply_lean(k, shape, 8.0, 1)
+    per = apply_lean(k, shape, np.array([8.0, 8.0]), 1)
+    assert np.array_equal(one, per)
+    sh, nk, hd = lean_shift(shape, 8.0, 1)
+    assert np.allclose(one[:, KP["neck"]] - k[:, KP["neck"]], nk)
+    assert np.allclose(one[:, KP["head"]] - k[:, KP["head"]], hd)
+    assert np.allclose(one[:, KP["l_wrist"]] - k[:, KP["l_wrist"]], sh)
+    assert np.array_equal(one[:, KP["l_knee"]], k[:, KP["l_knee"]])

@@ -162,8 +162,12 @@ def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray | N
            ) -> tuple[np.ndarray, np.ndarray | None]:
     """Padded (sil, residual) of a context, and its padded occlusion (None if empty)."""
     h, w = feats.shape
-    im = np.zeros((h + 2, w + 2, 2), np.float32)
-    im[1:-1, 1:-1, 0] = feats.sil
+    sp = getattr(feats, "_sil_pad", None)
+    if sp is None:   # the padded silhouette, once per frame; each context copies it
+        sp = np.zeros((h + 2, w + 2, 2), np.float32)
+        sp[1:-1, 1:-1, 0] = feats.sil
+        feats._sil_pad = sp
+    im = sp.copy()
     im[1:-1, 1:-1, 1] = residual
     om = None
     if occlusion is not None and occlusion.any():
@@ -177,14 +181,12 @@ def _draws(kps: np.ndarray, shape_w: BodyShape, direction: int, names: list[str]
     ``("disc", (cx, cy), r)`` for the head, ``("cone", quad, (cx, cy), r)`` for a cone
     with its distal joint disc, None for a degenerate cone.  The geometry of all cones
     is computed at once."""
-    cones = [n for n in names if n != "head"]
-    idx = np.array([SEGMENT_NAMES.index(n) for n in cones], int)
+    idx, r = _draw_table(tuple(names), shape_w)
     if len(idx):
         p0, p1 = cone_ends(kps, shape_w, direction, idx)
-        r = np.array([shape_w.radii[SEGMENTS[i][3]] for i in idx])
         d = p1 - p0
         L = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-6)[:, None]
-        nrm = np.stack([-d[:, 1], d[:, 0]], 1) / L
+        nrm = d[:, ::-1] * _TURN / L     # (-dy, dx): d turned by +90 degrees
         quads = np.round(np.stack([p0 + nrm * r[:, :1], p1 + nrm * r[:, 1:], p1 - nrm * r[:, 1:],
                                    p0 - nrm * r[:, :1]], 1) * 16).astype(np.int32)
         discs = np.round(np.concatenate([p1, r[:, 1:]], 1) * 16).astype(int).tolist()
@@ -200,6 +202,24 @@ def _draws(kps: np.ndarray, shape_w: BodyShape, direction: int, names: list[str]
         out.append(("cone", quads[j], (cx, cy), rr) if ok[j] else None)
         j += 1
     return out
+
+
+_TURN = np.array([-1.0, 1.0])
+_DRAW_TABLES: dict = {}
+
+
+def _draw_table(names: tuple[str, ...], shape_w: BodyShape) -> tuple[np.ndarray, np.ndarray]:
+    """The cones' segment indexes and radii (S, 2) of :func:`_draws`' names (the head
+    left out), kept per (names, body): asked for every raster of every frame."""
+    key = (names, id(shape_w))
+    hit = _DRAW_TABLES.get(key)
+    if hit is None or hit[0] is not shape_w:
+        if len(_DRAW_TABLES) > 256:
+            _DRAW_TABLES.clear()
+        idx = np.array([SEGMENT_NAMES.index(n) for n in names if n != "head"], int)
+        r = np.array([shape_w.radii[SEGMENTS[i][3]] for i in idx]).reshape(len(idx), 2)
+        hit = _DRAW_TABLES[key] = (shape_w, idx, r)
+    return hit[1], hit[2]
 
 
 def _fill(img: np.ndarray, draw, colour: int) -> None:
@@ -357,8 +377,9 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     if lens is not None and not lens.is_flat():
         kps = lens.keypoints(kps, direction, _lens_centre(lens, feats))
     order = depth_order(direction)
-    if len(limbs) > 1:
-        front_i, back_i = _depth_paint(feats.shape, kps, shape_w, direction, order)
+    # the painter's algorithm both ways: every union below is a comparison away (one
+    # limb too: its two unions were two rasters, whose geometry cost more than the fills)
+    front_i, back_i = _depth_paint(feats.shape, kps, shape_w, direction, order)
     h, w = feats.shape
     out = {}
     for limb in limbs:
@@ -367,15 +388,8 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
         first, last = min(pos), max(pos)
         if last - first + 1 != len(pos):
             raise ValueError(f"{limb}: its segments are not consecutive in the depth order")
-        if len(limbs) > 1:
-            occl = front_i > last + 1                    # a part drawn in front of it
-            residual = feats.sil * ~(occl | ((back_i > 0) & (back_i < first + 1)))
-        else:   # one limb (the L/R test's near arm): its two unions alone
-            ahead = order[last + 1:]
-            occl = (_raster(feats.shape, kps, shape_w, direction, ahead) > 0 if ahead
-                    else np.zeros(feats.shape, bool))
-            rest = [s for s in order if s not in own]
-            residual = feats.sil * (_raster(feats.shape, kps, shape_w, direction, rest) == 0)
+        occl = front_i > last + 1                    # a part drawn in front of it
+        residual = feats.sil * ~(occl | ((back_i > 0) & (back_i < first + 1)))
         root = kps[KP[LIMBS[limb][0]]]
         reach = 1.1 * {"arm": shape_w.upper_arm + shape_w.forearm,
                        "leg": shape_w.thigh + shape_w.shank + shape_w.foot}[limb[2:]]
