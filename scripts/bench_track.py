@@ -14,6 +14,15 @@ and prints frames, wall time, frames per second and peak resident memory, the me
 gives the frames tracked (not lost) per second: a tracker that loses the walker near
 the frame's edges does less work per video and reads faster in frames/s.
 
+    python scripts/bench_track.py --crossings 8 --against OTHER_CHECKOUT [--repeats 5]
+
+The same rendered video tracked by another checkout of mocap-bench (``git worktree add
+/tmp/old COMMIT``), its runs interleaved with this one's on the same core: a shared
+machine's speed drifts by 10-20 % over minutes, and a pair of runs back to back sees
+the same drift.  Each length's line also gives the other's frames/s and tracked frames
+and the median of the pairs' ratios (this / other); the last line keeps its form.
+That checkout runs its own ``track`` defaults (``--set`` applies to this one only).
+
     python scripts/bench_track.py --video FILE [--threads 1]
 
 On a user's video instead: decoding alone (OpenCV, every frame, one core) and the whole
@@ -60,6 +69,24 @@ print(json.dumps({"frames": s["frames"], "seconds": dt, "fps": s["frames"] / dt,
 """
 
 
+OTHER = """
+import csv, json, resource, sys, time
+import cv2
+cv2.setNumThreads(1)
+from mocap_bench.tracking.run import track_video
+t = time.perf_counter()
+s = track_video(sys.argv[1], sys.argv[2], progress=False)
+dt = time.perf_counter() - t
+with open(sys.argv[2] + "/posture.csv", newline="") as f:
+    tracked = sum(r["status"] != "lost" for r in csv.DictReader(f))
+print(json.dumps({"frames": s["frames"], "seconds": dt, "fps": s["frames"] / dt,
+                  "tracked": tracked, "reinit": s.get("reinitializations", 0),
+                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+"""The child for ``--against``: another checkout's ``track`` at its own defaults, using
+only what every version of ``tracking.run.track_video`` takes."""
+
+
 DECODE = """
 import json, sys, time
 import cv2
@@ -77,7 +104,7 @@ print(json.dumps({"frames": n, "fps": n / dt}))
 def _median_run(cmd: list[str], env: dict, repeats: int) -> dict | None:
     runs = []
     for _ in range(repeats):
-        out = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        out = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=str(ROOT))
         if out.returncode != 0:
             print(out.stderr, file=sys.stderr)
             return None
@@ -121,6 +148,9 @@ def main() -> int:
     ap.add_argument("--threads", type=int, default=1, help="tracker threads (with --video)")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="TrackerSettings changes for the tracked runs (e.g. layers=1)")
+    ap.add_argument("--against", type=Path, default=None, metavar="CHECKOUT",
+                    help="another checkout of mocap-bench tracks the same synthetic video, "
+                         "its runs interleaved with this one's")
     a = ap.parse_args()
     from mocap_bench.tracking.tracker import TrackerSettings
 
@@ -130,6 +160,15 @@ def main() -> int:
         ap.error(f"--set {e}")
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
                OPENCV_FOR_THREADS_NUM="1", PYTHONPATH=str(ROOT))
+    other_env = None
+    if a.against is not None:
+        if a.video is not None:
+            ap.error("--against compares on the synthetic bench (without --video)")
+        if not (a.against / "mocap_bench" / "tracking" / "run.py").is_file():
+            print(f"error: {a.against}: not a checkout of mocap-bench "
+                  "(no mocap_bench/tracking/run.py)", file=sys.stderr)
+            return 2
+        other_env = dict(env, PYTHONPATH=str(a.against.resolve()))
     if a.video is not None:
         if a.threads < 1 or a.threads > (os.cpu_count() or 1):
             print(f"--threads {a.threads}: this machine has {os.cpu_count()} core(s)",
@@ -156,15 +195,21 @@ def main() -> int:
                 for _, f in iter_frames(c):
                     vw.write(f)
             vw.release()
-            runs = []
+            runs, others = [], []
             for rep in range(a.repeats):
-                out = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", CHILD, str(video),
-                                      str(td / f"track{K}_{rep}"), "1", json.dumps(a.set)],
-                                     capture_output=True, text=True, env=env)
-                if out.returncode != 0:
-                    print(out.stderr, file=sys.stderr)
-                    return 1
-                runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+                jobs = [(CHILD, env, ROOT, runs,
+                         [str(td / f"track{K}_{rep}"), "1", json.dumps(a.set)])]
+                if other_env is not None:   # this one and the other, back to back; in
+                    # its own folder (``python -c`` looks in the working folder first)
+                    jobs.append((OTHER, other_env, a.against, others, [str(td / f"other{K}_{rep}")]))
+                for code, e, cwd, into, args in (jobs if rep % 2 == 0 else jobs[::-1]):
+                    out = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", code,
+                                          str(video), *args], capture_output=True, text=True,
+                                         env=e, cwd=str(cwd))
+                    if out.returncode != 0:
+                        print(out.stderr, file=sys.stderr)
+                        return 1
+                    into.append(json.loads(out.stdout.strip().splitlines()[-1]))
             r = sorted(runs, key=lambda x: x["fps"])[len(runs) // 2]  # the median run
             r["all_fps"] = [round(x["fps"], 1) for x in runs]
             print(f"{K} crossing(s): {r['frames']} frames ({r['tracked']} tracked, "
@@ -172,6 +217,14 @@ def main() -> int:
                   f"{r['fps']:.1f} frames/s (median of {r['all_fps']}; "
                   f"{r['tracked'] / r['seconds']:.1f} tracked frames/s), "
                   f"peak RSS {r['peak_rss_mb']:.0f} MB")
+            if others:
+                o = sorted(others, key=lambda x: x["fps"])[len(others) // 2]
+                ratios = sorted(x["fps"] / y["fps"] for x, y in zip(runs, others))
+                print(f"  {a.against}: {o['fps']:.1f} frames/s (median of "
+                      f"{[round(x['fps'], 1) for x in others]}; {o['tracked']} tracked, "
+                      f"{o['tracked'] / o['seconds']:.1f} tracked frames/s); this / that, "
+                      f"pair by pair: median {ratios[len(ratios) // 2]:.2f} "
+                      f"(range {ratios[0]:.2f}-{ratios[-1]:.2f})")
             last = r
     print(f"fps={last['fps']:.1f} peak_rss_mb={last['peak_rss_mb']:.0f} frames={last['frames']}")
     return 0
