@@ -13,8 +13,8 @@ phase's slope over the same frames (``phase_ref``) and against her exact step cl
 against the clock's truth (the strides' where a folder has no clock);
 the track's phase slope by several estimators (median of the per-frame increments, 25
 %-trimmed mean, Theil-Sen over all frame pairs, one least-squares line per pass, whole
-strides only); the tracked hips' stride rate (``legs``) and the mean of Theil-Sen and
-legs (``phase+legs``: what ``track`` reports since it was chosen).  Last lines: how many walks are within 2 % by each.
+strides only); the tracked hips' stride rate (``legs``) and its weighted mean with
+Theil-Sen (``phase+legs``: what ``track`` reports, ``motion.gait.choose_cadence``).  Last lines: how many walks are within 2 % by each.
 """
 
 from __future__ import annotations
@@ -38,8 +38,8 @@ from mocap_bench.pose import ANGLE_IDX  # noqa: E402
 def robust(ph: np.ndarray, ok: np.ndarray, direction, fps: float,
            angles: np.ndarray | None = None) -> dict:
     """Cadence (steps/min) from the step phase by robust slopes, over each pass; with
-    the track's ``angles`` also the hips' stride rate (``legs``) and its mean with the
-    Theil-Sen phase (``phase+legs``, what ``track`` reports since this session)."""
+    the track's ``angles`` also the hips' stride rate (``legs``) and its weighted mean with
+    the Theil-Sen phase (``phase+legs``, what ``track`` reports)."""
     incs, sxx, sxy = [], 0.0, 0.0
     for a, b, _ in _directed_runs(ok, direction):
         if b - a < 3:

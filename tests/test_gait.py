@@ -303,10 +303,10 @@ def test_cadence_from_legs_is_the_stride_rate_of_the_hips():
     assert cadence_from_legs(hip, np.ones(n, bool), 1, fps, around_spm=0.0) is None
 
 
-def test_the_cadence_is_the_mean_of_the_phase_and_the_legs():
-    """Both estimates known: their mean ("phase+legs"); no hips: the phase's alone; no
-    phase: nothing."""
-    from mocap_bench.motion.gait import cadence_estimates, choose_cadence
+def test_the_cadence_is_the_weighted_mean_of_the_phase_and_the_legs():
+    """Both estimates known: their weighted mean ("phase+legs"), between the two; no
+    hips: the phase's alone; no phase: nothing."""
+    from mocap_bench.motion.gait import CADENCE_LEGS_WEIGHT, cadence_estimates, choose_cadence
 
     fps, n = 25.0, 100
     t = np.arange(n) / fps
@@ -315,7 +315,10 @@ def test_the_cadence_is_the_mean_of_the_phase_and_the_legs():
                             hip_diff=20 * _wave(t, 99.0 / 120.0))
     assert abs(est["phase"] / 101 - 1) < 1e-6 and abs(est["legs"] / 99 - 1) < 0.005
     c, src = choose_cadence(est)
-    assert src == "phase+legs" and c == pytest.approx(0.5 * (est["phase"] + est["legs"]))
+    w = CADENCE_LEGS_WEIGHT
+    assert src == "phase+legs" and c == pytest.approx(w * est["legs"] + (1 - w) * est["phase"])
+    assert 0.5 <= w < 1.0   # a share of each: the phase's step clock guards the legs' fit
+    assert min(est["legs"], est["phase"]) < c < max(est["legs"], est["phase"])
     alone = cadence_estimates(_step_phase(n, fps, 101.0), ok, 1, fps)
     assert set(alone) == {"phase"} and choose_cadence(alone) == (alone["phase"], "phase")
     assert cadence_estimates(np.full(n, np.nan), ok, 1, fps, hip_diff=np.zeros(n)) == {}

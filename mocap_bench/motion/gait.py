@@ -336,13 +336,27 @@ def cadence_estimates(phase: np.ndarray, ok: np.ndarray, direction, fps: float,
     return out
 
 
+CADENCE_LEGS_WEIGHT = 0.9
+""":func:`choose_cadence`'s weight of the legs' cadence against the phase's."""
+
+
 def choose_cadence(est: dict) -> tuple[float, str]:
     """(cadence, source) from :func:`cadence_estimates`' dict (which has ``phase``): the
-    mean of the phase's and the legs' where both are known ("phase+legs"), else the
-    phase's.  Chosen on tuning walks (seeds 221-229, every look, 144 walks): within 2 %
-    of the walker's own cadence in 141 against the phase's 138."""
+    legs' and the phase's weighted :data:`CADENCE_LEGS_WEIGHT` to the rest where both
+    are known ("phase+legs"), else the phase's.
+
+    The even mean was chosen on one-plane tuning walks (seeds 221-229, every look, 144
+    walks: within 2 % of the walker's own cadence in 141 against the phase's 138).
+    Through a lens (``synth --perspective``, as a real camera draws her) every slope of
+    the phase runs slow (tuning 241-244, 64 walks, ``scripts/cadence_reference.py``:
+    Theil-Sen within 2 % in 44, mean error -1.0 %) and the legs do not (61).  Over both
+    cameras' tuning walks (one plane 221-228 and the lens, 191) the weights 0.5 / 0.7 /
+    0.8 / 0.9 / 1 on the legs give 180 / 181 / 183 / 184 / 184 within 2 %, mean
+    |error| 0.77 / 0.71 / 0.70 / 0.69 / 0.70 %; 0.9 keeps a tenth of the phase, whose
+    step phase a half-cycle slip of the legs does not move."""
     if est.get("legs") is not None:
-        return 0.5 * (est["phase"] + est["legs"]), "phase+legs"
+        w = CADENCE_LEGS_WEIGHT
+        return w * est["legs"] + (1.0 - w) * est["phase"], "phase+legs"
     return est["phase"], "phase"
 
 
