@@ -46,6 +46,12 @@ def test_track_folder_follows_the_contract(held_out):
     assert ev["blob_height_px"]["min"] <= s["body_height_px"] <= ev["blob_height_px"]["max"]
     assert 0 <= ev["joined_parts_frames"] <= ev["init_frames"]
     assert abs(ev["setup_estimate_px"] / s["body_height_px"] - 1) < 0.25
+    # her arm's length, from the decision's frames (Tracker._measure_arms), near the
+    # renderer's own scale of her arm (upper arm and forearm, meta.json)
+    sc = meta["appearance"]["scales"]
+    lo, hi = min(s["settings"]["arm_scales"]), max(s["settings"]["arm_scales"])
+    assert lo <= ev["arm_scale"] <= hi
+    assert abs(ev["arm_scale"] - 0.5 * (sc["upper_arm"] + sc["forearm"])) < 0.1, (ev, sc)
     # the left/right decision and its evidence: one per initialization, the winner's cost
     # below the loser's (negative log-ratio), its frames within the settings' window
     dec = s["lr_decisions"]

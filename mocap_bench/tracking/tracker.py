@@ -215,6 +215,17 @@ class TrackerSettings:
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
     explore_far: bool = False    # explore the far arm too (its PEF is flat behind the trunk)
     explore_elbow_only: bool = True  # the shoulder stays a tracked particle's
+    # her arm's length (issue 12; Tracker._measure_arms): at the end of a left/right
+    # decision the near arm's best PEF over a grid of poses (every 10 deg of shoulder and
+    # elbow) is summed over arm_frames of its frames at each of arm_scales times the
+    # Winter arm, and the best scale (a parabola) is taken for upper arm and forearm.
+    # Tuning walks (eval_heldout --quick, every look), off -> on: one plane 221-228 near
+    # arm 5.20 -> 5.04 deg (the arms look 6.37 -> 5.57), legs 2.78 -> 2.78; through a
+    # lens 241-244 5.65 -> 5.55, legs 2.80 -> 2.85; the real clip (seeds 0-3) arms 8.13
+    # -> 7.93 against MediaPipe, 6.62 -> 6.63 against the labels
+    estimate_arms: bool = True
+    arm_frames: int = 8
+    arm_scales: tuple = (0.9, 0.95, 1.0, 1.05, 1.1)
     estimate_width: bool = True  # scale the model's radii to the silhouette's trunk width
     estimate_lean: bool = True   # her trunk's lean (BodyShape.lean), from the trunk and head
     lean_every: int = 2          # frames between the lean's updates
@@ -476,6 +487,7 @@ class Tracker:
         self._settle_lean(state, results)   # estimated while deciding, taken once decided
         state.depth_used = state.depth       # the same for her sides' depths
         self._remeasure_height(results, state)
+        self._measure_arms(results, state)
         phases = self._relocate_rate(results, state, fps)
         self._retrack_backward(results, state, fps, phases)
         return state, results
@@ -598,6 +610,47 @@ class Tracker:
         state.posture[1] += _foot_drop(a, state.shape) - _foot_drop(a, shape)
         state.shape = shape
         self.body_height = H
+
+    def _measure_arms(self, results: list[FrameResult], state: _State) -> None:
+        """Her arm's length (``estimate_arms``): the scale of the Winter upper arm and
+        forearm whose near arm, at its best pose of a grid, explains the decision's
+        frames best.  A walker's arm can be 5-10 % off the table's, and a held bent
+        forearm that falls short of her hand is fitted by a wrong pose."""
+        st = self.st
+        if not st.estimate_arms:
+            return
+        d = state.direction
+        near = near_side(d)
+        limb = f"{near}_arm"
+        cols = 2 + np.array([ANGLE_IDX[f"{near}_shoulder"], ANGLE_IDX[f"{near}_elbow"]])
+        rs = [r for r in results if r.obs is not None and r.obs.feats is not None
+              and not r.obs.occluded and r.limbs and np.isfinite(r.posture).all()]
+        if len(rs) < 4:
+            return
+        rs = [rs[int(i)] for i in np.unique(np.linspace(0, len(rs) - 1, st.arm_frames).round())]
+        S, E = np.meshgrid(np.arange(-60.0, 71.0, 10.0), np.arange(0.0, 131.0, 10.0),
+                           indexing="ij")
+        grid = np.stack([S.ravel(), E.ravel()], 1)
+        ks = np.array(st.arm_scales, float)
+        shapes = [replace(state.shape, upper_arm=state.shape.upper_arm * k,
+                          forearm=state.shape.forearm * k) for k in ks]
+        score = np.zeros(len(ks))
+        for r in rs:
+            Q = np.tile(r.posture, (len(grid), 1))
+            Q[:, cols] = grid
+            # the rest of the body, which the near arm's context holds, is the same body
+            ctx = frame_contexts(r.obs.feats, r.posture, state.shape, d, (limb,), st.pef)[limb]
+            for j, shp in enumerate(shapes):
+                score[j] += float(log_pef(r.obs.feats, ctx, Q, shp, d, st.pef).max())
+        j = int(np.argmax(score))
+        k = float(ks[j])
+        if 0 < j < len(ks) - 1:
+            den = score[j - 1] - 2.0 * score[j] + score[j + 1]
+            if den < -1e-12:
+                k += 0.5 * float(ks[1] - ks[0]) * (score[j - 1] - score[j + 1]) / den
+        self.body_evidence["arm_scale"] = k
+        state.shape = replace(state.shape, upper_arm=state.shape.upper_arm * k,
+                              forearm=state.shape.forearm * k)
 
     def _retrack_backward(self, results: list[FrameResult], state: _State, fps: float,
                           phases: np.ndarray | None = None) -> None:
