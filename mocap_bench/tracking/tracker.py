@@ -628,7 +628,9 @@ class Tracker:
         if len(rs) < 4:
             return
         rs = [rs[int(i)] for i in np.unique(np.linspace(0, len(rs) - 1, st.arm_frames).round())]
-        S, E = np.meshgrid(np.arange(-60.0, 71.0, 10.0), np.arange(0.0, 131.0, 10.0),
+        # every 10 deg of the arm's valid intervals (``arm_limits`` widened as the filters')
+        (s0, s1), (e0, e1) = self.intervals[cols - 2]
+        S, E = np.meshgrid(np.arange(s0, s1 + 1e-9, 10.0), np.arange(e0, e1 + 1e-9, 10.0),
                            indexing="ij")
         grid = np.stack([S.ravel(), E.ravel()], 1)
         ks = np.array(st.arm_scales, float)
