@@ -220,9 +220,9 @@ class TrackerSettings:
     # elbow) is summed over arm_frames of its frames at each of arm_scales times the
     # Winter arm, and the best scale (a parabola) is taken for upper arm and forearm.
     # Tuning walks (eval_heldout --quick, every look), off -> on: one plane 221-228 near
-    # arm 5.20 -> 5.04 deg (the arms look 6.37 -> 5.57), legs 2.78 -> 2.78; through a
-    # lens 241-244 5.65 -> 5.55, legs 2.80 -> 2.85; the real clip (seeds 0-3) arms 8.13
-    # -> 7.93 against MediaPipe, 6.62 -> 6.63 against the labels
+    # arm 5.20 -> 5.03 deg (the arms look 6.37 -> 5.60), legs 2.78 -> 2.78; through a
+    # lens 241-244 5.65 -> 5.58, legs 2.80 -> 2.82; the real clip (seeds 0-3) arms 8.13
+    # -> 8.10 against MediaPipe, 6.62 -> 6.65 against the labels
     estimate_arms: bool = True
     arm_frames: int = 8
     arm_scales: tuple = (0.9, 0.95, 1.0, 1.05, 1.1)
