@@ -194,6 +194,7 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             ci = np.flatnonzero(cand)
             chroma = _sum3(np.abs(f[ci] / fs[ci, None] - b[ci] / bs[ci, None]))
             cand[ci[chroma >= p.shadow_chroma]] = False
+            ci = ci[chroma < p.shadow_chroma]      # the candidates left
         if cand.any():
             # the texture test only where shadow candidates are: their bounding box,
             # padded by the window (a shadow is a small part of the frame)
@@ -210,7 +211,6 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
             ncc[inside] = nc[iy[inside] - y0, ix[inside] - x0]
             bstd[inside] = bs_[iy[inside] - y0, ix[inside] - x0]
             sat = np.zeros(idx.size, np.float32)   # read only where cand
-            ci = np.flatnonzero(cand)
             sat[ci] = _sum3(np.abs(b[ci] / bs[ci, None] - 1.0 / 3.0))
             floor = p.flat_std if noise is None else np.maximum(p.flat_std,
                                                                 p.k_flat * noise.ravel()[idx])
