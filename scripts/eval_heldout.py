@@ -79,6 +79,25 @@ def cadence_error(gt_ev: list, est_ev: list, seq: Path, est: Path, meta: dict, s
     return c["error_pct"] if c else float("nan")
 
 
+def arms_group(meta: dict, near: str) -> str:
+    """The arms look's row of the class table a walk falls in: what her arms do
+    (meta.json ``arms``), a held-still arm as the near or the far one, with a bag."""
+    a = meta["arms"]
+    kind = a["behaviour"]
+    if kind == "still":
+        kind += "-near" if a.get("still_side") == near else "-far"
+    return f"{kind}{'+bag' if a.get('bag') else ''}"
+
+
+def class_row(label: str, rows: list) -> str:
+    """One line of the class table: the means of a group of walks' rows."""
+    x = np.array(rows, float)
+    return (f"{label:14s} {len(x):3d} {np.nanmean(x[:, 0]):5.2f} {np.nanmean(x[:, 1]):5.2f} "
+            f"{np.nanmean(x[:, 7]):8.2f} {100 * np.mean(x[:, 2]):5.1f} "
+            f"{100 * np.nanmean(x[:, 3]):5.1f} {np.mean(np.abs(x[:, 8])):13.1f} "
+            f"{np.nanmean(x[:, 4]):5.2f}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -104,6 +123,7 @@ def main() -> int:
     print(f"{'sequence':44s} {'legs':>5s} {'arms':>5s} {'cov%':>5s} {'swap%':>5s} {'kp%H':>5s} "
           f"{'fps':>5s} {'recov':>5s}")
     per_look: dict[str, list] = {}
+    per_arms: dict[str, list] = {}
     strikes = [0, 0]   # foot strikes within +-2 frames of the ground truth, and all
     cadences: list[float] = []   # per walk, % error of the tracked cadence
     for look in looks:
@@ -148,6 +168,8 @@ def main() -> int:
                    near_arm, h_err)
             rows.append(row)
             per_look.setdefault(look, []).append(row)
+            if "arms" in meta:   # the arms look, by what her arms do
+                per_arms.setdefault(arms_group(meta, near), []).append(row)
             print(f"{name:44s} {r.legs:5.2f} {r.arms:5.2f} {100 * r.coverage:5.1f} "
                   f"{100 * r.swap_rate:5.1f} {r.kp_error_pct:5.2f} {summ['fps']:5.0f} {rec:5.0f}"
                   f"  near-arm {near_arm:5.2f} height {h_err:+5.1f}%  strikes {strike_txt}"
@@ -161,13 +183,12 @@ def main() -> int:
         print()
         print(f"{'class':14s} {'n':>3s} {'legs':>5s} {'arms':>5s} {'near-arm':>8s} {'cov%':>5s} "
               f"{'swap%':>5s} {'|height err|%':>13s} {'kp%H':>5s}")
-        groups = list(per_look.items()) + [("all", rows)]
-        for look, rr in groups:
-            x = np.array(rr, float)
-            print(f"{look:14s} {len(x):3d} {np.nanmean(x[:, 0]):5.2f} {np.nanmean(x[:, 1]):5.2f} "
-                  f"{np.nanmean(x[:, 7]):8.2f} {100 * np.mean(x[:, 2]):5.1f} "
-                  f"{100 * np.nanmean(x[:, 3]):5.1f} {np.mean(np.abs(x[:, 8])):13.1f} "
-                  f"{np.nanmean(x[:, 4]):5.2f}")
+        for look, rr in list(per_look.items()) + [("all", rows)]:
+            print(class_row(look, rr))
+        if per_arms:
+            print("the arms look by behaviour (meta.json arms; a held-still arm near or far):")
+            for kind, rr in sorted(per_arms.items()):
+                print(class_row(kind, rr))
         print("(legs, arms, near-arm, swap and kp over the sequences that tracked; a failed "
               "sequence counts as coverage 0 and height error 100 %)")
     if strikes[1]:

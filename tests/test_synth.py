@@ -171,6 +171,21 @@ def test_looks_change_what_they_say(tmp_path, assets):
     synthesize(m, tmp_path / "a", SynthSettings(seed=seed, look="arms", max_frames=12))
     el = read_posture_csv(tmp_path / "a" / "gt_posture.csv").angles[:, ANGLE_IDX["l_elbow"]]
     assert el.min() > 45
+    # meta.json says what the arms do, and eval_heldout's table groups the walk by it
+    import importlib.util
+    import json
+    spec = importlib.util.spec_from_file_location(
+        "eval_heldout", assets.parent / "scripts" / "eval_heldout.py")
+    ev = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ev)
+    meta = json.loads((tmp_path / "a" / "meta.json").read_text())
+    look = draw_look("arms", seed)
+    assert meta["arms"]["behaviour"] == "bent" and meta["arms"]["bag"] == look.bag
+    assert abs(meta["arms"]["elbow"] - look.arm_params["elbow"]) < 0.01
+    assert ev.arms_group(meta, "l") == ("bent+bag" if look.bag else "bent")
+    still = {"arms": {"behaviour": "still", "bag": False, "still_side": "r"}}
+    assert ev.arms_group(still, "r") == "still-near" and ev.arms_group(still, "l") == "still-far"
+    assert "arms" not in gray
     a = synthesize(m, tmp_path / "c1", SynthSettings(seed=5, max_frames=12))
     assert a["look"] == "colour"
     # the far limbs' shade: the default look's 0.75 (its sequences unchanged), every other

@@ -214,6 +214,12 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             "appearance": {k: v for k, v in asdict(app).items() if k != "extra"},
             "generator": "mocap-bench synth",
         }
+        if look.arms is not None:   # what the arms look drew (eval_heldout groups by it)
+            held = look.arm_params.get("side")
+            meta["arms"] = {"behaviour": look.arms, "bag": bool(look.bag),
+                            "still_side": held if look.arms == "still" else None,
+                            **{k: round(v, 2) for k, v in look.arm_params.items()
+                               if isinstance(v, float)}}
         if cam is not None:
             meta["camera"] = {"hfov_deg": round(cam.hfov_deg, 2), "height_m": round(cam.height_m, 3),
                               "depth_m": round(cam.depth_m, 3), "focal_px": round(cam.focal_px, 2),
