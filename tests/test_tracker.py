@@ -52,6 +52,8 @@ def test_track_folder_follows_the_contract(held_out):
     lo, hi = min(s["settings"]["arm_scales"]), max(s["settings"]["arm_scales"])
     assert lo <= ev["arm_scale"] <= hi
     assert abs(ev["arm_scale"] - 0.5 * (sc["upper_arm"] + sc["forearm"])) < 0.1, (ev, sc)
+    # a swinging arm is not taken for one held bent (Tracker._measure_held)
+    assert ev["held_elbow_offset"] <= s["settings"]["held_elbow_min"]
     # the left/right decision and its evidence: one per initialization, the winner's cost
     # below the loser's (negative log-ratio), its frames within the settings' window
     dec = s["lr_decisions"]
@@ -131,6 +133,35 @@ def test_evaluate_against_a_second_computation():
     assert r.kp_error_pct == pytest.approx(100 * 5.0 / (180.0 / 0.9))
     r = evaluate_arrays(gt, gt, kp, kp + np.array([0.0, 4.0]))  # in y only: still counted
     assert r.kp_error_pct == pytest.approx(100 * 4.0 / (180.0 / 0.9))
+
+
+@pytest.mark.slow
+def test_an_arm_held_bent_is_found(tmp_path, assets):
+    """A walker who holds her elbows bent at ~64 deg (the arms look; the training arm
+    bends 4-35 deg): the decision's frames measure her held elbow (``held_elbow_min``)
+    and the near arm is tracked bent from the pass's start.  Without the measurement
+    the tracked elbow stays near the training arm's range for much of the walk."""
+    from mocap_bench.synth.looks import draw_look
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    seed = 263   # a tuning seed: bent, no bag
+    look = draw_look("arms", seed)
+    assert look.arms == "bent" and not look.bag
+    seq = tmp_path / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq,
+               SynthSettings(seed=seed, direction="right", look="arms", max_frames=75))
+    gt = read_posture_csv(seq / "gt_posture.csv").angles[:, ANGLE_IDX["r_elbow"]]
+    err = {}
+    for on in (True, False):
+        out = tmp_path / f"track_{on}"
+        st = TrackerSettings() if on else TrackerSettings().with_changes(["held_elbow_min=0"])
+        s = track_video(seq / "video.mp4", out, progress=False, settings=st)
+        est = read_posture_csv(out / "posture.csv")
+        ok = np.array([x != "lost" for x in est.status])
+        err[on] = float(np.nanmean(np.abs(est.angles[ok, ANGLE_IDX["r_elbow"]] - gt[ok])))
+        if on:
+            assert s["body_height_evidence"]["held_elbow_offset"] > 35
+    assert err[True] < 14.0 and err[False] > err[True] + 5.0, err
 
 
 @pytest.mark.slow

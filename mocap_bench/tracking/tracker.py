@@ -212,6 +212,10 @@ class TrackerSettings:
     # conditional off for a held near arm as well (q = 1): near arm 5.74, but the real
     # clip's arms 9.4 / 7.76 deg (MediaPipe / labels, seed 0), outside that spread.
     arm_offset_full: float = 12.0
+    # her held bent elbow (Tracker._measure_held; 0 = off): at a left/right decision's
+    # end, the one elbow that explains its frames best, more than this many deg above
+    # the model's, starts the near arm's learned offset.
+    held_elbow_min: float = 35.0
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
     explore_far: bool = False    # explore the far arm too (its PEF is flat behind the trunk)
     explore_elbow_only: bool = True  # the shoulder stays a tracked particle's
@@ -637,14 +641,18 @@ class Tracker:
         shapes = [replace(state.shape, upper_arm=state.shape.upper_arm * k,
                           forearm=state.shape.forearm * k) for k in ks]
         score = np.zeros(len(ks))
-        for r in rs:
+        lps = np.zeros((len(ks), len(rs), len(grid)))
+        for i, r in enumerate(rs):
             Q = np.tile(r.posture, (len(grid), 1))
             Q[:, cols] = grid
             # the rest of the body, which the near arm's context holds, is the same body
             ctx = frame_contexts(r.obs.feats, r.posture, state.shape, d, (limb,), st.pef)[limb]
             for j, shp in enumerate(shapes):
-                score[j] += float(log_pef(r.obs.feats, ctx, Q, shp, d, st.pef).max())
+                lps[j, i] = log_pef(r.obs.feats, ctx, Q, shp, d, st.pef)
+                score[j] += float(lps[j, i].max())
         j = int(np.argmax(score))
+        if st.held_elbow_min > 0:
+            self._measure_held(rs, state, lps[j].reshape(len(rs), *S.shape), E[0], limb, cols)
         k = float(ks[j])
         if 0 < j < len(ks) - 1:
             den = score[j - 1] - 2.0 * score[j] + score[j + 1]
@@ -653,6 +661,32 @@ class Tracker:
         self.body_evidence["arm_scale"] = k
         state.shape = replace(state.shape, upper_arm=state.shape.upper_arm * k,
                               forearm=state.shape.forearm * k)
+
+    def _measure_held(self, rs: list[FrameResult], state: _State, lp: np.ndarray,
+                      elbows: np.ndarray, limb: str, cols: np.ndarray) -> None:
+        """Her held elbow (``held_elbow_min``): the one elbow angle whose near arm, at
+        each frame's best shoulder, explains the decision's frames best (``lp`` (frames,
+        shoulders, elbows) log-PEF, from :meth:`_measure_arms`).  Where it lies more than
+        ``held_elbow_min`` deg above the model's elbow at those frames' phases -- beyond
+        any walking arm's bend -- she holds the arm bent, and the near arm's learned
+        offset (:meth:`_learn_offset`) starts there instead of at the training arm, so
+        that eq. 6 and 7 pull toward her pose from the first frame of the pass.  (A
+        swinging arm's best single elbow lies 25 deg either side of the model's on the
+        tuning walks: a straight held arm is not told from it, and is left alone.)"""
+        sc = lp.max(axis=1).sum(axis=0)               # (elbows,)
+        i = int(np.argmax(sc))
+        e = float(elbows[i])
+        if 0 < i < len(sc) - 1:
+            den = sc[i - 1] - 2.0 * sc[i] + sc[i + 1]
+            if den < -1e-12:
+                e += 0.5 * float(elbows[1] - elbows[0]) * (sc[i - 1] - sc[i + 1]) / den
+        u, _ = self.model.at_phase(np.array([r.phase for r in rs]))
+        off = e - float(np.mean(u[:, cols[1] - 2]))
+        self.body_evidence["held_elbow_offset"] = off
+        if off > self.st.held_elbow_min:
+            o = state.offset.get(limb, np.zeros(2)).copy()
+            o[1] = off
+            state.offset[limb] = o
 
     def _retrack_backward(self, results: list[FrameResult], state: _State, fps: float,
                           phases: np.ndarray | None = None) -> None:
