@@ -54,6 +54,7 @@ def test_track_folder_follows_the_contract(held_out):
     assert abs(ev["arm_scale"] - 0.5 * (sc["upper_arm"] + sc["forearm"])) < 0.1, (ev, sc)
     # a swinging arm is not taken for one held bent (Tracker._measure_held)
     assert ev["held_elbow_offset"] <= s["settings"]["held_elbow_min"]
+    assert ev["arm_swing"]["over_model"] <= s["settings"]["held_swing_min"]
     # the left/right decision and its evidence: one per initialization, the winner's cost
     # below the loser's (negative log-ratio), its frames within the settings' window
     dec = s["lr_decisions"]

@@ -62,6 +62,7 @@ from ..vision.pef import (PefParams, body_context, frame_contexts, lean_errors, 
                           log_pef, occluding_contour_cost, torso_template)
 from ..vision.crossing import crossing_costs
 from ..vision.pipeline import FramePipeline, Observation
+from .armstyle import held_elbow, swing_fit
 from .condensation import ess, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate
 from .leftright import N_EVIDENCE, hypothesis_costs, log_ratio, lr_parts, mirrored
@@ -212,10 +213,16 @@ class TrackerSettings:
     # conditional off for a held near arm as well (q = 1): near arm 5.74, but the real
     # clip's arms 9.4 / 7.76 deg (MediaPipe / labels, seed 0), outside that spread.
     arm_offset_full: float = 12.0
-    # her held bent elbow (Tracker._measure_held; 0 = off): at a left/right decision's
-    # end, the one elbow that explains its frames best, more than this many deg above
-    # the model's, starts the near arm's learned offset.
+    # how she holds her near arm (Tracker._measure_held, tracking/armstyle.py; 0 = off):
+    # at a left/right decision's end, the one elbow that explains its frames best more
+    # than held_elbow_min deg above the model's (held bent), or a swing that explains
+    # them better than the model's by more than held_swing_min (log-PEF over the
+    # decision's arm_frames: in the pockets, hanging still), starts the near arm's
+    # learned offset at her pose.  Tuning walks (eval_heldout --quick --looks arms
+    # --seeds 261 ... 272, 24 walks): near arm 9.01 -> 7.59 deg (elbow alone) -> 7.22;
+    # every other one-plane tuning walk (221-228) and the real clip unchanged.
     held_elbow_min: float = 35.0
+    held_swing_min: float = 30.0
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
     explore_far: bool = False    # explore the far arm too (its PEF is flat behind the trunk)
     explore_elbow_only: bool = True  # the shoulder stays a tracked particle's
@@ -651,8 +658,9 @@ class Tracker:
                 lps[j, i] = log_pef(r.obs.feats, ctx, Q, shp, d, st.pef)
                 score[j] += float(lps[j, i].max())
         j = int(np.argmax(score))
-        if st.held_elbow_min > 0:
-            self._measure_held(rs, state, lps[j].reshape(len(rs), *S.shape), E[0], limb, cols)
+        if st.held_elbow_min > 0 or st.held_swing_min > 0:
+            self._measure_held(rs, state, lps[j].reshape(len(rs), *S.shape), S[:, 0], E[0],
+                               limb, cols)
         k = float(ks[j])
         if 0 < j < len(ks) - 1:
             den = score[j - 1] - 2.0 * score[j] + score[j + 1]
@@ -663,30 +671,34 @@ class Tracker:
                               forearm=state.shape.forearm * k)
 
     def _measure_held(self, rs: list[FrameResult], state: _State, lp: np.ndarray,
-                      elbows: np.ndarray, limb: str, cols: np.ndarray) -> None:
-        """Her held elbow (``held_elbow_min``): the one elbow angle whose near arm, at
-        each frame's best shoulder, explains the decision's frames best (``lp`` (frames,
-        shoulders, elbows) log-PEF, from :meth:`_measure_arms`).  Where it lies more than
-        ``held_elbow_min`` deg above the model's elbow at those frames' phases -- beyond
-        any walking arm's bend -- she holds the arm bent, and the near arm's learned
-        offset (:meth:`_learn_offset`) starts there instead of at the training arm, so
-        that eq. 6 and 7 pull toward her pose from the first frame of the pass.  (A
-        swinging arm's best single elbow lies 25 deg either side of the model's on the
-        tuning walks: a straight held arm is not told from it, and is left alone.)"""
-        sc = lp.max(axis=1).sum(axis=0)               # (elbows,)
-        i = int(np.argmax(sc))
-        e = float(elbows[i])
-        if 0 < i < len(sc) - 1:
-            den = sc[i - 1] - 2.0 * sc[i] + sc[i + 1]
-            if den < -1e-12:
-                e += 0.5 * float(elbows[1] - elbows[0]) * (sc[i - 1] - sc[i + 1]) / den
+                      shoulders: np.ndarray, elbows: np.ndarray, limb: str,
+                      cols: np.ndarray) -> None:
+        """How she holds her near arm (``held_elbow_min``, ``held_swing_min``;
+        :mod:`.armstyle`), from ``lp`` (frames, shoulders, elbows), the log-PEF grid of
+        :meth:`_measure_arms`.  An elbow held beyond any walking arm's bend (its best
+        single angle more than ``held_elbow_min`` deg above the model's at those
+        frames' phases), or an arm whose best swing explains the frames better than the
+        model's own swing by more than ``held_swing_min`` (log-PEF summed over the
+        frames: held in the pockets, hanging still), starts the near arm's learned
+        offset (:meth:`_learn_offset`) at her pose instead of at the training arm, so
+        that eq. 6 and 7 pull toward it from the pass's start.  A swinging arm's best
+        single elbow lies within ~25 deg of the model's, its swing's gain over the
+        model's below 30, on the tuning walks; it is left alone."""
+        st = self.st
         u, _ = self.model.at_phase(np.array([r.phase for r in rs]))
-        off = e - float(np.mean(u[:, cols[1] - 2]))
+        um, _ = self.model.at_phase(np.arange(self.model.T, dtype=float))
+        arm = cols - 2
+        off = held_elbow(lp, elbows) - float(np.mean(u[:, arm[1]]))
+        fit = swing_fit(lp, shoulders, elbows, u[:, arm], um[:, arm].mean(axis=0))
         self.body_evidence["held_elbow_offset"] = off
-        if off > self.st.held_elbow_min:
+        self.body_evidence["arm_swing"] = {"gain": fit.gain, "offset": list(fit.offset),
+                                           "over_model": fit.over_model}
+        if st.held_elbow_min > 0 and off > st.held_elbow_min:
             o = state.offset.get(limb, np.zeros(2)).copy()
             o[1] = off
             state.offset[limb] = o
+        elif st.held_swing_min > 0 and fit.over_model > st.held_swing_min:
+            state.offset[limb] = np.array(fit.offset)
 
     def _retrack_backward(self, results: list[FrameResult], state: _State, fps: float,
                           phases: np.ndarray | None = None) -> None:

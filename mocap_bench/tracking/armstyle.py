@@ -1,0 +1,99 @@
+"""How she holds her near arm, from the PEF over a grid of arm poses (issue 12).
+
+The motion model's arm is the training walks' swinging arm (elbow 4-35 deg).  A walker
+who holds the elbows bent, the hands in the pockets or one arm hanging still is far from
+it for the whole walk, and eq. 6 and 7 pull every particle back toward the training arm
+each frame, so the tracked arm lies between hers and the model's.  Her own arm style is
+measured once per pass, at the end of the left/right decision, on the log-PEF of a grid
+of near-arm poses that :meth:`Tracker._measure_arms` already scores for her arm's
+length: ``lp`` (frames, shoulders, elbows), the rest of the body as tracked.
+
+Two fits of those frames (pure functions on the arrays):
+
+* :func:`held_elbow` -- the single elbow angle that explains all frames best, each at its
+  best shoulder.  A swinging arm's best single elbow lies within ~25 deg of the model's;
+  an arm held bent at 60-90 deg lies beyond any walking arm's bend.
+* :func:`swing_fit` -- the model's swing about its cycle mean times a gain, plus a
+  constant (shoulder, elbow) offset, bilinear on the grid.  A held arm (gain 0-0.5)
+  explains the frames far better than the model's own swing (gain 1); a walker's arm
+  does not, by much.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+GAINS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
+"""The swing gains tried: still (0) to half again the model's swing (asymmetric arms)."""
+
+
+@dataclass(frozen=True)
+class SwingFit:
+    """The best swing of the model's arm over the frames: ``gain`` times the model's
+    deviation from its mean, plus ``offset`` (shoulder, elbow) deg; ``log_pef`` its
+    summed log-PEF, and ``over_model`` how much better that is than the best fit at
+    gain 1 (the model's own swing with an offset)."""
+
+    gain: float
+    offset: tuple[float, float]
+    log_pef: float
+    over_model: float
+
+
+def held_elbow(lp: np.ndarray, elbows: np.ndarray) -> float:
+    """The elbow angle (deg) whose near arm, at each frame's best shoulder, has the
+    highest log-PEF summed over the frames; between grid values by a parabola.
+
+    ``lp`` (F, S, E): log-PEF of the frames at every (shoulder, elbow) of the grid;
+    ``elbows`` (E,): the grid's evenly spaced elbow angles.
+    """
+    sc = lp.max(axis=1).sum(axis=0)
+    i = int(np.argmax(sc))
+    e = float(elbows[i])
+    if 0 < i < len(sc) - 1:
+        den = sc[i - 1] - 2.0 * sc[i] + sc[i + 1]
+        if den < -1e-12:
+            e += 0.5 * float(elbows[1] - elbows[0]) * (sc[i - 1] - sc[i + 1]) / den
+    return e
+
+
+def grid_lookup(lp: np.ndarray, shoulders: np.ndarray, elbows: np.ndarray,
+                sh: np.ndarray, el: np.ndarray) -> np.ndarray:
+    """Bilinear log-PEF of each frame at poses (sh, el), both (F, K) deg, from ``lp``
+    (F, S, E) on the evenly spaced grid (clamped to its bounds): (F, K)."""
+    F, nS, nE = lp.shape
+    fs = (np.clip(sh, shoulders[0], shoulders[-1]) - shoulders[0]) / (shoulders[1] - shoulders[0])
+    fe = (np.clip(el, elbows[0], elbows[-1]) - elbows[0]) / (elbows[1] - elbows[0])
+    i0 = np.minimum(fs.astype(int), nS - 2)
+    j0 = np.minimum(fe.astype(int), nE - 2)
+    ts, te = fs - i0, fe - j0
+    f = np.arange(F)[:, None]
+    return ((1 - ts) * (1 - te) * lp[f, i0, j0] + ts * (1 - te) * lp[f, i0 + 1, j0]
+            + (1 - ts) * te * lp[f, i0, j0 + 1] + ts * te * lp[f, i0 + 1, j0 + 1])
+
+
+def swing_fit(lp: np.ndarray, shoulders: np.ndarray, elbows: np.ndarray,
+              model_arm: np.ndarray, centre: np.ndarray,
+              gains: tuple[float, ...] = GAINS) -> SwingFit:
+    """The best swing: ``centre + g (model_arm - centre) + offset`` over the frames.
+
+    ``model_arm`` (F, 2): the model's mean (shoulder, elbow) at each frame's phase;
+    ``centre`` (2,): its mean over the cycle.  Offsets every 5 deg, shoulder -30..30,
+    elbow -30..80 (an elbow held bent is far above the model's).
+    """
+    ds, de = (a.ravel() for a in np.meshgrid(np.arange(-30.0, 31.0, 5.0),
+                                             np.arange(-30.0, 81.0, 5.0), indexing="ij"))
+    dev = model_arm - centre
+    best, at_model = None, -np.inf
+    for g in gains:
+        sh = centre[0] + g * dev[:, :1] + ds[None]
+        el = centre[1] + g * dev[:, 1:] + de[None]
+        w = grid_lookup(lp, shoulders, elbows, sh, el).sum(axis=0)
+        k = int(np.argmax(w))
+        if g == 1.0:
+            at_model = float(w[k])
+        if best is None or w[k] > best[0]:
+            best = (float(w[k]), g, float(ds[k]), float(de[k]))
+    return SwingFit(best[1], (best[2], best[3]), best[0], best[0] - at_model)
