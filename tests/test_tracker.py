@@ -311,6 +311,30 @@ def test_an_arm_offset_centres_eq6_and_eq7_on_her_own_mean_arm(assets):
     np.testing.assert_array_equal(a, b)
 
 
+def test_an_arm_swing_gain_scales_eq6s_mean_arm(assets):
+    """``propagate(swing=(gain, centre))``: eq. 6's and eq. 7's mean arm is the model's
+    swing about its cycle mean times the gain (Tracker._measure_held: an arm held still
+    or in the pockets swings far less than the training arm).  Gain 1 is the model's
+    own arm; gain 0 holds the arm at the cycle mean, wherever the phase is."""
+    m = MotionModel.load(assets / "model_default.npz")
+    arm = ("l_shoulder", "l_elbow")
+    cols = [ANGLE_IDX[n] for n in arm]
+    um, _ = m.at_phase(np.arange(m.T, dtype=float))
+    c = um.mean(axis=0)
+    p = DynamicsParams(q_arm=1.0)   # eq. 6 alone: its mean is the test
+    for ph in (5.0, 30.0):          # the shoulder forward, then back
+        start = np.tile(c[cols], (4000, 1))
+        still = propagate(start, arm, m, ph, ph - 1.0, p, np.random.default_rng(3),
+                          swing=(0.0, c))
+        np.testing.assert_allclose(still.mean(axis=0), c[cols], atol=0.3)
+        own, plain = (propagate(start, arm, m, ph, ph - 1.0, p, np.random.default_rng(3),
+                                swing=sw) for sw in ((1.0, c), None))
+        np.testing.assert_allclose(own, plain, atol=1e-9)
+    u5, _ = m.at_phase(np.array(5.0))
+    u30, _ = m.at_phase(np.array(30.0))
+    assert abs(u5[cols[0]] - u30[cols[0]]) > 10.0   # the model's shoulder does swing
+
+
 def test_the_near_arms_offset_is_learned_from_its_estimates(assets):
     """``Tracker._learn_offset``: an exponential average of the estimate's deviation from
     the model's mean at the phase, with time constant ``arm_offset_tau`` s; ``_offset``

@@ -98,7 +98,8 @@ def predict_mean(q_prev: np.ndarray, u_t: np.ndarray, u_prev: np.ndarray,
 def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
               phase: float, phase_prev: float, p: DynamicsParams, rng: np.random.Generator,
               scale: float = 1.0, intervals: np.ndarray | None = None,
-              near: bool = False, offset: np.ndarray | None = None) -> np.ndarray:
+              near: bool = False, offset: np.ndarray | None = None,
+              swing: tuple | None = None) -> np.ndarray:
     """Sample new (N, d) particles of one limb's joints ``names`` (eq. 6 and 7).
 
     ``scale`` multiplies eq. 6's std; ``intervals`` (10, 2) replaces the model's valid
@@ -106,11 +107,17 @@ def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
     ``offset`` (d,): this walker's own mean deviation from the learned mean walk, added
     to ``u_t`` and ``u_{t-1}`` in eq. 6 and to the parent's and child's means in eq. 7's
     conditional: the same swing, centred on her pose (an arm held bent keeps its bend).
+    ``swing`` (gain, cycle mean (10,)): her own swing, the model's ``u_t`` and ``u_{t-1}``
+    about their mean over the cycle times the gain before the offset (an arm in the
+    pockets or hanging still barely swings; Tracker._measure_held).
     """
     p = p.for_limb(names, near)
     cols = [ANGLE_IDX[n] for n in names]
     u_t, s_t = model.at_phase(np.array(phase))
     u_p, s_p = model.at_phase(np.array(phase_prev))
+    if swing is not None:   # (gain, cycle mean): her swing about the model's mean
+        g, c = swing
+        u_t, u_p = c + g * (u_t - c), c + g * (u_p - c)
     if offset is not None:
         u_t, u_p = u_t.copy(), u_p.copy()
         u_t[cols] += offset

@@ -218,9 +218,12 @@ class TrackerSettings:
     # than held_elbow_min deg above the model's (held bent), or a swing that explains
     # them better than the model's by more than held_swing_min (log-PEF over the
     # decision's arm_frames: in the pockets, hanging still), starts the near arm's
-    # learned offset at her pose.  Tuning walks (eval_heldout --quick --looks arms
-    # --seeds 261 ... 272, 24 walks): near arm 9.01 -> 7.59 deg (elbow alone) -> 7.22;
-    # every other one-plane tuning walk (221-228) and the real clip unchanged.
+    # learned offset at her pose (the latter with her swing's gain too).  Tuning walks
+    # (eval_heldout --quick --looks arms --seeds 261 ... 272, 24 walks): near arm 9.01
+    # -> 7.59 deg (elbow alone) -> 7.22 (+ the swing's offset) -> 6.64 (+ its gain);
+    # every other one-plane tuning walk (221-228) and the real clip unchanged.  With
+    # the swing taken wherever it beats the model's by 10: arms 6.24, but the other
+    # looks' near arm +0.1-1.5 deg (colour 4.31 -> 4.61, low_sun 5.45 -> 6.93).
     held_elbow_min: float = 35.0
     held_swing_min: float = 30.0
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
@@ -323,6 +326,7 @@ class _State:
     lr: list = field(default_factory=list)   # recent (cost, points, mirrored cost, points)
     spread: dict = field(default_factory=dict)  # per limb: eq. 6 std multiplier
     offset: dict = field(default_factory=dict)  # near arm: her mean deviation from u_t
+    swing: dict = field(default_factory=dict)   # near arm: (gain, cycle mean (10,)) of her swing
     steps: StepCheck = field(default_factory=StepCheck)
     swaps: int = 0
     lean: float = 0.0   # the running estimate of her trunk's lean (shape.lean: the one used)
@@ -681,7 +685,9 @@ class Tracker:
         model's own swing by more than ``held_swing_min`` (log-PEF summed over the
         frames: held in the pockets, hanging still), starts the near arm's learned
         offset (:meth:`_learn_offset`) at her pose instead of at the training arm, so
-        that eq. 6 and 7 pull toward it from the pass's start.  A swinging arm's best
+        that eq. 6 and 7 pull toward it from the pass's start; the latter also swings
+        eq. 6's mean arm by the fit's gain about the model's cycle mean
+        (``_State.swing``, :func:`~.dynamics.propagate`).  A swinging arm's best
         single elbow lies within ~25 deg of the model's, its swing's gain over the
         model's below 30, on the tuning walks; it is left alone."""
         st = self.st
@@ -699,6 +705,7 @@ class Tracker:
             state.offset[limb] = o
         elif st.held_swing_min > 0 and fit.over_model > st.held_swing_min:
             state.offset[limb] = np.array(fit.offset)
+            state.swing[limb] = (fit.gain, um.mean(axis=0))
 
     def _retrack_backward(self, results: list[FrameResult], state: _State, fps: float,
                           phases: np.ndarray | None = None) -> None:
@@ -736,7 +743,7 @@ class Tracker:
             dphi, phase0 = abs(state.dphi), float(phases[n - 1])
             filters, post0 = self._shift_phase(filters, post0, r0.phase, phase0)
         s = _State(state.shape, state.direction, phase0, -dphi, post0,
-                   filters, offset=dict(state.offset), lean=state.lean,
+                   filters, offset=dict(state.offset), swing=dict(state.swing), lean=state.lean,
                    depth=state.depth, depth_used=state.depth_used)
         live = self._follower
         try:
@@ -1296,7 +1303,8 @@ class Tracker:
         if not first:
             parts = propagate(parts, f.names, self.model, s.phase, phase_prev, self._dyn,
                               self.rng, scale=spread, intervals=self.intervals,
-                              near=near, offset=self._offset(s, limb))
+                              near=near, offset=self._offset(s, limb),
+                              swing=s.swing.get(limb) if arm else None)
 
         lens = self._lens(s)
 
@@ -1366,6 +1374,9 @@ class Tracker:
         prior keeps its swing and its pull toward the mean, but toward hers.
         """
         u, _ = self.model.at_phase(np.array(s.phase))
+        sw = s.swing.get(limb)
+        if sw is not None:   # her swing about the model's cycle mean
+            u = sw[1] + sw[0] * (u - sw[1])
         dev = est - u[idx]
         r = min(1.0, 1.0 / (self.st.arm_offset_tau * self.pipeline.info.fps))
         old = s.offset.get(limb, np.zeros(len(idx)))
