@@ -11,12 +11,13 @@ length: ``lp`` (frames, shoulders, elbows), the rest of the body as tracked.
 Two fits of those frames (pure functions on the arrays):
 
 * :func:`held_elbow` -- the single elbow angle that explains all frames best, each at its
-  best shoulder.  A swinging arm's best single elbow lies within ~25 deg of the model's;
-  an arm held bent at 60-90 deg lies beyond any walking arm's bend.
+  best shoulder.  A swinging arm's best single elbow lay within 37 deg of the model's
+  on 351 ordinary tuning walks; an arm held bent at 60-90 deg lies beyond it.
 * :func:`swing_fit` -- the model's swing about its cycle mean times a gain, plus a
   constant (shoulder, elbow) offset, bilinear on the grid.  A held arm (gain 0-0.5)
   explains the frames far better than the model's own swing (gain 1); a walker's arm
-  does not, by much.
+  seldom does (up to 40 in summed log-PEF on the tuning walks, a held arm 18-68: the
+  two overlap, so only the far end is taken).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ class SwingFit:
     offset: tuple[float, float]
     log_pef: float
     over_model: float
+    per_frame: tuple = ()   # each frame's log-PEF gain over the model's swing
 
 
 def held_elbow(lp: np.ndarray, elbows: np.ndarray) -> float:
@@ -86,14 +88,16 @@ def swing_fit(lp: np.ndarray, shoulders: np.ndarray, elbows: np.ndarray,
     ds, de = (a.ravel() for a in np.meshgrid(np.arange(-30.0, 31.0, 5.0),
                                              np.arange(-30.0, 81.0, 5.0), indexing="ij"))
     dev = model_arm - centre
-    best, at_model = None, -np.inf
+    best, at_model = None, None
     for g in gains:
         sh = centre[0] + g * dev[:, :1] + ds[None]
         el = centre[1] + g * dev[:, 1:] + de[None]
-        w = grid_lookup(lp, shoulders, elbows, sh, el).sum(axis=0)
+        v = grid_lookup(lp, shoulders, elbows, sh, el)
+        w = v.sum(axis=0)
         k = int(np.argmax(w))
         if g == 1.0:
-            at_model = float(w[k])
+            at_model = (float(w[k]), v[:, k])
         if best is None or w[k] > best[0]:
-            best = (float(w[k]), g, float(ds[k]), float(de[k]))
-    return SwingFit(best[1], (best[2], best[3]), best[0], best[0] - at_model)
+            best = (float(w[k]), g, float(ds[k]), float(de[k]), v[:, k])
+    return SwingFit(best[1], (best[2], best[3]), best[0], best[0] - at_model[0],
+                    tuple(float(x) for x in best[4] - at_model[1]))

@@ -218,14 +218,14 @@ class TrackerSettings:
     # than held_elbow_min deg above the model's (held bent), or a swing that explains
     # them better than the model's by more than held_swing_min (log-PEF over the
     # decision's arm_frames: in the pockets, hanging still), starts the near arm's
-    # learned offset at her pose (the latter with her swing's gain too).  Tuning walks
-    # (eval_heldout --quick --looks arms --seeds 261 ... 272, 24 walks): near arm 9.01
-    # -> 7.59 deg (elbow alone) -> 7.22 (+ the swing's offset) -> 6.64 (+ its gain);
-    # every other one-plane tuning walk (221-228) and the real clip unchanged.  With
-    # the swing taken wherever it beats the model's by 10: arms 6.24, but the other
-    # looks' near arm +0.1-1.5 deg (colour 4.31 -> 4.61, low_sun 5.45 -> 6.93).
-    held_elbow_min: float = 35.0
-    held_swing_min: float = 30.0
+    # learned offset at her pose (the latter with her swing's gain too).  Both above
+    # the most that any of 351 ordinary tuning walks read (one plane 221-232, through a
+    # lens 241-248: elbow 36.3 deg, swing 39.5).  Tuning walks (eval_heldout --quick
+    # --looks arms --seeds 261 ... 272, 24 walks): near arm 9.01 -> 7.63 deg (at 35 /
+    # 30: 6.64, but 4 of 48 ordinary report walks through a lens read 33-42 and were
+    # tracked 4-5 deg worse); 221-228 5.60 -> 5.11; the ordinary walks unchanged.
+    held_elbow_min: float = 40.0
+    held_swing_min: float = 45.0
     explore_margin: float = 1.0  # log-PEF by which one must beat the tracked set to enter
     explore_far: bool = False    # explore the far arm too (its PEF is flat behind the trunk)
     explore_elbow_only: bool = True  # the shoulder stays a tracked particle's
@@ -688,8 +688,8 @@ class Tracker:
         that eq. 6 and 7 pull toward it from the pass's start; the latter also swings
         eq. 6's mean arm by the fit's gain about the model's cycle mean
         (``_State.swing``, :func:`~.dynamics.propagate`).  A swinging arm's best
-        single elbow lies within ~25 deg of the model's, its swing's gain over the
-        model's below 30, on the tuning walks; it is left alone."""
+        single elbow lay within 37 deg of the model's, its swing's gain over the
+        model's below 40, on 351 ordinary tuning walks; it is left alone."""
         st = self.st
         u, _ = self.model.at_phase(np.array([r.phase for r in rs]))
         um, _ = self.model.at_phase(np.arange(self.model.T, dtype=float))
@@ -698,7 +698,8 @@ class Tracker:
         fit = swing_fit(lp, shoulders, elbows, u[:, arm], um[:, arm].mean(axis=0))
         self.body_evidence["held_elbow_offset"] = off
         self.body_evidence["arm_swing"] = {"gain": fit.gain, "offset": list(fit.offset),
-                                           "over_model": fit.over_model}
+                                           "over_model": fit.over_model,
+                                           "per_frame": list(fit.per_frame)}
         if st.held_elbow_min > 0 and off > st.held_elbow_min:
             o = state.offset.get(limb, np.zeros(2)).copy()
             o[1] = off
