@@ -12,7 +12,7 @@ Two fits of those frames (pure functions on the arrays):
 
 * :func:`held_elbow` -- the single elbow angle that explains all frames best, each at its
   best shoulder.  A swinging arm's best single elbow lay within 37 deg of the model's
-  on 351 ordinary tuning walks; an arm held bent at 60-90 deg lies beyond it.
+  on 280 ordinary tuning walks; an arm held bent at 60-90 deg lies beyond it.
 * :func:`swing_fit` -- the model's swing about its cycle mean times a gain, plus a
   constant (shoulder, elbow) offset, bilinear on the grid.  A held arm (gain 0-0.5)
   explains the frames far better than the model's own swing (gain 1); a walker's arm

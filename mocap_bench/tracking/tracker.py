@@ -219,7 +219,7 @@ class TrackerSettings:
     # them better than the model's by more than held_swing_min (log-PEF over the
     # decision's arm_frames: in the pockets, hanging still), starts the near arm's
     # learned offset at her pose (the latter with her swing's gain too).  Both above
-    # the most that any of 351 ordinary tuning walks read (one plane 221-232, through a
+    # the most that any of 280 ordinary tuning walks read (one plane 221-232, through a
     # lens 241-248: elbow 36.3 deg, swing 39.5).  Tuning walks (eval_heldout --quick
     # --looks arms --seeds 261 ... 272, 24 walks): near arm 9.01 -> 7.63 deg (at 35 /
     # 30: 6.64, but 4 of 48 ordinary report walks through a lens read 33-42 and were
@@ -689,7 +689,7 @@ class Tracker:
         eq. 6's mean arm by the fit's gain about the model's cycle mean
         (``_State.swing``, :func:`~.dynamics.propagate`).  A swinging arm's best
         single elbow lay within 37 deg of the model's, its swing's gain over the
-        model's below 40, on 351 ordinary tuning walks; it is left alone."""
+        model's below 40, on 280 ordinary tuning walks; it is left alone."""
         st = self.st
         u, _ = self.model.at_phase(np.array([r.phase for r in rs]))
         um, _ = self.model.at_phase(np.arange(self.model.T, dtype=float))
