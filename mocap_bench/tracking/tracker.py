@@ -213,8 +213,9 @@ class TrackerSettings:
     # conditional off for a held near arm as well (q = 1): near arm 5.74, but the real
     # clip's arms 9.4 / 7.76 deg (MediaPipe / labels, seed 0), outside that spread.
     arm_offset_full: float = 12.0
-    # how she holds her near arm (Tracker._measure_held, tracking/armstyle.py; 0 = off):
-    # at a left/right decision's end, the one elbow that explains its frames best more
+    # how she holds her near arm (Tracker._measure_held, tracking/armstyle.py; 0 = off;
+    # it reads estimate_arms' grid, so nothing without it): at a left/right decision's
+    # end, the one elbow that explains its frames best more
     # than held_elbow_min deg above the model's (held bent), or a swing that explains
     # them better than the model's by more than held_swing_min (log-PEF over the
     # decision's arm_frames: in the pockets, hanging still), starts the near arm's
