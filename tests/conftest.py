@@ -45,6 +45,16 @@ def _fresh_caches():
     yield
 
 
+def load_script(name: str):
+    """``scripts/NAME.py`` imported as a module (the scripts are not a package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def tracked_walk(d: Path, seed: int, frames: int, **synth) -> Path:
     """A short DeepMimic walk rendered into ``d/seq`` and tracked into ``d/track``
     (``synth``: more :class:`SynthSettings` fields)."""

@@ -109,7 +109,7 @@ def test_eq6_per_frame_keeps_its_time_constants_at_any_frame_rate():
 import json  # noqa: E402
 
 import pytest  # noqa: E402
-from conftest import rrd_rows  # noqa: E402
+from conftest import load_script, rrd_rows  # noqa: E402
 
 
 def _rendered_walk(request, assets):
@@ -2142,14 +2142,11 @@ def test_the_listed_survivors_carry_known_reasons(tmp_path):
     """tests/mutation_survivors.csv: every row names a mutant of a configured core module
     and one of the report's reason kinds with its own why; a file with an unknown kind is
     refused with its name and the mutant."""
-    import importlib.util
     import tomllib
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    spec = importlib.util.spec_from_file_location("mutation_report", root / "scripts/mutation_report.py")
-    mr = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mr)
+    mr = load_script("mutation_report")
     listed = mr.read_listed()
     assert len(listed) >= 100
     cfg = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["mutmut"]["only_mutate"]

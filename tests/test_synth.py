@@ -172,12 +172,10 @@ def test_looks_change_what_they_say(tmp_path, assets):
     el = read_posture_csv(tmp_path / "a" / "gt_posture.csv").angles[:, ANGLE_IDX["l_elbow"]]
     assert el.min() > 45
     # meta.json says what the arms do, and eval_heldout's table groups the walk by it
-    import importlib.util
     import json
-    spec = importlib.util.spec_from_file_location(
-        "eval_heldout", assets.parent / "scripts" / "eval_heldout.py")
-    ev = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ev)
+
+    from conftest import load_script
+    ev = load_script("eval_heldout")
     meta = json.loads((tmp_path / "a" / "meta.json").read_text())
     look = draw_look("arms", seed)
     assert meta["arms"]["behaviour"] == "bent" and meta["arms"]["bag"] == look.bag

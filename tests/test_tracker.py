@@ -499,12 +499,8 @@ def test_real_video_in_grey_has_her_right_foot_forward(tmp_path, assets):
     read her jeans' creases the wrong way while the contours and the near arm say the
     right order, and summed at weight 2 the crossing had the walk mirrored throughout
     (the forward foot agreeing in 2 % of frames; ``lr_cross_tiebreak``)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "real_video_check", assets.parent / "scripts" / "real_video_check.py")
-    rvc = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(rvc)
+    from conftest import load_script
+    rvc = load_script("real_video_check")
     from mocap_bench.io.tables import read_joints_csv
 
     cap = cv2.VideoCapture(str(assets / "sports2d_demo.mp4"))

@@ -33,15 +33,26 @@ GAINS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
 @dataclass(frozen=True)
 class SwingFit:
     """The best swing of the model's arm over the frames: ``gain`` times the model's
-    deviation from its mean, plus ``offset`` (shoulder, elbow) deg; ``log_pef`` its
-    summed log-PEF, and ``over_model`` how much better that is than the best fit at
-    gain 1 (the model's own swing with an offset)."""
+    deviation from its mean, plus ``offset`` (shoulder, elbow) deg, and ``over_model``
+    how much better its summed log-PEF is than the best fit's at gain 1 (the model's own swing with an offset)."""
 
     gain: float
     offset: tuple[float, float]
-    log_pef: float
     over_model: float
     per_frame: tuple = ()   # each frame's log-PEF gain over the model's swing
+
+
+def grid_peak(score: np.ndarray, grid: np.ndarray) -> float:
+    """Where ``score`` peaks over the evenly spaced ``grid``: its best value's grid point,
+    moved to the vertex of the parabola through it and its two neighbours (when the
+    best is inside the grid and the parabola opens downward)."""
+    i = int(np.argmax(score))
+    x = float(grid[i])
+    if 0 < i < len(score) - 1:
+        den = score[i - 1] - 2.0 * score[i] + score[i + 1]
+        if den < -1e-12:
+            x += 0.5 * float(grid[1] - grid[0]) * (score[i - 1] - score[i + 1]) / den
+    return x
 
 
 def held_elbow(lp: np.ndarray, elbows: np.ndarray) -> float:
@@ -51,14 +62,7 @@ def held_elbow(lp: np.ndarray, elbows: np.ndarray) -> float:
     ``lp`` (F, S, E): log-PEF of the frames at every (shoulder, elbow) of the grid;
     ``elbows`` (E,): the grid's evenly spaced elbow angles.
     """
-    sc = lp.max(axis=1).sum(axis=0)
-    i = int(np.argmax(sc))
-    e = float(elbows[i])
-    if 0 < i < len(sc) - 1:
-        den = sc[i - 1] - 2.0 * sc[i] + sc[i + 1]
-        if den < -1e-12:
-            e += 0.5 * float(elbows[1] - elbows[0]) * (sc[i - 1] - sc[i + 1]) / den
-    return e
+    return grid_peak(lp.max(axis=1).sum(axis=0), elbows)
 
 
 def grid_lookup(lp: np.ndarray, shoulders: np.ndarray, elbows: np.ndarray,
@@ -99,5 +103,5 @@ def swing_fit(lp: np.ndarray, shoulders: np.ndarray, elbows: np.ndarray,
             at_model = (float(w[k]), v[:, k])
         if best is None or w[k] > best[0]:
             best = (float(w[k]), g, float(ds[k]), float(de[k]), v[:, k])
-    return SwingFit(best[1], (best[2], best[3]), best[0], best[0] - at_model[0],
+    return SwingFit(best[1], (best[2], best[3]), best[0] - at_model[0],
                     tuple(float(x) for x in best[4] - at_model[1]))

@@ -62,7 +62,7 @@ from ..vision.pef import (PefParams, body_context, frame_contexts, lean_errors, 
                           log_pef, occluding_contour_cost, torso_template)
 from ..vision.crossing import crossing_costs
 from ..vision.pipeline import FramePipeline, Observation
-from .armstyle import held_elbow, swing_fit
+from .armstyle import grid_peak, held_elbow, swing_fit
 from .condensation import ess, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate
 from .leftright import N_EVIDENCE, hypothesis_costs, log_ratio, lr_parts, mirrored
@@ -662,15 +662,10 @@ class Tracker:
             for j, shp in enumerate(shapes):
                 lps[j, i] = log_pef(r.obs.feats, ctx, Q, shp, d, st.pef)
                 score[j] += float(lps[j, i].max())
-        j = int(np.argmax(score))
-        if st.held_elbow_min > 0 or st.held_swing_min > 0:
-            self._measure_held(rs, state, lps[j].reshape(len(rs), *S.shape), S[:, 0], E[0],
-                               limb, cols)
-        k = float(ks[j])
-        if 0 < j < len(ks) - 1:
-            den = score[j - 1] - 2.0 * score[j] + score[j + 1]
-            if den < -1e-12:
-                k += 0.5 * float(ks[1] - ks[0]) * (score[j - 1] - score[j + 1]) / den
+        if st.held_elbow_min > 0 or st.held_swing_min > 0:   # at the best scale of the grid
+            self._measure_held(rs, state, lps[int(np.argmax(score))].reshape(len(rs), *S.shape),
+                               S[:, 0], E[0], limb, cols)
+        k = grid_peak(score, ks)
         self.body_evidence["arm_scale"] = k
         state.shape = replace(state.shape, upper_arm=state.shape.upper_arm * k,
                               forearm=state.shape.forearm * k)
@@ -694,9 +689,10 @@ class Tracker:
         st = self.st
         u, _ = self.model.at_phase(np.array([r.phase for r in rs]))
         um, _ = self.model.at_phase(np.arange(self.model.T, dtype=float))
+        centre = um.mean(axis=0)   # the model's mean pose over its cycle
         arm = cols - 2
         off = held_elbow(lp, elbows) - float(np.mean(u[:, arm[1]]))
-        fit = swing_fit(lp, shoulders, elbows, u[:, arm], um[:, arm].mean(axis=0))
+        fit = swing_fit(lp, shoulders, elbows, u[:, arm], centre[arm])
         self.body_evidence["held_elbow_offset"] = off
         self.body_evidence["arm_swing"] = {"gain": fit.gain, "offset": list(fit.offset),
                                            "over_model": fit.over_model,
@@ -707,7 +703,7 @@ class Tracker:
             state.offset[limb] = o
         elif st.held_swing_min > 0 and fit.over_model > st.held_swing_min:
             state.offset[limb] = np.array(fit.offset)
-            state.swing[limb] = (fit.gain, um.mean(axis=0))
+            state.swing[limb] = (fit.gain, centre)
 
     def _retrack_backward(self, results: list[FrameResult], state: _State, fps: float,
                           phases: np.ndarray | None = None) -> None:
