@@ -124,6 +124,7 @@ def main() -> int:
           f"{'fps':>5s} {'recov':>5s}")
     per_look: dict[str, list] = {}
     per_arms: dict[str, list] = {}
+    per_hat: dict[str, list] = {}
     strikes = [0, 0]   # foot strikes within +-2 frames of the ground truth, and all
     cadences: list[float] = []   # per walk, % error of the tracked cadence
     for look in looks:
@@ -170,6 +171,8 @@ def main() -> int:
             per_look.setdefault(look, []).append(row)
             if "arms" in meta:   # the arms look, by what her arms do
                 per_arms.setdefault(arms_group(meta, near), []).append(row)
+            if "hat" in meta:    # the hats look, by the hat she wears
+                per_hat.setdefault(meta["hat"]["style"], []).append(row)
             print(f"{name:44s} {r.legs:5.2f} {r.arms:5.2f} {100 * r.coverage:5.1f} "
                   f"{100 * r.swap_rate:5.1f} {r.kp_error_pct:5.2f} {summ['fps']:5.0f} {rec:5.0f}"
                   f"  near-arm {near_arm:5.2f} height {h_err:+5.1f}%  strikes {strike_txt}"
@@ -188,6 +191,12 @@ def main() -> int:
         if per_arms:
             print("the arms look by behaviour (meta.json arms; a held-still arm near or far):")
             for kind, rr in sorted(per_arms.items()):
+                print(class_row(kind, rr))
+        if per_hat:
+            print("the hats look by style (meta.json hat; signed height error: "
+                  + ", ".join(f"{k} {np.mean([r[8] for r in rr]):+.1f} %"
+                              for k, rr in sorted(per_hat.items())) + "):")
+            for kind, rr in sorted(per_hat.items()):
                 print(class_row(kind, rr))
         print("(legs, arms, near-arm, swap and kp over the sequences that tracked; a failed "
               "sequence counts as coverage 0 and height error 100 %)")

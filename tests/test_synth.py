@@ -304,3 +304,32 @@ def test_a_leaning_walk_is_the_same_walk_with_her_trunk_turned(tmp_path, assets)
             vb = kb[:, i(f"{s}_{q}")] - kb[:, i(f"{s}_{p}")]
             assert np.allclose(va, vb, atol=0.01)
     assert np.abs(kb[:, i("head")] - ka[:, i("head")]).max() > 0.05 * b["body_height_px"]
+
+
+def test_a_hat_stands_above_her_head_and_changes_no_truth(tmp_path, assets):
+    """synth --look hats: a brimmed hat's crown stands above the top of her head (the
+    blob is taller than she is), meta.json says which hat, and the ground truth is the
+    same walk's as in the default look (same seed: same person, motion and scene)."""
+    from mocap_bench.synth.looks import HAT_STYLES, draw_look
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    m = assets / "deepmimic/0walk_forward.txt"
+    seed = next(s for s in range(100) if draw_look("hats", s).hat[0] == "brim"
+                and draw_look("hats", s).wall is None)
+    assert {draw_look("hats", s).hat[0] for s in range(40)} == set(HAT_STYLES)
+    tops = {}
+    for look in ("colour", "hats"):
+        meta = synthesize(m, tmp_path / look, SynthSettings(seed=seed, look=look, max_frames=12))
+        fr = next(iter_frames(tmp_path / look / "video.mp4"))[1]
+        bg = cv2.imread(str(tmp_path / look / "background.png"))
+        fg = np.abs(fr.astype(int) - bg.astype(int)).max(axis=2) > 40
+        hx = read_joints_csv(tmp_path / look / "gt_joints2d.csv")[1][0, KEYPOINT_NAMES.index("head"), 0]
+        r = int(0.15 * meta["body_height_px"])   # the columns over her head
+        tops[look] = int(np.flatnonzero(fg[:, int(hx) - r:int(hx) + r].any(axis=1))[0])
+    hat = json.loads((tmp_path / "hats" / "meta.json").read_text())["hat"]
+    assert hat["style"] == "brim" and "hat" not in json.loads(
+        (tmp_path / "colour" / "meta.json").read_text())
+    assert tops["colour"] - tops["hats"] > 0.03 * meta["body_height_px"]
+    a = read_posture_csv(tmp_path / "colour" / "gt_posture.csv").angles
+    b = read_posture_csv(tmp_path / "hats" / "gt_posture.csv").angles
+    assert np.array_equal(a, b)

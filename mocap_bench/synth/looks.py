@@ -23,6 +23,11 @@ sequences stay bit-identical for a given seed:
 ``arms``
     arm behaviour outside the training clips: elbows held bent at 55-95 deg, one arm
     still, hands in pockets, or an asymmetric swing; some walkers carry a bag.
+``hats``
+    a hat on her head (a cap with its peak ahead, a beanie, a brimmed hat or a wide sun
+    hat; :data:`HAT_STYLES`), of the hair's, the wall's or its own colour, in colour
+    or grayscale: the top of the blob is no longer the top of her head, and a brim
+    makes the head wider than any head the body model draws.
 
 Every class but ``colour`` also draws how much darker the far arm and leg are (0.6 to 1,
 a fifth of them not darker at all): in the default look they are always 0.75 as bright,
@@ -60,7 +65,15 @@ class Look:
     arms: str | None = None               # bent / still / pockets / asym
     arm_params: dict = field(default_factory=dict)
     bag: bool = False
+    hat: tuple | None = None              # (style, RGB): a hat (person.py, HAT_STYLES)
     far_shade: float = 0.75               # brightness of the far arm and leg (person.py)
+
+
+HAT_STYLES = ("cap", "beanie", "brim", "sun")
+"""The hats look's styles (drawn by :func:`~.person.draw_person`): a cap's crown sits on
+the hair with a peak ahead; a beanie covers the top of the head, a little higher; a
+brimmed hat's crown stands ~0.7 head radii above the hair (~4 % of her height) over a
+brim 1.6 head radii to each side; a sun hat's brim reaches 2.1 head radii."""
 
 
 def _grey(v: float) -> np.ndarray:
@@ -129,6 +142,16 @@ def _draw(name: str, rng: np.random.Generator) -> Look:
         return Look(name, cast=(shear, squash, float(rng.uniform(0.4, 0.65))),
                     tint=np.array([1.0, rng.uniform(0.9, 0.97), rng.uniform(0.75, 0.9)]),
                     gray=bool(rng.random() < 0.3))
+    if name == "hats":
+        style = HAT_STYLES[int(rng.integers(len(HAT_STYLES)))]
+        u = rng.random()   # of her hair's colour (None), of the wall's, or its own
+        wall, colour = None, None
+        if u < 0.2:
+            wall = rng.uniform(70, 200, 3)
+            colour = _near(wall, rng, 10)
+        elif u >= 0.45:
+            colour = tuple(int(v) for v in rng.uniform(20, 235, 3))
+        return Look(name, hat=(style, colour), wall=wall, gray=bool(rng.random() < 0.4))
     # arms
     kind = ("bent", "still", "pockets", "asym")[int(rng.integers(4))]
     params = {"elbow": float(rng.uniform(55, 95)), "swing": float(rng.uniform(0.3, 0.8)),

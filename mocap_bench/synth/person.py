@@ -44,25 +44,65 @@ def shoe_sole(kps: np.ndarray, side: str, direction: int
     return heel, toe, up
 
 
+def draw_hat(cv: Canvas, head: np.ndarray, hr: float, direction: int, style: str,
+             colour) -> None:
+    """A hat on the head centred at ``head`` (head radius ``hr``, facing ``direction``).
+
+    Heights in head radii above the head's centre (the hair's top is at ~1.2): a cap's
+    crown 1.3 with a peak ahead; a beanie 1.5, its folded rim over the ears; a brimmed
+    hat's crown 1.9 over a brim 1.6 to each side; a sun hat's crown 1.6 over a brim of
+    2.1, drooping a little.  (``synth.looks.HAT_STYLES``.)
+    """
+    fwd = np.array([float(direction), 0.0])
+    up = np.array([0.0, -1.0])
+    c = np.asarray(head, float)
+    col = np.asarray(colour, float)
+    if style == "cap":
+        cv.ellipse(c - fwd * 0.1 * hr + up * 0.15 * hr, 1.12 * hr, 1.12 * hr, col,
+                   above=c[1] - 0.25 * hr)
+        cv.capsule(c + fwd * 0.5 * hr + up * 0.3 * hr, c + fwd * 1.55 * hr + up * 0.22 * hr,
+                   0.1 * hr, 0.08 * hr, _shade(col, 0.85), shade=0.2)
+    elif style == "beanie":
+        cv.ellipse(c - fwd * 0.1 * hr + up * 0.2 * hr, 1.15 * hr, 1.3 * hr, col,
+                   above=c[1] - 0.3 * hr)
+        cv.capsule(c - fwd * 1.1 * hr + up * 0.3 * hr, c + fwd * 0.9 * hr + up * 0.3 * hr,
+                   0.16 * hr, 0.16 * hr, _shade(col, 0.9), shade=0.3)
+    elif style == "brim":
+        cv.ellipse(c + up * 1.15 * hr, 0.95 * hr, 0.75 * hr, col, above=c[1] - 0.6 * hr)
+        cv.capsule(c - fwd * 0.95 * hr + up * 0.72 * hr, c + fwd * 0.95 * hr + up * 0.72 * hr,
+                   0.12 * hr, 0.12 * hr, _shade(col, 0.5), shade=0.2)       # the band
+        cv.capsule(c - fwd * 1.6 * hr + up * 0.62 * hr, c + fwd * 1.6 * hr + up * 0.62 * hr,
+                   0.08 * hr, 0.08 * hr, col, shade=0.2)
+    elif style == "sun":
+        cv.ellipse(c + up * 0.95 * hr, 1.0 * hr, 0.65 * hr, col, above=c[1] - 0.55 * hr)
+        for s in (-1.0, 1.0):
+            cv.capsule(c + up * 0.58 * hr, c + s * fwd * 2.1 * hr + up * 0.42 * hr,
+                       0.1 * hr, 0.07 * hr, col, shade=0.2)
+    else:
+        raise ValueError(f"unknown hat style {style!r}")
+
+
 def _shade(c, k: float) -> np.ndarray:
     return np.asarray(c, float) * k
 
 
 def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
                 frame_size: tuple[int, int], supersample: int = 3, far_shade: float = 0.75,
-                bag: tuple | None = None) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
+                bag: tuple | None = None, hat: tuple | None = None
+                ) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
     """Render a person; return RGB (h, w, 3) float, alpha (h, w), and the top-left corner.
 
     ``far_shade`` darkens the far arm and leg (1.0: as bright as the near ones);
     ``bag`` (RGB) hangs a shoulder bag at the near hip, in front of the trunk and legs
-    and behind the near arm.
+    and behind the near arm.  ``hat`` (style, RGB or None for the hair's colour): a hat
+    on her head (:func:`draw_hat`).
 
     Only a crop around the person is rendered (at ``supersample`` times the resolution,
     then area-averaged), so the cost does not depend on the frame size.
     """
     H = height
     rs = app.radius_scale
-    pad = 0.12 * H
+    pad = (0.12 if hat is None else 0.17) * H   # a hat's crown and brim reach further
     lo = np.floor(np.nanmin(kps, axis=0) - pad).astype(int)
     hi = np.ceil(np.nanmax(kps, axis=0) + pad).astype(int)
     W, Hf = frame_size
@@ -136,6 +176,8 @@ def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
                    app.skin, shade=0.3)
         cv.disc(head + fwd * 0.95 * hr + np.array([0, 0.12 * hr]), 0.16 * hr, app.skin)  # nose
         cv.disc(head + fwd * 0.55 * hr + np.array([0, -0.1 * hr]), 0.09 * hr, (40, 30, 30))
+        if hat is not None:
+            draw_hat(cv, head, hr, direction, hat[0], hair if hat[1] is None else hat[1])
 
     arm(far, 0.96 * far_shade)
     leg(far, far_shade)

@@ -74,15 +74,22 @@ class Canvas:
     def disc(self, c, r: float, colour, shade: float = 0.35) -> None:
         self.capsule(c, c, r, r, colour, shade=shade)
 
-    def ellipse(self, c, rx: float, ry: float, colour, shade: float = 0.3) -> None:
-        """Paint a shaded axis-aligned ellipse."""
+    def ellipse(self, c, rx: float, ry: float, colour, shade: float = 0.3,
+                above: float | None = None) -> None:
+        """Paint a shaded axis-aligned ellipse (``above``: only its part above that image
+        row, anti-aliased along it -- a dome, such as a hat's crown)."""
         c = np.asarray(c, float)
-        win = self._window(c - [rx, ry], c + [rx, ry])
+        lo, hi = c - [rx, ry], c + [rx, ry]
+        if above is not None:
+            hi[1] = min(hi[1], above + 1.0)
+        win = self._window(lo, hi)
         if win is None:
             return
         sl, px, py = win
         q = np.hypot((px - c[0]) / rx, (py - c[1]) / ry)
         cover = np.clip((1.0 - q) * min(rx, ry) * self.scale + 0.5, 0.0, 1.0)
+        if above is not None:
+            cover = cover * np.clip((above - py) * self.scale + 0.5, 0.0, 1.0)
         bright = (1 - shade) + shade * np.sqrt(np.clip(1 - q ** 2, 0, 1))
         col = np.clip(np.asarray(colour, float)[None, None, :] * bright[..., None], 0, 255)
         self.paint(sl, cover, col)

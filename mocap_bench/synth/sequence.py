@@ -169,7 +169,8 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             apply_shadow(img, (feet.min(), feet.max()), ground_y, body_h)
             rgb, alpha, (ox, oy) = draw_person(kps[i], shape.height, direction, app, (W, Himg),
                                                far_shade=far_shade,
-                                               bag=app.shoes if look.bag else None)
+                                               bag=app.shoes if look.bag else None,
+                                               hat=look.hat)
             h, w = alpha.shape
             if look.cast is not None:
                 full = np.zeros((Himg, W), np.float32)
@@ -220,6 +221,9 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
                             "still_side": held if look.arms == "still" else None,
                             **{k: round(v, 2) for k, v in look.arm_params.items()
                                if isinstance(v, float)}}
+        if look.hat is not None:   # what the hats look drew
+            meta["hat"] = {"style": look.hat[0],
+                           "rgb": None if look.hat[1] is None else [int(v) for v in look.hat[1]]}
         if cam is not None:
             meta["camera"] = {"hfov_deg": round(cam.hfov_deg, 2), "height_m": round(cam.height_m, 3),
                               "depth_m": round(cam.depth_m, 3), "focal_px": round(cam.focal_px, 2),
