@@ -378,7 +378,8 @@ def build_parser() -> argparse.ArgumentParser:
     from .synth.flags import add_render_flags
     p.add_argument("--look", choices=LOOKS, default="colour",
                    help="appearance class: grayscale, dark clothes on a light floor, clothes "
-                        "the background's colour, a low sun's shadow, other arm behaviour ...")
+                        "the background's colour, a low sun's shadow, other arm behaviour, "
+                        "a hat ...")
     add_render_flags(p)   # --fps --pole --far-shade --radius-scale --perspective --lean
     p.set_defaults(func=cmd_synth)
     return ap
