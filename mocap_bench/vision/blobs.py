@@ -103,7 +103,13 @@ def _group_head_fraction(lab: np.ndarray, small: np.ndarray, labels: tuple[int, 
     """:func:`head_fraction` of the groups ``labels`` inside ``box`` (half-resolution
     x0, y0, x1, y1): one group's, or stacked parts joined into one."""
     x0, y0, x1, y1 = box
-    return head_fraction(np.isin(lab[y0:y1, x0:x1], labels) & (small[y0:y1, x0:x1] > 0))
+    return head_fraction(_in_labels(lab[y0:y1, x0:x1], labels) & (small[y0:y1, x0:x1] > 0))
+
+
+def _in_labels(lab: np.ndarray, labels: tuple[int, ...]) -> np.ndarray:
+    """``np.isin(lab, labels)``; one label (the usual blob) by one comparison, which
+    costs a small part of ``isin``'s general path."""
+    return lab == labels[0] if len(labels) == 1 else np.isin(lab, labels)
 
 
 def join_stacked(blobs: list[Blob], max_gap: float = 0.35, min_overlap: float = 0.3,
@@ -211,7 +217,7 @@ class BlobLabels:
         if x1 <= x0 or y1 <= y0:
             return out
         labels = blob.label if isinstance(blob.label, tuple) else (blob.label,)
-        sub = np.isin(self.lab[y0 // 2:(y1 + 1) // 2 + 1, x0 // 2:(x1 + 1) // 2 + 1], labels)
+        sub = _in_labels(self.lab[y0 // 2:(y1 + 1) // 2 + 1, x0 // 2:(x1 + 1) // 2 + 1], labels)
         up = np.repeat(np.repeat(sub, 2, axis=0), 2, axis=1)
         sy_, sx_ = y0 - 2 * (y0 // 2), x0 - 2 * (x0 // 2)
         up = up[sy_:sy_ + (y1 - y0), sx_:sx_ + (x1 - x0)]

@@ -158,9 +158,12 @@ def _edge_maps(feats: FrameFeatures) -> np.ndarray:
     return cm
 
 
-def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray | None
-           ) -> tuple[np.ndarray, np.ndarray | None]:
-    """Padded (sil, residual) of a context, and its padded occlusion (None if empty)."""
+def _stack(feats: FrameFeatures, residual: np.ndarray | None, occlusion: np.ndarray | None,
+           keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Padded (sil, residual) of a context, and its padded occlusion (None if empty).
+
+    ``keep`` (bool, the crop's size) instead of ``residual``: the residual is the
+    silhouette where ``keep``, multiplied straight into its place (no array between)."""
     h, w = feats.shape
     sp = getattr(feats, "_sil_pad", None)
     if sp is None:   # the padded silhouette, once per frame; each context copies it
@@ -168,7 +171,10 @@ def _stack(feats: FrameFeatures, residual: np.ndarray, occlusion: np.ndarray | N
         sp[1:-1, 1:-1, 0] = feats.sil
         feats._sil_pad = sp
     im = sp.copy()
-    im[1:-1, 1:-1, 1] = residual
+    if keep is not None:
+        np.multiply(feats.sil, keep, out=im[1:-1, 1:-1, 1])
+    else:
+        im[1:-1, 1:-1, 1] = residual
     om = None
     if occlusion is not None and occlusion.any():
         om = np.zeros((h + 2, w + 2, 1), np.float32)
@@ -317,15 +323,14 @@ def _lens_frames(x0: np.ndarray, y0: np.ndarray, ex: np.ndarray, ey: np.ndarray,
     each cone's origin about the principal point and its axis by ``k`` scales all its
     points (:func:`_through_lens`, four numbers per cone instead of every point).  The
     unit axes the orientation term reads stay the caller's."""
-    frames = np.stack([x0, y0, ex, ey], -1)
-    if lens is None or lens.is_flat():
-        return frames
-    k = _lens_scales(lens, tuple(int(i) for i in seg), 1, direction)
+    k = None
+    if lens is not None and not lens.is_flat():
+        k = _lens_scales(lens, tuple(int(i) for i in seg), 1, direction)
     if k is None:
-        return frames
+        return np.stack([x0, y0, ex, ey], -1)
     k = k[..., 0]                                   # (1, S) or (N, S)
     c = _lens_centre(lens, feats, padded=True)
-    out = np.empty_like(frames)
+    out = np.empty(x0.shape + (4,), np.result_type(x0, y0, ex, ey))
     out[..., 0] = c[0] + k * (x0 - c[0])
     out[..., 1] = c[1] + k * (y0 - c[1])
     out[..., 2] = k * ex
@@ -389,14 +394,14 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
         if last - first + 1 != len(pos):
             raise ValueError(f"{limb}: its segments are not consecutive in the depth order")
         occl = front_i > last + 1                    # a part drawn in front of it
-        residual = feats.sil * ~(occl | ((back_i > 0) & (back_i < first + 1)))
+        im, om = _stack(feats, None, occl, keep=~(occl | ((back_i > 0) & (back_i < first + 1))))
+        residual = im[1:-1, 1:-1, 1]                 # the silhouette less the other parts
         root = kps[KP[LIMBS[limb][0]]]
         reach = 1.1 * {"arm": shape_w.upper_arm + shape_w.forearm,
                        "leg": shape_w.thigh + shape_w.shank + shape_w.foot}[limb[2:]]
         x0, x1 = int(max(0, root[0] - reach)), int(min(w, root[0] + reach + 1))
         y0, y1 = int(max(0, root[1] - reach)), int(min(h, root[1] + reach + 1))
         R = float(residual[y0:y1, x0:x1].sum()) if x1 > x0 and y1 > y0 else 0.0
-        im, om = _stack(feats, residual, occl)
         out[limb] = LimbContext(limb, _template(own, p), im, _edge_maps(feats), om, R,
                                 p.a_for(limb))
     return out
@@ -844,7 +849,8 @@ def _errors(cost: np.ndarray, vis: np.ndarray | None, outside: np.ndarray,
     else:
         eb_num = np.einsum("ij,ij->i", vis, cost)
         eb_den = vis.sum(1)
-    e_r = np.clip((outside + R - np.minimum(covered, R)) / (area + R), 0.0, 1.0)
+    # np.clip's values by a minimum and a maximum (its dispatch costs more than both)
+    e_r = np.minimum(np.maximum((outside + R - np.minimum(covered, R)) / (area + R), 0.0), 1.0)
     e_b = np.where(eb_den >= 3, eb_num / np.maximum(eb_den, 1e-9), 0.5)
     return e_b.astype(float), e_r.astype(float)
 

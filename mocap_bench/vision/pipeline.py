@@ -26,7 +26,7 @@ from .background import load_background, median_background, temporal_median, tem
 from .resample import halvings, scale_frame, scale_region, target_size
 from .blobs import Blob, BlobFollower, find_blobs, person_fill
 from .features import FrameFeatures, crop_box, extract_features, working_scale
-from .silhouette import SilhouetteParams, compensate_exposure, foreground_mask
+from .silhouette import SilhouetteParams, compensate_exposure, foreground_mask, noise_floors
 
 
 @dataclass
@@ -59,9 +59,11 @@ def estimate_walker_height(frames: list[np.ndarray], bg: np.ndarray,
     ``threads`` > 1: the frames' silhouettes on that many threads (OpenCV and NumPy
     release the GIL on whole frames; the result is the same)."""
     H = bg.shape[0]
+    floors = None if noise is None else noise_floors(noise, p)
 
     def tallest(f: np.ndarray) -> int | None:
-        blobs, _ = find_blobs(foreground_mask(f, bg, p, noise), min_area=int(0.002 * bg.size / 3))
+        blobs, _ = find_blobs(foreground_mask(f, bg, p, noise, floors),
+                              min_area=int(0.002 * bg.size / 3))
         ok = [b.h for b in blobs if b.h >= 0.12 * H and b.h >= 1.15 * b.w and person_fill(b)
               and b.x0 > 1 and b.x1 < bg.shape[1] - 1]
         return max(ok) if ok else None
@@ -205,6 +207,7 @@ class FramePipeline:
             self.source.restart()  # decode again at full resolution (a second pass)
         self.size_w = (self.bg.shape[1], self.bg.shape[0])
         self.noise = cv2.resize(noise0, self.size_w, interpolation=cv2.INTER_LINEAR)
+        self.floors = noise_floors(self.noise, self.sil_params)
         self.min_area = int(0.0015 * self.size_w[0] * self.size_w[1])
 
     def _reduce(self, img: np.ndarray, scale: float,
@@ -256,7 +259,7 @@ class FramePipeline:
         # a cloud or auto-exposure: the window back to the background's brightness
         region = compensate_exposure(fw[ry0:ry1, rx0:rx1], self.bg[ry0:ry1, rx0:rx1])
         mask = foreground_mask(region, self.bg[ry0:ry1, rx0:rx1], self.sil_params,
-                               self.noise[ry0:ry1, rx0:rx1])
+                               self.noise[ry0:ry1, rx0:rx1], self.floors[ry0:ry1, rx0:rx1])
         # the height of the person looked for: the followed walker's, else the set-up's
         person_h = (follower.height if follower.walker is not None and follower.height
                     else self.body_height_guess * self.scale)

@@ -157,22 +157,47 @@ def texture_correlation(frame: np.ndarray, bg: np.ndarray, win: int = 7,
     return ncc, sd
 
 
+def noise_floors(noise: np.ndarray, p: SilhouetteParams = SilhouetteParams()) -> np.ndarray:
+    """The per-pixel parts of :func:`foreground_mask`'s two thresholds as whole grey
+    levels, (h, w, 2) uint8: ``floor(k_pixel * noise)`` and ``floor(k_weak * noise)``
+    (float32 products, as the mask forms them), at most 255.
+
+    A difference ``d`` (an integer) exceeds a threshold ``t >= 0`` exactly when it exceeds
+    ``floor(t)``, and ``floor(max(a, b)) = max(floor a, floor b)``: so the mask compares
+    uint8 with uint8 -- the same pixels as the float32 comparison, in a quarter of its
+    time -- and the video's noise map is turned into these once, not every frame."""
+    out = np.empty(noise.shape + (2,), np.uint8)
+    for j, k in enumerate((p.k_pixel, p.k_weak)):
+        out[..., j] = np.minimum(np.floor(k * noise), 255.0)
+    return out
+
+
+def _floor8(t: float) -> np.uint8:
+    """A frame's threshold as the whole grey level the comparison with it turns on (the
+    float32 value the float comparison would use), at most 255."""
+    return np.uint8(min(np.floor(np.float32(t)), 255.0))
+
+
 def foreground_mask(frame: np.ndarray, bg: np.ndarray,
                     p: SilhouetteParams = SilhouetteParams(),
-                    noise: np.ndarray | None = None) -> np.ndarray:
+                    noise: np.ndarray | None = None,
+                    floors: np.ndarray | None = None) -> np.ndarray:
     """Binary foreground (uint8 0/1) of a BGR frame against a BGR background.
 
     ``noise``: the background's per-pixel temporal spread (grey levels, float32, the
-    frame's size), from :func:`~mocap_bench.vision.background.temporal_spread`.
+    frame's size), from :func:`~mocap_bench.vision.background.temporal_spread`;
+    ``floors``: :func:`noise_floors` of it, when the caller keeps them (a video's
+    frames share one noise map).
     """
     d = difference(frame, bg)
     sigma = _robust_sigma(d)
     thr = max(p.min_thr, p.k_noise * sigma)
     weak_thr = max(p.weak_thr, p.k_weak * sigma)
     if noise is not None:
-        df = d.astype(np.float32)
-        fg = df > np.maximum(thr, p.k_pixel * noise)
-        weak = df > np.maximum(weak_thr, p.k_weak * noise)
+        if floors is None:
+            floors = noise_floors(noise, p)
+        fg = d > np.maximum(floors[..., 0], _floor8(thr))
+        weak = d > np.maximum(floors[..., 1], _floor8(weak_thr))
     else:
         fg = d > thr
         weak = d > weak_thr
@@ -180,7 +205,8 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
         # weak-only pixels in thin rims are the blurred edge of a strong region (partial
         # cover): an opening drops them, so that only whole low-contrast regions join
         rim_free = cv2.morphologyEx((weak & ~fg).astype(np.uint8), cv2.MORPH_OPEN, _disc(2))
-        fg = _hysteresis(fg, fg | (rim_free > 0))
+        if rim_free.any():   # (none left: every weak pixel is a strong one, fg stands)
+            fg = _hysteresis(fg, fg | (rim_free > 0))
     idx = np.flatnonzero(fg)
     if idx.size:
         f = frame.reshape(-1, 3)[idx].astype(np.float32)
