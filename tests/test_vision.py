@@ -604,3 +604,23 @@ def test_median32_and_exposure_gain_are_numpy_s_median_and_channel_sums():
     ok = g > 48
     assert exposure_gain(frame, bg) == float(np.median(f[ok] / g[ok]))
     assert abs(exposure_gain(frame, bg) - 0.8) < 0.01
+
+
+def test_the_silhouettes_uint8_thresholds_are_its_float_ones():
+    """silhouette.noise_floors and _floor8: comparing the uint8 difference with whole grey
+    levels picks exactly the pixels the float32 comparison picks, thresholds that fall
+    on whole levels, past 255 and the frame's own included."""
+    from mocap_bench.vision.silhouette import SilhouetteParams, _floor8, noise_floors
+
+    rng = np.random.default_rng(3)
+    p = SilhouetteParams()
+    d = rng.integers(0, 256, (60, 70), dtype=np.uint8)
+    noise = np.concatenate([rng.random((60, 50), dtype=np.float32) * 12,
+                            rng.integers(0, 8, (60, 15)).astype(np.float32),   # k * n whole
+                            np.full((60, 5), 90.0, np.float32)], axis=1)       # past 255
+    fl = noise_floors(noise, p)
+    for thr in (12.0, 13.5, 20.0, 254.9, 300.0, float(np.nextafter(np.float32(14), 0))):
+        for j, k in enumerate((p.k_pixel, p.k_weak)):
+            want = d.astype(np.float32) > np.maximum(thr, k * noise)
+            got = d > np.maximum(fl[..., j], _floor8(thr))
+            assert np.array_equal(want, got), (thr, k)
