@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,7 +50,8 @@ class PostureTable:
 
 
 def _fmt(v: float, digits: int) -> str:
-    return "" if not np.isfinite(v) else f"{v:.{digits}f}"
+    # math.isfinite: np.isfinite's answer on a scalar at a tenth of its cost (every cell)
+    return "" if not math.isfinite(v) else f"{v:.{digits}f}"
 
 
 def write_posture_csv(path: str | Path, t: PostureTable) -> None:
