@@ -2649,8 +2649,8 @@ def test_the_shadow_texture_test_sees_each_candidate_as_the_whole_frame_would(mo
     calls = []
     real = S.texture_correlation
 
-    def spy(fr, b, win=7, highpass=0.0):
-        out = real(fr, b, win, highpass)
+    def spy(fr, b, win=7, highpass=0.0, **kw):
+        out = real(fr, b, win, highpass, **kw)
         calls.append((fr, win, highpass, out[0]))
         return out
 

@@ -624,3 +624,17 @@ def test_the_silhouettes_uint8_thresholds_are_its_float_ones():
             want = d.astype(np.float32) > np.maximum(thr, k * noise)
             got = d > np.maximum(fl[..., j], _floor8(thr))
             assert np.array_equal(want, got), (thr, k)
+
+
+def test_the_high_passed_texture_test_needs_no_plain_spread():
+    """texture_correlation(..., with_sd=False): the high-passed correlation as with the
+    plain spread computed beside it (the spread's moments are not the high-pass's)."""
+    from mocap_bench.vision.silhouette import texture_correlation
+
+    rng = np.random.default_rng(4)
+    bg = rng.integers(40, 200, (40, 50, 3), dtype=np.uint8)
+    fr = np.clip(bg.astype(int) * 0.6 + rng.integers(-5, 6, bg.shape), 0, 255).astype(np.uint8)
+    n1, sd = texture_correlation(fr, bg, 7, 1.5)
+    n2, none = texture_correlation(fr, bg, 7, 1.5, with_sd=False)
+    assert none is None and sd is not None and np.array_equal(n1, n2)
+    assert not np.array_equal(n1, texture_correlation(fr, bg, 7, 0.0)[0])

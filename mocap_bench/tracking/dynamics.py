@@ -144,7 +144,7 @@ def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
     iv = model.intervals if intervals is None else intervals
     lo = iv[cols, 0]
     hi = iv[cols, 1]
-    return np.clip(out, lo, hi)
+    return np.minimum(np.maximum(out, lo), hi)   # np.clip's values, without its dispatch
 
 
 @lru_cache(maxsize=64)

@@ -128,7 +128,8 @@ def _robust_sigma(d: np.ndarray) -> float:
 
 
 def texture_correlation(frame: np.ndarray, bg: np.ndarray, win: int = 7,
-                        highpass: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                        highpass: float = 0.0, with_sd: bool = True
+                        ) -> tuple[np.ndarray, np.ndarray | None]:
     """Local normalized cross-correlation of frame and background luminance, and the
     background's local standard deviation (both float32, the frame's size).
 
@@ -137,14 +138,17 @@ def texture_correlation(frame: np.ndarray, bg: np.ndarray, win: int = 7,
     correlation of both images less their Gaussian blur of that sigma -- a soft shadow's
     brightness ramp (linear over a few pixels: a Gaussian keeps it, so the difference
     drops it) no longer dominates the window, the floor's grain under it still
-    correlates; the standard deviation stays the plain background's.
+    correlates; the standard deviation stays the plain background's.  ``with_sd=False``
+    (with ``highpass``): no standard deviation (None), for a caller that has it.
     """
     f = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(np.float32) if frame.ndim == 3 else frame.astype(np.float32)
     b = cv2.cvtColor(bg, cv2.COLOR_BGR2GRAY).astype(np.float32) if bg.ndim == 3 else bg.astype(np.float32)
     k = (win, win)
-    mb = cv2.boxFilter(b, -1, k)
-    vb = np.maximum(cv2.boxFilter(b * b, -1, k) - mb * mb, 0.0)
-    sd = np.sqrt(vb)
+    sd = None
+    if with_sd or highpass <= 0:
+        mb = cv2.boxFilter(b, -1, k)
+        vb = np.maximum(cv2.boxFilter(b * b, -1, k) - mb * mb, 0.0)
+        sd = np.sqrt(vb)
     if highpass > 0:   # the moments of the high-passed background (sd stays the plain one's)
         f = f - cv2.GaussianBlur(f, (0, 0), highpass)
         b = b - cv2.GaussianBlur(b, (0, 0), highpass)
@@ -255,7 +259,7 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
                     sy0, sy1 = max(int(ny.min()) - pad, y0), min(int(ny.max()) + pad + 1, y1)
                     sx0, sx1 = max(int(nx.min()) - pad, x0), min(int(nx.max()) + pad + 1, x1)
                     nh, _ = texture_correlation(frame[sy0:sy1, sx0:sx1], bg[sy0:sy1, sx0:sx1],
-                                                p.ncc_win, p.ncc_highpass)
+                                                p.ncc_win, p.ncc_highpass, with_sd=False)
                     ncc[need] = np.maximum(ncc[need], nh[ny - sy0, nx - sx0]
                                            + (p.shadow_ncc - p.shadow_ncc_hp))
             shadow = cand & np.where(textured, ncc > p.shadow_ncc, sat > p.colour_sat)
