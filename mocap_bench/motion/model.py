@@ -124,17 +124,15 @@ class MotionModel:
                          ) -> tuple[np.ndarray, np.ndarray]:
         """Slope and residual std of the child on the parent at ``phase`` (circular
         linear interpolation): ``child - u_c = beta (parent - u_p) + N(0, res)``."""
-        b, r = self.phase_beta[pair, side], self.phase_resid[pair, side]
         if isinstance(phase, float):   # the tracker's one phase: the same sums in floats
             t = phase % self.T
             i0 = math.floor(t)
-            w = t - i0
-            i1 = (i0 + 1) % self.T
-            return b[i0] * (1 - w) + b[i1] * w, r[i0] * (1 - w) + r[i1] * w
-        t = np.asarray(phase, dtype=float) % self.T
-        i0 = np.floor(t).astype(int)
+        else:
+            t = np.asarray(phase, dtype=float) % self.T
+            i0 = np.floor(t).astype(int)
         w = t - i0
         i1 = (i0 + 1) % self.T
+        b, r = self.phase_beta[pair, side], self.phase_resid[pair, side]
         return b[i0] * (1 - w) + b[i1] * w, r[i0] * (1 - w) + r[i1] * w
 
     def clamp(self, angles: np.ndarray) -> np.ndarray:

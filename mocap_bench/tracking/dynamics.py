@@ -95,6 +95,14 @@ def predict_mean(q_prev: np.ndarray, u_t: np.ndarray, u_prev: np.ndarray,
     return p.a * u_t + p.b * u_prev + p.g * q_prev
 
 
+def swung(u: np.ndarray, swing: tuple) -> np.ndarray:
+    """The model's mean pose ``u`` with her own swing ``(gain, cycle mean)``: its
+    deviation from the mean over the cycle times her gain (an arm in the pockets or
+    hanging still barely swings; Tracker._measure_held)."""
+    g, c = swing
+    return c + g * (u - c)
+
+
 def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
               phase: float, phase_prev: float, p: DynamicsParams, rng: np.random.Generator,
               scale: float = 1.0, intervals: np.ndarray | None = None,
@@ -115,9 +123,8 @@ def propagate(particles: np.ndarray, names: tuple[str, ...], model: MotionModel,
     cols = [ANGLE_IDX[n] for n in names]
     u_t, s_t = model.at_phase(np.array(phase))
     u_p, s_p = model.at_phase(np.array(phase_prev))
-    if swing is not None:   # (gain, cycle mean): her swing about the model's mean
-        g, c = swing
-        u_t, u_p = c + g * (u_t - c), c + g * (u_p - c)
+    if swing is not None:
+        u_t, u_p = swung(u_t, swing), swung(u_p, swing)
     if offset is not None:
         u_t, u_p = u_t.copy(), u_p.copy()
         u_t[cols] += offset

@@ -64,7 +64,7 @@ from ..vision.crossing import crossing_costs
 from ..vision.pipeline import FramePipeline, Observation
 from .armstyle import grid_peak, held_elbow, swing_fit
 from .condensation import ess, normalize, systematic_resample, weighted_mean
-from .dynamics import DynamicsParams, predict_mean, propagate
+from .dynamics import DynamicsParams, predict_mean, propagate, swung
 from .leftright import N_EVIDENCE, hypothesis_costs, log_ratio, lr_parts, mirrored
 from .refcycle import locate_phase, locate_rate, normalized_silhouette, step_frames
 from .results import FrameResult, LimbState
@@ -1374,7 +1374,7 @@ class Tracker:
         u, _ = self.model.at_phase(np.array(s.phase))
         sw = s.swing.get(limb)
         if sw is not None:   # her swing about the model's cycle mean
-            u = sw[1] + sw[0] * (u - sw[1])
+            u = swung(u, sw)
         dev = est - u[idx]
         r = min(1.0, 1.0 / (self.st.arm_offset_tau * self.pipeline.info.fps))
         old = s.offset.get(limb, np.zeros(len(idx)))
