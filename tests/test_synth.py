@@ -333,3 +333,41 @@ def test_a_hat_stands_above_her_head_and_changes_no_truth(tmp_path, assets):
     a = read_posture_csv(tmp_path / "colour" / "gt_posture.csv").angles
     b = read_posture_csv(tmp_path / "hats" / "gt_posture.csv").angles
     assert np.array_equal(a, b)
+
+
+def test_creases_fold_the_trousers_inside_their_outline(tmp_path, assets):
+    """synth --look creases: dark lines across the trouser legs (what real trousers show
+    inside the legs and the crossing edges read), inside the legs' outline -- the
+    silhouette is the one the same body draws without them -- and the ground truth is
+    the same walk's as in the default look; meta.json lists the folds."""
+    from mocap_bench.synth.appearance import random_appearance
+    from mocap_bench.synth.looks import FOLD_PLACES, draw_look, dress
+    from mocap_bench.synth.person import draw_person
+    from mocap_bench.synth.sequence import SynthSettings, synthesize
+
+    looks = [draw_look("creases", s) for s in range(40)]
+    for lk in looks:
+        assert 4 <= len(lk.folds) <= 8
+        for seg, t, ang, dark in lk.folds:
+            assert any(seg == g and lo <= t <= hi for g, lo, hi in FOLD_PLACES)
+            assert 55 <= ang <= 125 and 0.3 <= dark <= 0.6
+    assert 0.2 < np.mean([lk.gray for lk in looks]) < 0.6
+    m = assets / "deepmimic/0walk_forward.txt"
+    meta = synthesize(m, tmp_path / "c", SynthSettings(seed=3, look="creases", max_frames=12))
+    synthesize(m, tmp_path / "d", SynthSettings(seed=3, max_frames=12))
+    assert len(meta["folds"]) == len(draw_look("creases", 3).folds)
+    a = read_posture_csv(tmp_path / "c" / "gt_posture.csv").angles
+    b = read_posture_csv(tmp_path / "d" / "gt_posture.csv").angles
+    assert np.array_equal(a, b)
+    # the same body drawn with and without the folds: same outline, darker lines inside
+    kps = read_joints_csv(tmp_path / "c" / "gt_joints2d.csv")[1][4]
+    lk = draw_look("creases", 3)
+    app = dress(random_appearance(np.random.default_rng(0)), lk)
+    assert not app.shorts
+    plain = draw_person(kps, meta["body_height_px"], 1, app, (384, 288))
+    folded = draw_person(kps, meta["body_height_px"], 1, app, (384, 288), folds=lk.folds)
+    assert plain[2] == folded[2] and np.allclose(plain[1], folded[1], atol=1e-6)
+    d = folded[0].sum(axis=2) - plain[0].sum(axis=2)
+    assert d.max() <= 1e-6 and (d < -30).sum() > 20           # only darker, and visibly
+    inside = plain[1] > 0.99
+    assert np.all(inside[d < -30])                             # within the outline

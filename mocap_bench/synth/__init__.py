@@ -6,6 +6,6 @@ shadow, sensor noise, blur and video compression.
 """
 
 LOOKS = ("colour", "gray", "dark_on_light", "light_on_dark", "matched", "low_contrast",
-         "low_sun", "arms", "hats")
+         "low_sun", "arms", "hats", "creases")
 """Appearance classes of ``synth --look`` (drawn by :mod:`.looks`); here so that the
 command line can list them without importing the renderer."""

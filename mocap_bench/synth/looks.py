@@ -28,6 +28,15 @@ sequences stay bit-identical for a given seed:
     hat; :data:`HAT_STYLES`), of the hair's, the wall's or its own colour, in colour
     or grayscale: the top of the blob is no longer the top of her head, and a brim
     makes the head wider than any head the body model draws.
+``creases``
+    long trousers with folds: dark lines across the legs at the knee, above the ankle
+    and below the hip (:data:`FOLD_PLACES`), at 55-125 deg to the leg's axis, 30-60 %
+    darker than the cloth, grayscale or colour.  Real trousers have creases and seams
+    inside the legs' outline; our smooth shaded cones had none, and the left/right
+    decision's crossing edges (``vision/crossing.py``: edges inside the legs' overlap
+    run along the near leg) read them: on 240 tuning walks of the other looks that cue
+    said the right order in 231, on the real clip and its nine re-encoded copies
+    (``scripts/real_variants.py``) in 2 of 10.
 
 Every class but ``colour`` also draws how much darker the far arm and leg are (0.6 to 1,
 a fifth of them not darker at all): in the default look they are always 0.75 as bright,
@@ -67,6 +76,7 @@ class Look:
     bag: bool = False
     hat: tuple | None = None              # (style, RGB): a hat (person.py, HAT_STYLES)
     far_shade: float = 0.75               # brightness of the far arm and leg (person.py)
+    folds: tuple = ()                     # (segment, t, angle deg, darkness): creases
 
 
 HAT_STYLES = ("cap", "beanie", "brim", "sun")
@@ -74,6 +84,12 @@ HAT_STYLES = ("cap", "beanie", "brim", "sun")
 the hair with a peak ahead; a beanie covers the top of the head, a little higher; a
 brimmed hat's crown stands ~0.7 head radii above the hair (~4 % of her height) over a
 brim 1.6 head radii to each side; a sun hat's brim reaches 2.1 head radii."""
+
+
+FOLD_PLACES = (("thigh", 0.1, 0.35), ("thigh", 0.72, 0.95), ("shank", 0.03, 0.25),
+               ("shank", 0.7, 0.95))
+"""Where the creases look folds the trousers: (segment, t range along it from its
+proximal end): below the hip, above and below the knee, above the ankle."""
 
 
 def _grey(v: float) -> np.ndarray:
@@ -152,6 +168,17 @@ def _draw(name: str, rng: np.random.Generator) -> Look:
         elif u >= 0.45:
             colour = tuple(int(v) for v in rng.uniform(20, 235, 3))
         return Look(name, hat=(style, colour), wall=wall, gray=bool(rng.random() < 0.4))
+    if name == "creases":
+        folds = []
+        for seg, lo, hi in FOLD_PLACES:
+            for _ in range(int(rng.integers(1, 3))):
+                folds.append((seg, float(rng.uniform(lo, hi)), float(rng.uniform(55, 125)),
+                              float(rng.uniform(0.3, 0.6))))
+        denim = rng.random() < 0.5
+        tr = (rng.uniform([25, 35, 60], [80, 95, 160]) if denim
+              else rng.uniform(30, 220, 3))
+        return Look(name, folds=tuple(folds), trousers=tuple(int(v) for v in tr),
+                    gray=bool(rng.random() < 0.4))
     # arms
     kind = ("bent", "still", "pockets", "asym")[int(rng.integers(4))]
     params = {"elbow": float(rng.uniform(55, 95)), "swing": float(rng.uniform(0.3, 0.8)),
@@ -163,7 +190,8 @@ def _draw(name: str, rng: np.random.Generator) -> Look:
 def dress(app: Appearance, look: Look) -> Appearance:
     """The appearance with the look's clothes."""
     ch = {k: getattr(look, k) for k in ("shirt", "trousers", "shoes") if getattr(look, k) is not None}
-    if look.name in ("dark_on_light", "light_on_dark", "low_contrast") and look.trousers is not None:
+    if look.name in ("dark_on_light", "light_on_dark", "low_contrast", "creases") \
+            and look.trousers is not None:
         ch["shorts"] = False
     return replace(app, **ch) if ch else app
 

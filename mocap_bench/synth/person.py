@@ -82,20 +82,40 @@ def draw_hat(cv: Canvas, head: np.ndarray, hr: float, direction: int, style: str
         raise ValueError(f"unknown hat style {style!r}")
 
 
+def draw_fold(cv: Canvas, p0: np.ndarray, p1: np.ndarray, r: float, t: float,
+              angle: float, colour, width: float) -> None:
+    """A crease across a limb from ``p0`` to ``p1`` (radius ``r`` there): a thin dark
+    line through the point at ``t`` along it, at ``angle`` deg to its axis, ending
+    inside its outline (a line at angle a leaves a cone of radius r at r / sin a from
+    the axis point; it stops at 0.8 of that)."""
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    v = p1 - p0
+    n = float(np.linalg.norm(v))
+    if n < 1e-9:
+        return
+    u = v / n
+    a = np.deg2rad(angle)
+    d = np.array([u[0] * np.cos(a) - u[1] * np.sin(a), u[0] * np.sin(a) + u[1] * np.cos(a)])
+    c = p0 + t * v
+    half = 0.8 * max(r - width, 0.0) / max(abs(np.sin(a)), 0.5)
+    cv.capsule(c - half * d, c + half * d, width, width, colour, shade=0.1)
+
+
 def _shade(c, k: float) -> np.ndarray:
     return np.asarray(c, float) * k
 
 
 def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
                 frame_size: tuple[int, int], supersample: int = 3, far_shade: float = 0.75,
-                bag: tuple | None = None, hat: tuple | None = None
+                bag: tuple | None = None, hat: tuple | None = None, folds: tuple = ()
                 ) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
     """Render a person; return RGB (h, w, 3) float, alpha (h, w), and the top-left corner.
 
     ``far_shade`` darkens the far arm and leg (1.0: as bright as the near ones);
     ``bag`` (RGB) hangs a shoulder bag at the near hip, in front of the trunk and legs
     and behind the near arm.  ``hat`` (style, RGB or None for the hair's colour): a hat
-    on her head (:func:`draw_hat`).
+    on her head (:func:`draw_hat`).  ``folds``: creases across the trouser legs, each
+    (segment, t, angle to the axis in deg, darkness) (:func:`draw_fold`).
 
     Only a crop around the person is rendered (at ``supersample`` times the resolution,
     then area-averaged), so the cost does not depend on the frame size.
@@ -124,6 +144,14 @@ def draw_person(kps: np.ndarray, height: float, direction: int, app: Appearance,
                    _R["thigh"][1] * H * rs, trousers)
         cv.capsule(k[f"{s}_knee"], k[f"{s}_ankle"], _R["shank"][0] * H * rs,
                    _R["shank"][1] * H * rs, skin if app.shorts else trousers)
+        for seg, t, ang, depth in folds:
+            if seg == "shank" and app.shorts:
+                continue
+            a, b = (k[f"{s}_hip"], k[f"{s}_knee"]) if seg == "thigh" else \
+                (k[f"{s}_knee"], k[f"{s}_ankle"])
+            r0, r1 = _R[seg][0] * H * rs, _R[seg][1] * H * rs
+            draw_fold(cv, a, b, r0 + t * (r1 - r0), t, ang, _shade(trousers, 1.0 - depth),
+                      0.004 * H)
         if app.shorts:  # short trouser leg over the knee
             mid = k[f"{s}_hip"] + 0.8 * (k[f"{s}_knee"] - k[f"{s}_hip"])
             cv.capsule(k[f"{s}_hip"], mid, _R["thigh"][0] * H * rs * 1.05,

@@ -170,7 +170,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             rgb, alpha, (ox, oy) = draw_person(kps[i], shape.height, direction, app, (W, Himg),
                                                far_shade=far_shade,
                                                bag=app.shoes if look.bag else None,
-                                               hat=look.hat)
+                                               hat=look.hat, folds=look.folds)
             h, w = alpha.shape
             if look.cast is not None:
                 full = np.zeros((Himg, W), np.float32)
@@ -221,6 +221,9 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
                             "still_side": held if look.arms == "still" else None,
                             **{k: round(v, 2) for k, v in look.arm_params.items()
                                if isinstance(v, float)}}
+        if look.folds:   # what the creases look drew
+            meta["folds"] = [{"segment": g, "t": round(t, 3), "angle_deg": round(a, 1),
+                              "darkness": round(d, 3)} for g, t, a, d in look.folds]
         if look.hat is not None:   # what the hats look drew
             meta["hat"] = {"style": look.hat[0],
                            "rgb": None if look.hat[1] is None else [int(v) for v in look.hat[1]]}
