@@ -161,3 +161,48 @@ def gait_table(g: dict) -> str:
         lines.append(f"cadence      {c['est_spm']:.1f} steps/min, true {c['true_spm']:.1f}{how} "
                      f"({c['error_pct']:+.1f} %)")
     return "\n".join(lines)
+
+
+CUES = ("contour", "arm", "crossing")
+"""The left/right decision's sources (summary.json ``lr_decisions``: ``<cue>_log_ratio``)."""
+
+
+def decision_cues(gt: np.ndarray, est: np.ndarray, decisions: list[dict]) -> list[dict]:
+    """Which of each left/right decision's sources read the right order.
+
+    ``gt``, ``est``: (N, 10) angles; ``decisions``: summary.json ``lr_decisions``.  A
+    decision is right when the track has the legs the right way round (the swap test of
+    :func:`evaluate_arrays`) in most of its frames with angles; each source's log-ratio is
+    the winner's cost over the loser's (negative: it read the winner's order), so it
+    read the right order when its sign agrees with the decision's being right, and
+    nothing at exactly 0.  Returns per decision ``{"right": bool, "<cue>": True /
+    False / None}``, decisions without angles left out.  A diagnostic of how far a
+    renderer's walks share a real camera's: on the real clip the crossing edges read
+    jeans' creases the wrong way.
+    """
+    out = []
+    for d in decisions:
+        a, b = int(d["first_frame"]), int(d["first_frame"]) + int(d["frames"])
+        e, g = est[a:b], gt[a:b]
+        ok = np.all(np.isfinite(e), axis=1) & np.all(np.isfinite(g), axis=1)
+        if not ok.any():
+            continue
+        legs_err = np.abs(e[ok] - g[ok])[:, LEG].mean(axis=1)
+        swapped = np.abs(mirror_angles(e[ok]) - g[ok])[:, LEG].mean(axis=1)
+        right = bool(np.mean(legs_err - swapped > 5.0) < 0.5)
+        row: dict = {"right": right}
+        for c in CUES:
+            v = float(d.get(f"{c}_log_ratio", 0.0))
+            row[c] = None if v == 0.0 else bool((v < 0) == right)
+        out.append(row)
+    return out
+
+
+def cue_counts(rows: list[dict]) -> str:
+    """``decision_cues`` rows as one line: per source, how many read the right order of
+    those that read one, and the decisions that were right."""
+    parts = []
+    for c in CUES:
+        said = [r[c] for r in rows if r[c] is not None]
+        parts.append(f"{c} {sum(said)}/{len(said)}")
+    return ", ".join(parts) + f"; decisions right {sum(r['right'] for r in rows)}/{len(rows)}"

@@ -27,7 +27,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.errors import MocapError  # noqa: E402
-from mocap_bench.evaluate import evaluate_files, score_gait, tracked_span  # noqa: E402
+from mocap_bench.evaluate import (cue_counts, decision_cues, evaluate_files,  # noqa: E402
+                                  score_gait, tracked_span)
 from mocap_bench.motion.stepclock import clock_from_json  # noqa: E402
 from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
 from mocap_bench.motion.gait import match_events  # noqa: E402
@@ -125,6 +126,7 @@ def main() -> int:
     per_look: dict[str, list] = {}
     per_arms: dict[str, list] = {}
     per_hat: dict[str, list] = {}
+    cues: dict[str, list] = {}   # per look, which left/right sources read the right order
     strikes = [0, 0]   # foot strikes within +-2 frames of the ground truth, and all
     cadences: list[float] = []   # per walk, % error of the tracked cadence
     for look in looks:
@@ -169,6 +171,9 @@ def main() -> int:
                    near_arm, h_err)
             rows.append(row)
             per_look.setdefault(look, []).append(row)
+            cues.setdefault(look, []).extend(decision_cues(
+                read_posture_csv(seq / "gt_posture.csv").angles,
+                read_posture_csv(est / "posture.csv").angles, summ.get("lr_decisions", [])))
             if "arms" in meta:   # the arms look, by what her arms do
                 per_arms.setdefault(arms_group(meta, near), []).append(row)
             if "hat" in meta:    # the hats look, by the hat she wears
@@ -200,6 +205,11 @@ def main() -> int:
                 print(class_row(kind, rr))
         print("(legs, arms, near-arm, swap and kp over the sequences that tracked; a failed "
               "sequence counts as coverage 0 and height error 100 %)")
+        print("the left/right decisions' sources that read the right order (of those that "
+              "read one; summary.json lr_decisions):")
+        for look, cc in list(cues.items()) + [("all", [c for v in cues.values() for c in v])]:
+            if cc:
+                print(f"{look:14s} {cue_counts(cc)}")
     if strikes[1]:
         print(f"foot strikes within +-2 frames of the walker's own contacts: {strikes[0]} of "
               f"{strikes[1]} ({100 * strikes[0] / strikes[1]:.0f} %)")

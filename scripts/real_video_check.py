@@ -25,7 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.body import absolute_angles, keypoints_to_posture, wrap180  # noqa: E402
-from mocap_bench.evaluate import ARM, LEG  # noqa: E402
+from mocap_bench.evaluate import ARM, LEG, cue_counts, decision_cues  # noqa: E402
 from mocap_bench.io.tables import read_joints_csv, read_posture_csv  # noqa: E402
 from mocap_bench.pose import ANGLE_IDX, KEYPOINT_NAMES, KP, mirror_angles  # noqa: E402
 
@@ -160,6 +160,15 @@ def main() -> int:
               f"{100 * agree:10.0f} % of {int((m & apart).sum()):3d} {ank:9.1f}")
     gait_check(td, summ, rf, rk, d, float(post.time_s[1] - post.time_s[0]) if len(post.time_s) > 1
                else 1 / 30, a.first, a.last)
+    # which of the left/right decision's sources read her order (against the reference
+    # over the decision's own frames, which start before --first)
+    allf = np.asarray(post.frame)
+    ai = np.array([rmap.get(f, -1) for f in allf])
+    akp = np.where((ai >= 0)[:, None, None], rk[np.maximum(ai, 0)], np.nan)
+    ahe = None if rh is None else np.where((ai >= 0)[:, None, None], rh[np.maximum(ai, 0)], np.nan)
+    rows = decision_cues(reference_angles(akp, ahe, d), post.angles, summ.get("lr_decisions", []))
+    if rows:
+        print("left/right decision sources reading her order: " + cue_counts(rows))
     if a.per_joint:
         from mocap_bench.pose import ANGLE_NAMES
 

@@ -101,3 +101,33 @@ def test_the_crossing_edges_break_a_tie_and_do_not_overrule_two_outline_cues():
     assert log_ratio(a2, b2, 1.0, 2.0, cross_tiebreak=True) == pytest.approx(c2 + arm2 + 2.0 * cross2)
     # no arm evidence at all (weight 0): the crossing counts
     assert log_ratio(a, b, 0.0, 2.0, cross_tiebreak=True) == pytest.approx(contour + 2.0 * cross)
+
+
+def test_decision_cues_say_which_source_read_the_right_order():
+    """evaluate.decision_cues: a decision whose track has the legs the right way round is
+    right, its mirror wrong; a source read the right order when its sign (negative: the
+    winner's order) agrees with that, and nothing at 0; frames outside the decision and
+    decisions without angles do not count.  cue_counts tallies them."""
+    from mocap_bench.evaluate import cue_counts, decision_cues
+    from mocap_bench.pose import ANGLE_IDX
+
+    n = 60
+    t = np.arange(n) / 25.0
+    gt = np.zeros((n, 10))
+    for side, ph in (("l", 0.0), ("r", np.pi)):
+        gt[:, ANGLE_IDX[f"{side}_hip"]] = 20 * np.sin(2 * np.pi * t + ph)
+        gt[:, ANGLE_IDX[f"{side}_knee"]] = 30 + 25 * np.sin(2 * np.pi * t + ph + 1.0)
+    mirrored = gt.copy()
+    mirrored[:, 5:], mirrored[:, :5] = gt[:, :5], gt[:, 5:]
+    est = np.where(np.arange(n)[:, None] < 30, gt, mirrored)   # right, then mirrored
+    dec = [{"first_frame": 0, "frames": 30, "contour_log_ratio": -0.2,
+            "arm_log_ratio": 0.1, "crossing_log_ratio": 0.0},
+           {"first_frame": 30, "frames": 30, "contour_log_ratio": -0.2,
+            "arm_log_ratio": 0.1, "crossing_log_ratio": -0.5}]
+    rows = decision_cues(gt, est, dec)
+    assert rows[0] == {"right": True, "contour": True, "arm": False, "crossing": None}
+    assert rows[1] == {"right": False, "contour": False, "arm": True, "crossing": False}
+    assert cue_counts(rows) == "contour 1/2, arm 1/2, crossing 0/1; decisions right 1/2"
+    est2 = est.copy()
+    est2[:30] = np.nan
+    assert len(decision_cues(gt, est2, dec)) == 1
