@@ -638,3 +638,20 @@ def test_the_high_passed_texture_test_needs_no_plain_spread():
     n2, none = texture_correlation(fr, bg, 7, 1.5, with_sd=False)
     assert none is None and sd is not None and np.array_equal(n1, n2)
     assert not np.array_equal(n1, texture_correlation(fr, bg, 7, 0.0)[0])
+
+
+@pytest.mark.parametrize("gap", [0, 2, 5, 12])
+def test_a_blob_near_the_frames_edge_is_as_tall_as_its_pixels(gap):
+    """The groups are found on a dilated mask; a box the frame's edge clipped was taken
+    to the edge: a walker whose soles were within the kernel of the bottom row was
+    given that row as her soles (6 % too tall).  The box is the pixels' own, at any
+    distance from the bottom (and the top), to the half-resolution grid's pixel."""
+    m = np.zeros((240, 320), np.uint8)
+    m[240 - gap - 150:240 - gap, 100:130] = 1      # a person-sized block, gap rows above the bottom
+    m[gap:gap + 20, 200:215] = 1                   # and a small one near the top
+    blobs, _ = find_blobs(m, 50)
+    tall = max(blobs, key=lambda b: b.h)
+    assert abs(tall.y1 - (240 - gap)) <= 1 and abs(tall.y0 - (240 - gap - 150)) <= 1
+    assert abs(tall.h - 150) <= 2 and abs(tall.x0 - 100) <= 1 and abs(tall.x1 - 130) <= 1
+    top = min(blobs, key=lambda b: b.h)
+    assert abs(top.y0 - gap) <= 1 and abs(top.y1 - (gap + 20)) <= 1

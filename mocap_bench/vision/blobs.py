@@ -77,11 +77,16 @@ def find_blobs(mask: np.ndarray, min_area: int, join_px: int = 4,
         if L == 0:
             continue
         x, y, w, h, _ = stats[L]
-        # the dilation grew the group's box by the kernel's half sizes (except at borders)
-        x0 = x + kx if x > 0 else x
-        y0 = y + ky if y > 0 else y
-        x1 = x + w - kx if x + w < w2 else x + w
-        y1 = y + h - ky if y + h < h2 else y + h
+        if x > 0 and y > 0 and x + w < w2 and y + h < h2:
+            # the dilation grew the group's box by the kernel's half sizes
+            x0, y0, x1, y1 = x + kx, y + ky, x + w - kx, y + h - ky
+        else:
+            # ... less where a border clipped it: the group's own pixels' box (a walker
+            # whose feet were within the kernel of the frame's bottom was given the
+            # bottom row as her soles: 6 % too tall on a tuning walk)
+            inl = lv == L
+            gy, gx = ys[inl], xs[inl]
+            x0, y0, x1, y1 = int(gx.min()), int(gy.min()), int(gx.max()) + 1, int(gy.max()) + 1
         c = area[L] / 4
         hf = _group_head_fraction(lab, small, (int(L),), (x0, y0, x1, y1))
         blobs.append(Blob(int(2 * x0) + ox, int(2 * y0) + oy, int(min(W, 2 * max(x1, x0 + 1))) + ox,
