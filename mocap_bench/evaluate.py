@@ -55,6 +55,14 @@ class EvalResult:
                 "swap_rate": self.swap_rate, "kp_error_pct": self.kp_error_pct}
 
 
+def legs_swapped(est: np.ndarray, gt: np.ndarray) -> np.ndarray:
+    """Per frame of (N, 10) angles known in both: whether mirroring the estimate's legs
+    (left and right exchanged) would cut the legs' mean error by more than 5 deg."""
+    legs_err = np.abs(est - gt)[:, LEG].mean(axis=1)
+    mirrored = np.abs(mirror_angles(est) - gt)[:, LEG].mean(axis=1)
+    return legs_err - mirrored > 5.0
+
+
 def evaluate_arrays(gt: np.ndarray, est: np.ndarray, gt_kp: np.ndarray | None = None,
                     est_kp: np.ndarray | None = None) -> EvalResult:
     """Metrics for aligned (N, 10) angle arrays (NaN = unknown)."""
@@ -66,9 +74,7 @@ def evaluate_arrays(gt: np.ndarray, est: np.ndarray, gt_kp: np.ndarray | None = 
     ok = known & np.all(np.isfinite(gt), axis=1)
     err = np.abs(est[ok] - gt[ok])
     per = {n: float(err[:, i].mean()) for i, n in enumerate(ANGLE_NAMES)}
-    legs_err = err[:, LEG].mean(axis=1)
-    swapped = np.abs(mirror_angles(est[ok]) - gt[ok])[:, LEG].mean(axis=1)
-    swap = float(np.mean(legs_err - swapped > 5.0))
+    swap = float(np.mean(legs_swapped(est[ok], gt[ok])))
     kp = float("nan")
     if gt_kp is not None and est_kp is not None:
         g, e = gt_kp[ok], est_kp[ok]
@@ -171,10 +177,10 @@ def decision_cues(gt: np.ndarray, est: np.ndarray, decisions: list[dict]) -> lis
     """Which of each left/right decision's sources read the right order.
 
     ``gt``, ``est``: (N, 10) angles; ``decisions``: summary.json ``lr_decisions``.  A
-    decision is right when the track has the legs the right way round (the swap test of
-    :func:`evaluate_arrays`) in most of its frames with angles; each source's log-ratio is
-    the winner's cost over the loser's (negative: it read the winner's order), so it
-    read the right order when its sign agrees with the decision's being right, and
+    decision is right when the track has the legs the right way round
+    (:func:`legs_swapped`) in most of its frames with angles; each source's log-ratio
+    is the winner's cost over the loser's (negative: it read the winner's order), so
+    it read the right order when its sign agrees with the decision's being right, and
     nothing at exactly 0.  Returns per decision ``{"right": bool, "<cue>": True /
     False / None}``, decisions without angles left out.  A diagnostic of how far a
     renderer's walks share a real camera's: on the real clip the crossing edges read
@@ -187,9 +193,7 @@ def decision_cues(gt: np.ndarray, est: np.ndarray, decisions: list[dict]) -> lis
         ok = np.all(np.isfinite(e), axis=1) & np.all(np.isfinite(g), axis=1)
         if not ok.any():
             continue
-        legs_err = np.abs(e[ok] - g[ok])[:, LEG].mean(axis=1)
-        swapped = np.abs(mirror_angles(e[ok]) - g[ok])[:, LEG].mean(axis=1)
-        right = bool(np.mean(legs_err - swapped > 5.0) < 0.5)
+        right = bool(np.mean(legs_swapped(e[ok], g[ok])) < 0.5)
         row: dict = {"right": right}
         for c in CUES:
             v = float(d.get(f"{c}_log_ratio", 0.0))

@@ -135,9 +135,15 @@ def main() -> int:
             est[k] = post.angles[pmap[f]]
         if f in jmap:
             ekp[k] = jk[jmap[f]]
-    ri = np.array([rmap.get(f, -1) for f in frames])
-    rkp = np.where((ri >= 0)[:, None, None], rk[np.maximum(ri, 0)], np.nan)
-    rhe = None if rh is None else np.where((ri >= 0)[:, None, None], rh[np.maximum(ri, 0)], np.nan)
+
+    def ref_at(fs) -> tuple[np.ndarray, np.ndarray | None]:
+        """The reference's keypoints and heels at frames ``fs`` (NaN where it has none)."""
+        ri = np.array([rmap.get(f, -1) for f in fs])
+        have = (ri >= 0)[:, None, None]
+        return (np.where(have, rk[np.maximum(ri, 0)], np.nan),
+                None if rh is None else np.where(have, rh[np.maximum(ri, 0)], np.nan))
+
+    rkp, rhe = ref_at(frames)
     ref = reference_angles(rkp, rhe, d)
     err = np.abs(wrap180(est - ref))
     mir = np.abs(wrap180(mirror_angles(est) - ref))
@@ -162,11 +168,8 @@ def main() -> int:
                else 1 / 30, a.first, a.last)
     # which of the left/right decision's sources read her order (against the reference
     # over the decision's own frames, which start before --first)
-    allf = np.asarray(post.frame)
-    ai = np.array([rmap.get(f, -1) for f in allf])
-    akp = np.where((ai >= 0)[:, None, None], rk[np.maximum(ai, 0)], np.nan)
-    ahe = None if rh is None else np.where((ai >= 0)[:, None, None], rh[np.maximum(ai, 0)], np.nan)
-    rows = decision_cues(reference_angles(akp, ahe, d), post.angles, summ.get("lr_decisions", []))
+    rows = decision_cues(reference_angles(*ref_at(post.frame), d), post.angles,
+                         summ.get("lr_decisions", []))
     if rows:
         print("left/right decision sources reading her order: " + cue_counts(rows))
     if a.per_joint:
