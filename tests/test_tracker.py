@@ -622,18 +622,23 @@ def test_explore_lets_the_image_win_only_when_it_is_better(assets):
     parts = np.tile([10.0, 20.0], (50, 1))
     logw = np.zeros(50)
     far = lambda pp: -np.abs(pp[:, 1] - 90.0)              # noqa: E731  the image: elbow 90
-    p2, w2 = tr._explore(parts, logw, far(parts), [2 + 0, 2 + 1], far)
+
+    def explore(t, image, cols):   # the tracker's order: draw, weigh, then choose
+        cand = t._explorers(parts, cols)
+        return t._explore(parts, logw, image(parts), cand, image(cand))
+
+    p2, w2 = explore(tr, far, [2 + 0, 2 + 1])
     best = int(np.argmax(w2))
     assert (p2[:, 1] != 20).sum() == 5                      # 10 % of the set entered
     assert abs(p2[best, 1] - 90) < 70 - 1.0                 # the heaviest is nearer the image
     flat = lambda pp: np.zeros(len(pp))                     # noqa: E731  the far arm: flat PEF
-    p3, w3 = tr._explore(parts, logw, flat(parts), [2, 3], flat)
+    p3, w3 = explore(tr, flat, [2, 3])
     assert np.array_equal(p3, parts) and np.array_equal(w3, logw)
     # by default only the elbow is explored: the candidates keep tracked shoulders
     assert tr.st.explore_elbow_only and np.all(p2[:, 0] == 10.0)
     both = Tracker(MotionModel.load(assets / "model_default.npz"),
                    TrackerSettings(seed=1, arm_explore=0.1, explore_elbow_only=False))
-    p4, _ = both._explore(parts, logw, far(parts), [2 + 0, 2 + 1], far)
+    p4, _ = explore(both, far, [2 + 0, 2 + 1])
     assert (p4[:, 0] != 10.0).sum() == 5                    # shoulders drawn too
 
 

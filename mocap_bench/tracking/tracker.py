@@ -1314,11 +1314,17 @@ class Tracker:
                 return np.log(np.clip(1.0 + lp * st.pef.s2, 1e-6, 1.0))
             return st.beta * lp
 
-        ll = weigh(parts)
+        explore = (arm and not first and st.arm_explore > 0
+                   and (st.explore_far or limb[0] == near_side(s.direction)))
+        if explore:   # the tracked set and the explorers weighed in one evaluation
+            cand = self._explorers(parts, cols)
+            both = weigh(np.concatenate([parts, cand]))
+            ll, lc = both[:n], both[n:]
+        else:
+            ll = weigh(parts)
         logw = logw + ll
-        if (arm and not first and st.arm_explore > 0
-                and (st.explore_far or limb[0] == near_side(s.direction))):
-            parts, logw = self._explore(parts, logw, ll, cols, weigh)
+        if explore:
+            parts, logw = self._explore(parts, logw, ll, cand, lc)
         for layer in range(1, st.arm_layers if limb.endswith("arm") else st.layers):
             idx = systematic_resample(normalize(logw), self.rng)
             spread = np.std(parts, axis=0) * 0.5 + 0.5
@@ -1380,24 +1386,31 @@ class Tracker:
         old = s.offset.get(limb, np.zeros(len(idx)))
         s.offset[limb] = old + r * (dev - old)
 
-    def _explore(self, parts: np.ndarray, logw: np.ndarray, ll: np.ndarray, cols: list[int],
-                 weigh) -> tuple[np.ndarray, np.ndarray]:
-        """Let the image win where it disagrees with the motion model (arms).
-
-        A few particles (``arm_explore`` of the set) are drawn uniformly over the arm's
-        valid intervals and weighed.  Only when the best of them beats the best tracked
-        particle's log-PEF by ``explore_margin`` do they replace the lightest particles
-        (an arm held bent at 90 deg, far from the prior's 20 deg, is found in a frame or
-        two); otherwise they are dropped, so an arm the image cannot see (the far arm
-        behind the trunk, a flat PEF) keeps following eq. 6 unbiased.
-        """
+    def _explorers(self, parts: np.ndarray, cols: list[int]) -> np.ndarray:
+        """The candidates of :meth:`_explore`: ``arm_explore`` of the set drawn
+        uniformly over the arm's valid intervals (the elbow only, with
+        ``explore_elbow_only``: the shoulder a tracked particle's)."""
         n = len(parts)
         k = max(1, int(round(self.st.arm_explore * n)))
         iv = self.intervals[[c - 2 for c in cols]]
         cand = iv[:, 0] + (iv[:, 1] - iv[:, 0]) * self.rng.random((k, len(cols)))
         if self.st.explore_elbow_only:   # cols: (shoulder, elbow)
             cand[:, 0] = parts[self.rng.integers(0, n, k), 0]
-        lc = weigh(cand)
+        return cand
+
+    def _explore(self, parts: np.ndarray, logw: np.ndarray, ll: np.ndarray,
+                 cand: np.ndarray, lc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Let the image win where it disagrees with the motion model (arms).
+
+        A few particles (``arm_explore`` of the set, :meth:`_explorers`) are drawn
+        uniformly over the arm's valid intervals and weighed (``lc``, with the tracked
+        set's ``ll``).  Only when the best of them beats the best tracked
+        particle's log-PEF by ``explore_margin`` do they replace the lightest particles
+        (an arm held bent at 90 deg, far from the prior's 20 deg, is found in a frame or
+        two); otherwise they are dropped, so an arm the image cannot see (the far arm
+        behind the trunk, a flat PEF) keeps following eq. 6 unbiased.
+        """
+        k = len(cand)
         if lc.max() <= ll.max() + self.st.beta * self.st.explore_margin:
             return parts, logw
         idx = np.argsort(logw)[:k]
