@@ -42,6 +42,13 @@ HELD_OUT = ["deepmimic/0walk_forward.txt", "treadmill_events.c3d@8:"]
 
 
 def cases(quick: bool, seeds: list[int]):
+    """The walks of a seed list: (motion, seed, size, direction, occluder) each.
+
+    The direction alternates and every third walk has an occluder, counted over the
+    whole list: a seed's walks depend on its place in the list, so ``--seeds 225 226``
+    alone are not the walks 225 and 226 have in ``--seeds 221 ... 228``.  Compare runs
+    over the very same list.
+    """
     out = []
     for k, seed in enumerate(seeds):
         for motion in HELD_OUT:
@@ -102,7 +109,8 @@ def class_row(label: str, rows: list) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--seeds", type=int, nargs="+", default=[201, 202, 203])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[201, 202, 203],
+                    help="the walks depend on each seed's place in this list (cases())")
     ap.add_argument("--out", default=None)
     add_render_flags(ap)   # --fps --pole --far-shade --radius-scale --perspective --lean:
     #                        every walk drawn so, the same walks otherwise
