@@ -59,30 +59,28 @@ def cases(quick: bool, seeds: list[int]):
     return out
 
 
-def recovery_frames(seq: Path, est: Path) -> float:
-    """Frames after the occluder's last frame until the status is no longer 'lost'."""
-    meta = json.loads((seq / "meta.json").read_text())
+def recovery_frames(meta: dict, est) -> float:
+    """Frames after the occluder's last frame (meta.json) until the track's status
+    (``est``, its posture.csv table) is no longer 'lost'."""
     occ = meta["occluder_frames"]
     if not occ:
         return float("nan")
-    t = read_posture_csv(est)
-    lost = [s == "lost" for s in t.status]
+    lost = [s == "lost" for s in est.status]
     k = occ[-1] + 1
     while k < len(lost) and lost[k]:
         k += 1
     return float(k - occ[-1] - 1)
 
 
-def cadence_error(gt_ev: list, est_ev: list, seq: Path, est: Path, meta: dict, summ: dict
-                  ) -> float:
+def cadence_error(gt_ev: list, est_ev: list, gt, est, meta: dict, summ: dict) -> float:
     """% error of the track's cadence (summary.json) against the walker's own over the
     tracked span (``evaluate.score_gait``: her exact step clock, meta.json
     ``step_clock``; a folder without one, the truth's strikes from the true angles at
-    sub-frame instants); NaN when either has no cadence there."""
-    gt = read_posture_csv(seq / "gt_posture.csv")
+    sub-frame instants); NaN when either has no cadence there.  ``gt``, ``est``: the
+    truth's and the track's posture.csv tables."""
     c = score_gait(gt_ev, est_ev, gt.angles, meta["fps"],
                    est_cadence=summ.get("gait", {}).get("cadence_spm"),
-                   span_s=tracked_span(read_posture_csv(est / "posture.csv")),
+                   span_s=tracked_span(est),
                    true_clock=clock_from_json(meta.get("step_clock"))).get("cadence")
     return c["error_pct"] if c else float("nan")
 
@@ -160,15 +158,17 @@ def main() -> int:
                 continue
             r = evaluate_files(seq / "gt_posture.csv", est / "posture.csv",
                                seq / "gt_joints2d.csv", est / "joints2d.csv")
-            rec = recovery_frames(seq, est / "posture.csv") if occ else float("nan")
+            gt_post = read_posture_csv(seq / "gt_posture.csv")   # read once, used below
+            est_post = read_posture_csv(est / "posture.csv")
             meta = json.loads((seq / "meta.json").read_text())
+            rec = recovery_frames(meta, est_post) if occ else float("nan")
             near = "r" if meta["direction"] > 0 else "l"
             near_arm = np.mean([r.per_joint[f"{near}_shoulder"], r.per_joint[f"{near}_elbow"]])
             h_err = 100 * (summ["body_height_px"] / meta["body_height_px"] - 1)
             gt_ev = read_events_csv(seq / "gt_gait_events.csv")
             est_ev = read_events_csv(est / "gait_events.csv")
             ev = match_events(gt_ev, est_ev, tol=2).get("foot_strike")
-            cad = cadence_error(gt_ev, est_ev, seq, est, meta, summ)
+            cad = cadence_error(gt_ev, est_ev, gt_post, est_post, meta, summ)
             if np.isfinite(cad):
                 cadences.append(cad)
             if ev:  # strikes within +-2 frames of the walker's own contacts, over all walks
@@ -180,8 +180,7 @@ def main() -> int:
             rows.append(row)
             per_look.setdefault(look, []).append(row)
             cues.setdefault(look, []).extend(decision_cues(
-                read_posture_csv(seq / "gt_posture.csv").angles,
-                read_posture_csv(est / "posture.csv").angles, summ.get("lr_decisions", [])))
+                gt_post.angles, est_post.angles, summ.get("lr_decisions", [])))
             if "arms" in meta:   # the arms look, by what her arms do
                 per_arms.setdefault(arms_group(meta, near), []).append(row)
             if "hat" in meta:    # the hats look, by the hat she wears
