@@ -49,8 +49,7 @@ def temporal_median(frames: list[np.ndarray]) -> np.ndarray:
     down, each by counting (with OpenCV, per frame) the pixels below the candidate value
     -- 8 passes of compare-and-add, about four times faster than NumPy's partition
     along the frames.  The comparison's 255 is -1 modulo 256, so subtracting it from the
-    uint8 count adds one (the counts stay below 256), with no division by 255 (40 frames
-    of the real clip at 711x400: 72 -> 61 ms, the same median).
+    uint8 count adds one (the counts stay below 256): no division by 255 per frame.
     """
     n = len(frames)
     if n < 3:
