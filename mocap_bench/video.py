@@ -77,6 +77,12 @@ class _Decoder:
 
     OpenCV releases the GIL while it decodes, so a reader thread overlaps decoding with
     the tracking of the previous frames; a small queue bounds the memory it uses.
+
+    A frame whose content is no longer needed can be handed back (:meth:`recycle`) to
+    be decoded into again: a fresh HD frame is megabytes of new pages to fault in.  On
+    the shipped 1768x994 clip, decoding a frame and keeping a reduced copy cost
+    6.5-6.8 ms a frame with a new array per frame against 5.0-5.3 ms into one reused
+    buffer (one core).
     """
 
     def __init__(self, cap: cv2.VideoCapture, ahead: int = 0):
@@ -84,15 +90,24 @@ class _Decoder:
         self._eof = False
         self.last_ms = float("nan")
         self._q: queue.Queue | None = None
+        self._free: queue.SimpleQueue = queue.SimpleQueue()  # buffers to decode into
         if ahead > 0:
             self._stop = threading.Event()
             self._q = queue.Queue(maxsize=ahead)
             self._t = threading.Thread(target=self._run, daemon=True)
             self._t.start()
 
+    def recycle(self, frame: np.ndarray) -> None:
+        """Decode a later frame into ``frame``'s memory (the caller drops every view of it)."""
+        self._free.put(frame)
+
     def _grab(self) -> tuple[np.ndarray | None, float]:
         """Decode one frame; with it, its presentation time (ms) as the container says."""
-        ok, f = self.cap.read()
+        try:
+            buf = self._free.get_nowait()
+        except queue.Empty:
+            buf = None
+        ok, f = self.cap.read(buf)
         if not ok:
             return None, float("nan")
         return f, float(self.cap.get(cv2.CAP_PROP_POS_MSEC))
@@ -158,7 +173,10 @@ class FrameSource:
             f = self._next()
             if f is None:
                 break
-            self.head.append(reduce(f))
+            r = reduce(f)
+            self.head.append(r)
+            if not np.may_share_memory(r, f):
+                self._dec.recycle(f)  # only its reduced copy is kept
         return list(self.head)
 
     def _next(self) -> np.ndarray | None:

@@ -59,11 +59,14 @@ def test_halving_averages_like_area_and_small_factors_stay_bilinear(assets):
 
 
 @pytest.mark.parametrize("threads", [1, 2])
-def test_frame_source_decodes_once_head_first(synth_right, threads):
+@pytest.mark.parametrize("copy", [True, False])
+def test_frame_source_decodes_once_head_first(synth_right, threads, copy):
+    # a reduced copy may be a view of the decoded frame: that frame is then never
+    # decoded into again (the others' memory is reused for later frames)
     video = synth_right / "video.mp4"
     ref = [f for _, f in iter_frames(video)]
     src = FrameSource(video, threads)
-    head = src.read_head(10, lambda f: f[::2, ::2].copy(), 0.5)
+    head = src.read_head(10, lambda f: f[::2, ::2].copy() if copy else f[::2, ::2], 0.5)
     assert len(head) == 10
     got = list(src.frames())
     assert [i for i, _, _ in got] == list(range(len(ref)))
