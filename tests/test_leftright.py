@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from mocap_bench.tracking.leftright import (N_EVIDENCE, hypothesis_costs, log_ratio, lr_parts,
-                                            lr_sums, mirrored)
+from mocap_bench.tracking.leftright import (N_EVIDENCE, decision_undone, hypothesis_costs,
+                                            log_ratio, lr_parts, lr_sums, mirrored)
 
 
 def _ev(contour=(0.0, 0.0, 0.0, 0.0), arm=(0.0, 0.0, 0.0), cross=(0.0, 0.0, 0.0)):
@@ -131,3 +131,14 @@ def test_decision_cues_say_which_source_read_the_right_order():
     est2 = est.copy()
     est2[:30] = np.nan
     assert len(decision_cues(gt, est2, dec)) == 1
+
+
+def test_a_decision_is_undone_only_on_enough_crossing_evidence_for_the_mirror():
+    """The crossing edges of the decided track (own cost, mirror's cost, weight) undo the
+    decision when the mirror is cheaper by more than the log-ratio, on enough weight."""
+    t = np.log(1.5)
+    assert decision_undone(np.array([16.0, 10.0, 500.0]), t, 300.0)       # log 1.6 > log 1.5
+    assert not decision_undone(np.array([14.0, 10.0, 500.0]), t, 300.0)   # log 1.4
+    assert not decision_undone(np.array([16.0, 10.0, 299.0]), t, 300.0)   # too little seen
+    assert not decision_undone(np.array([10.0, 16.0, 500.0]), t, 300.0)   # its own order
+    assert not decision_undone(np.zeros(3), -1.0, 0.0)                    # nothing seen

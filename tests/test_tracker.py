@@ -9,7 +9,7 @@ import pytest
 from mocap_bench.evaluate import evaluate_arrays, evaluate_files
 from mocap_bench.io.tables import JOINTS_HEADER, POSTURE_HEADER, read_posture_csv
 from mocap_bench.motion.model import MotionModel
-from mocap_bench.pose import ANGLE_IDX
+from mocap_bench.pose import ANGLE_IDX, mirror_angles
 from mocap_bench.synth.sequence import SynthSettings, synthesize
 from mocap_bench.tracking.condensation import ess, normalize, systematic_resample
 from mocap_bench.tracking.dynamics import DynamicsParams, propagate
@@ -977,3 +977,34 @@ def test_a_decision_beyond_doubt_drops_the_loser_early_and_concludes_at_the_usua
     assert not tr._decided(hyps(st.decide_early + 2, sure)[:1])
     tr.st = TrackerSettings(decide_sure=0.0)
     assert not tr._sure(hyps(st.decide_min, 5 * sure))
+
+
+def test_a_decision_undone_after_it_mirrors_the_frames_held_and_holding_changes_nothing(
+        synth_right, tmp_path):
+    """After a left/right decision its frames and ``confirm_frames`` more are held while
+    the crossing edges are read on the decided track.  Held, they are the same results
+    (posture.csv as without holding); undone (a threshold every walk passes), each held
+    frame is its mirror (left and right exchanged, the position kept), and summary.json
+    ``lr_confirmations`` says so."""
+    from mocap_bench.tracking.run import track_video
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    runs = {}
+    for name, changes in (("held", []), ("off", ["confirm_frames=0"]),
+                          ("undone", ["confirm_cross=-10", "confirm_weight=0"])):
+        s = track_video(synth_right / "video.mp4", tmp_path / name, progress=False,
+                        settings=TrackerSettings().with_changes(changes))
+        runs[name] = (s, read_posture_csv(tmp_path / name / "posture.csv"))
+    held, off, undone = runs["held"], runs["off"], runs["undone"]
+    assert ((tmp_path / "held/posture.csv").read_bytes()
+            == (tmp_path / "off/posture.csv").read_bytes())
+    assert off[0]["lr_confirmations"] == []
+    c = held[0]["lr_confirmations"][0]
+    assert not c["mirrored"] and c["crossing_log_ratio"] < 0   # her order read right
+    u = undone[0]["lr_confirmations"][0]
+    assert u["mirrored"] and (u["first_frame"], u["frames"]) == (c["first_frame"], c["frames"])
+    a, b = u["first_frame"], u["first_frame"] + u["frames"]
+    ok = np.isfinite(held[1].angles[a:b]).all(1)
+    assert ok.sum() > 30
+    np.testing.assert_array_equal(undone[1].angles[a:b][ok], mirror_angles(held[1].angles[a:b][ok]))
+    np.testing.assert_array_equal(undone[1].xy[a:b][ok], held[1].xy[a:b][ok])

@@ -97,3 +97,23 @@ def log_ratio(a: np.ndarray, b: np.ndarray, arm_weight: float = 1.0,
     if cross_tiebreak and contour * armed > 0:
         return contour + armed
     return contour + armed + (cross_weight * cross if cross_weight > 0 else 0.0)
+
+
+def decision_undone(cross: np.ndarray, min_ratio: float, min_weight: float) -> bool:
+    """Whether the crossing edges read on the decided track say the decision was wrong.
+
+    ``cross``: :func:`~mocap_bench.vision.crossing.crossing_costs` of the tracked pose
+    summed over the frames after a decision (cost of its depth order, of its mirror's,
+    edge weight).  The decision's own crossing evidence came from poses that had not
+    converged yet (two filters each on half the particles, from a phase located on a
+    few silhouettes): on the real clip's ten copies it read the wrong order in eight,
+    and the decision leaves it out where the outlines agree (:func:`log_ratio`).  On
+    the converged track the same test reads her order on all ten (log-ratio -0.21 to
+    -0.37 over 30 frames).  On the tuning walks (one plane 221-228 every look, arms
+    261-272, through a lens 241-244; 253 walks) the right ones stayed at or under +0.08
+    over their first 30 frames after the decision; of the five mirrored ones, one read
+    +1.03, two +0.11 to +0.23 (the +0.23 on an edge weight of 11: her legs hidden) and
+    two under +0.02.  ``min_weight`` keeps a few crossing pixels from deciding.
+    """
+    return bool(cross[2] > 0 and cross[2] >= min_weight
+                and crossing_log_ratio(cross) > min_ratio)

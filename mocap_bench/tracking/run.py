@@ -131,6 +131,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
         # her distance; 0 = both sides in one plane; median over tracked frames)
         "side_depth": round(float(np.median(depths)), 4) if depths else None,
         "lr_decisions": tracker.lr_decisions,
+        "lr_confirmations": tracker.lr_confirmations,
         "rate_relocations": tracker.rate_relocations,
         "reinitializations": tracker.reinitializations,
         "seed": st.seed, "settings": st.to_dict(), "video": str(video),

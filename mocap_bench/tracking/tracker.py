@@ -60,12 +60,13 @@ from ..vision.bodysize import width_scale
 from ..vision.features import working_to_video
 from ..vision.pef import (PefParams, body_context, frame_contexts, lean_errors, limb_errors,
                           log_pef, occluding_contour_cost, torso_template)
-from ..vision.crossing import crossing_costs
+from ..vision.crossing import crossing_costs, crossing_log_ratio
 from ..vision.pipeline import FramePipeline, Observation
 from .armstyle import grid_peak, held_elbow, swing_fit
 from .condensation import ess, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate, swung
-from .leftright import N_EVIDENCE, hypothesis_costs, log_ratio, lr_parts, mirrored
+from .leftright import (N_EVIDENCE, decision_undone, hypothesis_costs, log_ratio, lr_parts,
+                        mirrored)
 from .refcycle import locate_phase, locate_rate, normalized_silhouette, step_frames
 from .results import FrameResult, LimbState
 from .steps import StepCheck
@@ -125,6 +126,17 @@ class TrackerSettings:
     # legs 23 deg off), on 24 tuning walks it changed nothing; the step check
     # (steps.py) repairs a half-cycle slip instead
     swap_window: int = 0
+    # frames (at 25 fps) after a left/right decision over which the crossing edges
+    # (vision/crossing.py) are read again on the decided track, whose results are held
+    # back meanwhile; when they read the mirror's order by more than confirm_cross
+    # (log-ratio) on at least confirm_weight of edge weight, the decision is undone
+    # and the held frames mirrored (0 = off; leftright.decision_undone).  During the
+    # decision the poses have not converged and the crossing read her jeans' creases
+    # the wrong way on 8 of the real clip's 10 copies; on the converged track after it,
+    # -0.21 to -0.37 on all ten (right)
+    confirm_frames: int = 30
+    confirm_cross: float = 0.2
+    confirm_weight: float = 300.0
     # frames (at 25 fps) after an initialization that are tracked again backward in time
     # from the chosen hypothesis's state there (0 = off): the first frames are tracked
     # from a phase located on a few silhouettes and lag the image until it has converged;
@@ -373,6 +385,7 @@ class Tracker:
         self.width_scale = float("nan")
         self.body_evidence: dict = {}   # what the body height rests on (summary.json)
         self.lr_decisions: list[dict] = []  # each left/right decision's evidence (summary.json)
+        self.lr_confirmations: list[dict] = []  # each decision read again after it (summary.json)
         self.rate_relocations: list[dict] = []  # phase rates located again (summary.json)
         self.direction = 0
         self.pipeline: FramePipeline | None = None
@@ -416,6 +429,7 @@ class Tracker:
         self._follower = follower
         state: _State | None = None
         hyps: list[list] | None = None      # [state, results, score] per L/R hypothesis
+        held: list | None = None  # [results, crossing evidence, frames left] after a decision
         buffer: list[Observation] = []
         stopped = 0
         initialized_once = False
@@ -453,7 +467,10 @@ class Tracker:
                     state, results = self._conclude(hyps, fps)
                     self._full_counts(state)
                     hyps = None
-                    yield from results
+                    if self.st.confirm_frames > 0:   # held while the decision is read again
+                        held = [results, np.zeros(3), self.st.confirm_frames * self._k]
+                    else:
+                        yield from results
                 continue
             if state is None:
                 if obs.feats is None:
@@ -475,6 +492,8 @@ class Tracker:
                 buffer = []
                 continue
             r = self._step(obs, state, fps, "tracking")
+            if held is not None:
+                held[1] += self._crossing_evidence(obs, state)
             turned = follower.turned   # she walks back: a new pass in the other direction
             failed = (state.bad >= self.st.fail_frames * self._k
                       or self._blob_lost(state, follower))
@@ -487,9 +506,18 @@ class Tracker:
                 state = None
                 stopped = self.st.stop_frames * self._k
                 follower.lose()  # re-find her from scratch, at her remembered pace
+            if held is not None:   # this frame too is mirrored if the decision is undone
+                held[0].append(r)
+                held[2] -= 1
+                if held[2] <= 0 or state is None:
+                    yield from self._confirm(held, state)
+                    held = None
+                continue
             yield r
         if hyps is not None:  # the video ended while deciding
             yield from self._conclude(hyps, fps)[1]
+        if held is not None:  # ... or while a decision was read again
+            yield from self._confirm(held, state)
 
     def _blob_lost(self, s: _State, follower) -> bool:
         """Her blob has been missing longer than the tracker coasts, or she walked out."""
@@ -943,6 +971,52 @@ class Tracker:
                                                self.st.pef, arm=arm)
                         + occluding_contour_cost(o.feats, mirrored(s.posture), s.shape,
                                                  s.direction, self.st.pef, arm=arm))
+
+    def _crossing_evidence(self, o: Observation, s: _State) -> np.ndarray:
+        """The crossing edges of the tracked pose (cost, mirror's cost, weight), where the
+        frame can say something about her depth order (as :meth:`_lr_score`)."""
+        if (o.feats is None or (self._follower is not None and self._follower.occluded)
+                or self._no_legs(o)):
+            return np.zeros(3)
+        return crossing_costs(o.feats, s.posture, s.shape, s.direction)
+
+    def _confirm(self, held: list, state: "_State | None") -> list[FrameResult]:
+        """The results held after a decision, mirrored with the state when the crossing
+        edges read on them undo the decision (:func:`~.leftright.decision_undone`)."""
+        results, cross, _ = held
+        undo = decision_undone(cross, self.st.confirm_cross, self.st.confirm_weight)
+        self.lr_confirmations.append({
+            "first_frame": int(results[0].index), "frames": len(results),
+            "crossing_log_ratio": crossing_log_ratio(cross),
+            "crossing_weight": float(cross[2]), "mirrored": undo})
+        if undo:
+            for r in results:
+                self._mirror_result(r)
+            results[0].event = (results[0].event + "; " if results[0].event else "") + (
+                "left/right decision undone (the crossing edges after it)")
+            if state is not None:
+                self._mirror_state(state)
+                state.steps.mirrored()
+        return results
+
+    def _mirror_result(self, r: FrameResult) -> None:
+        """A held result with left and right exchanged: posture, phase by half a cycle,
+        keypoints, prediction and the limbs' particle sets."""
+        if not np.isfinite(r.posture).all() or r.shape is None:
+            return
+        r.posture = mirrored(r.posture)
+        r.phase = float((r.phase + self.model.T / 2) % self.model.T)
+        kps = forward_keypoints(r.posture[None], r.shape, r.direction)[0]
+        r.keypoints = kps if r.lens is None else r.lens.keypoints(kps, r.direction)
+        if r.predicted is not None:
+            r.predicted = mirrored(r.predicted)
+        f = dict(r.limbs)
+        for a_, b_ in (("l_leg", "r_leg"), ("l_arm", "r_arm")):
+            if a_ in f and b_ in f:
+                fa, fb = f[a_], f[b_]
+                f[a_] = LimbState(a_, fa.names, fb.particles, fb.logw, fb.ess, fb.estimate)
+                f[b_] = LimbState(b_, fb.names, fa.particles, fa.logw, fa.ess, fa.estimate)
+        r.limbs = f
 
     def _full_counts(self, s: _State) -> None:
         """Resample every filter of the chosen hypothesis up to the full particle count."""
