@@ -1008,3 +1008,17 @@ def test_a_decision_undone_after_it_mirrors_the_frames_held_and_holding_changes_
     assert ok.sum() > 30
     np.testing.assert_array_equal(undone[1].angles[a:b][ok], mirror_angles(held[1].angles[a:b][ok]))
     np.testing.assert_array_equal(undone[1].xy[a:b][ok], held[1].xy[a:b][ok])
+
+
+def test_results_keep_the_video_frame_only_when_asked(synth_right, assets):
+    """Without a sink that logs images the results (held back up to 90 frames around a
+    left/right decision) drop the frame; the estimates are the same either way."""
+    from mocap_bench.tracking.tracker import Tracker
+
+    model = MotionModel.load(assets / "model_default.npz")
+    kept = list(Tracker(model).run(synth_right / "video.mp4"))
+    dropped = list(Tracker(model).run(synth_right / "video.mp4", keep_frames=False))
+    assert all(r.obs is not None and r.obs.frame is not None for r in kept)
+    assert all(r.obs is None or r.obs.frame is None for r in dropped)
+    np.testing.assert_array_equal(np.array([r.posture for r in kept]),
+                                  np.array([r.posture for r in dropped]))

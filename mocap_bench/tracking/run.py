@@ -66,7 +66,9 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
     leans: list[float] = []   # her trunk's lean per tracked frame (BodyShape.lean)
     depths: list[float] = []  # her sides' depth (pinhole.py's delta) per tracked frame
     try:
-        for r in tracker.run(video, background, threads=threads):
+        # the video frames are kept in the results only for a sink (the rerun
+        # recording logs them); the writer needs the estimates alone
+        for r in tracker.run(video, background, threads=threads, keep_frames=bool(sinks)):
             if writer is None:
                 writer = TrackWriter(out, tracker.pipeline.info.fps, height_m)
             writer.add(r)

@@ -416,7 +416,14 @@ class Tracker:
         return self._follower
 
     def run(self, video: str | Path, background: str | Path | None = None,
-            threads: int = 1) -> Iterator[FrameResult]:
+            threads: int = 1, keep_frames: bool = True) -> Iterator[FrameResult]:
+        """Yield a FrameResult per frame of ``video``, in order.
+
+        ``keep_frames=False``: the results' observations do not keep the video frame
+        (``Observation.frame`` None), which only loggers of the image want.  Results are
+        held back while a left/right decision runs and is read again (up to 90 frames
+        at 25 fps); of an HD video that would be up to half a gigabyte of frames.
+        """
         pipe = FramePipeline(video, background, threads=threads)
         self.pipeline = pipe
         fps = pipe.info.fps
@@ -435,6 +442,8 @@ class Tracker:
         initialized_once = False
         for i, frame, frame_scale in pipe.source.frames():
             obs = pipe.observe(i, frame, follower, frame_scale=frame_scale)
+            if not keep_frames:
+                obs.frame = None
             if stopped:
                 stopped -= 1
                 yield _lost(obs, fps)

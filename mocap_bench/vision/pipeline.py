@@ -34,7 +34,7 @@ class Observation:
     """One frame's evidence.  ``feats``/``blob`` are None while no walker is followed."""
 
     index: int
-    frame: np.ndarray                 # the input frame (BGR, video pixels)
+    frame: np.ndarray | None          # the input frame (BGR, video pixels); None: not kept
     feats: FrameFeatures | None
     blob: Blob | None                 # in working-scale pixels
     scale: float                      # video -> working
