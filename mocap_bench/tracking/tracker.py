@@ -355,6 +355,19 @@ class _Reversed:
     occluded: bool
 
 
+def _sides_exchanged(limbs: dict) -> dict:
+    """The left and right limbs' particle sets exchanged (each keeps its own angle
+    names: the left leg's hip, knee, ankle carry what the right leg's did), for the
+    pairs present in ``limbs``."""
+    out = {}
+    for a_, b_ in (("l_leg", "r_leg"), ("l_arm", "r_arm")):
+        if a_ in limbs and b_ in limbs:
+            fa, fb = limbs[a_], limbs[b_]
+            out[a_] = LimbState(a_, fa.names, fb.particles, fb.logw, fb.ess, fb.estimate)
+            out[b_] = LimbState(b_, fb.names, fa.particles, fa.logw, fa.ess, fa.estimate)
+    return out
+
+
 def _lost(o: Observation, fps: float, event: str = "") -> FrameResult:
     """A frame without an estimate (its observation kept for loggers)."""
     r = FrameResult.unknown(o.index, o.time_s, event=event)
@@ -1019,13 +1032,7 @@ class Tracker:
         r.keypoints = kps if r.lens is None else r.lens.keypoints(kps, r.direction)
         if r.predicted is not None:
             r.predicted = mirrored(r.predicted)
-        f = dict(r.limbs)
-        for a_, b_ in (("l_leg", "r_leg"), ("l_arm", "r_arm")):
-            if a_ in f and b_ in f:
-                fa, fb = f[a_], f[b_]
-                f[a_] = LimbState(a_, fa.names, fb.particles, fb.logw, fb.ess, fb.estimate)
-                f[b_] = LimbState(b_, fb.names, fa.particles, fa.logw, fa.ess, fa.estimate)
-        r.limbs = f
+        r.limbs = {**r.limbs, **_sides_exchanged(r.limbs)}
 
     def _full_counts(self, s: _State) -> None:
         """Resample every filter of the chosen hypothesis up to the full particle count."""
@@ -1360,11 +1367,7 @@ class Tracker:
         """Exchange left and right: the posture, the filters, the phase by half a cycle."""
         s.posture = mirrored(s.posture)
         s.phase = (s.phase + self.model.T / 2) % self.model.T
-        f = s.filters
-        for a_, b_ in (("l_leg", "r_leg"), ("l_arm", "r_arm")):
-            fa, fb = f[a_], f[b_]
-            f[a_] = LimbState(a_, fa.names, fb.particles, fb.logw, fb.ess, fb.estimate)
-            f[b_] = LimbState(b_, fb.names, fa.particles, fa.logw, fa.ess, fa.estimate)
+        s.filters.update(_sides_exchanged(s.filters))
         s.spread = {("r" if k[0] == "l" else "l") + k[1:]: v for k, v in s.spread.items()}
         s.swaps += 1
 
