@@ -950,12 +950,7 @@ class Tracker:
         crosses the far leg and the near arm the trunk -- the only places where the two
         half-cycle hypotheses differ in the image.
         """
-        if o.feats is None or (self._follower is not None and self._follower.occluded):
-            return np.zeros(N_EVIDENCE)  # something in front of her: no evidence about her depth order
-        if self._no_legs(o):
-            # her silhouette is a trunk over a pair of shoes: the legs' crossing and
-            # contours are not in it, and a decision over such frames was wrong (tuning
-            # walk 226 low_sun, found there since such parts are joined)
+        if not self._shows_depth_order(o):
             return np.zeros(N_EVIDENCE)
         arm = self._arm_evidence(o, s) if self.st.lr_arm_weight > 0 else np.zeros(3)
         cross = (crossing_costs(o.feats, s.posture, s.shape, s.direction)
@@ -994,11 +989,19 @@ class Tracker:
                         + occluding_contour_cost(o.feats, mirrored(s.posture), s.shape,
                                                  s.direction, self.st.pef, arm=arm))
 
+    def _shows_depth_order(self, o: Observation) -> bool:
+        """Whether the frame can say which of her sides is near: not when she is not
+        seen, when something is in front of her, or when her silhouette is a trunk over
+        a pair of shoes (the legs' crossing and contours are not in it, and a decision
+        over such frames was wrong: tuning walk 226 low_sun, found there since such
+        parts are joined)."""
+        return not (o.feats is None or (self._follower is not None and self._follower.occluded)
+                    or self._no_legs(o))
+
     def _crossing_evidence(self, o: Observation, s: _State) -> np.ndarray:
         """The crossing edges of the tracked pose (cost, mirror's cost, weight), where the
-        frame can say something about her depth order (as :meth:`_lr_score`)."""
-        if (o.feats is None or (self._follower is not None and self._follower.occluded)
-                or self._no_legs(o)):
+        frame shows her depth order."""
+        if not self._shows_depth_order(o):
             return np.zeros(3)
         return crossing_costs(o.feats, s.posture, s.shape, s.direction)
 
