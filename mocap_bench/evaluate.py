@@ -188,18 +188,52 @@ def decision_cues(gt: np.ndarray, est: np.ndarray, decisions: list[dict]) -> lis
     """
     out = []
     for d in decisions:
-        a, b = int(d["first_frame"]), int(d["first_frame"]) + int(d["frames"])
-        e, g = est[a:b], gt[a:b]
-        ok = np.all(np.isfinite(e), axis=1) & np.all(np.isfinite(g), axis=1)
-        if not ok.any():
+        right = _span_right(gt, est, d)
+        if right is None:
             continue
-        right = bool(np.mean(legs_swapped(e[ok], g[ok])) < 0.5)
         row: dict = {"right": right}
         for c in CUES:
             v = float(d.get(f"{c}_log_ratio", 0.0))
             row[c] = None if v == 0.0 else bool((v < 0) == right)
         out.append(row)
     return out
+
+
+def decision_checks(gt: np.ndarray, est: np.ndarray, checks: list[dict]) -> list[dict]:
+    """Each check of a left/right decision after it (summary.json ``lr_confirmations``)
+    against the truth: ``{"right": bool, "log_ratio": float, "undone": bool}``, where
+    ``right`` says the track has the legs the right way round (:func:`legs_swapped`) in
+    most of the check's frames with angles; checks without angles left out.  Run with
+    the check unable to undo (``--set confirm_cross=100``), the log-ratios of right and
+    wrong decisions are what a threshold is chosen from."""
+    out = []
+    for c in checks:
+        right = _span_right(gt, est, c)
+        if right is not None:
+            out.append({"right": right, "log_ratio": float(c["crossing_log_ratio"]),
+                        "undone": bool(c["mirrored"])})
+    return out
+
+
+def _span_right(gt: np.ndarray, est: np.ndarray, span: dict) -> bool | None:
+    """Whether the track has the legs the right way round (:func:`legs_swapped`) in most
+    of the frames with angles of ``span`` (``first_frame``, ``frames``); None without."""
+    a, b = int(span["first_frame"]), int(span["first_frame"]) + int(span["frames"])
+    e, g = est[a:b], gt[a:b]
+    ok = np.all(np.isfinite(e), axis=1) & np.all(np.isfinite(g), axis=1)
+    if not ok.any():
+        return None
+    return bool(np.mean(legs_swapped(e[ok], g[ok])) < 0.5)
+
+
+def check_summary(rows: list[dict]) -> str:
+    """``decision_checks`` rows as one line: how many, how many undone, the highest
+    log-ratio of a right track and the log-ratios of the wrong ones."""
+    right = [r["log_ratio"] for r in rows if r["right"]]
+    wrong = sorted(r["log_ratio"] for r in rows if not r["right"])
+    top = f"{max(right):+.3f}" if right else "-"
+    return (f"{len(rows)} checks, {sum(r['undone'] for r in rows)} undone; right tracks up to "
+            f"{top}, wrong ones at [{', '.join(f'{v:+.3f}' for v in wrong)}]")
 
 
 def cue_counts(rows: list[dict]) -> str:

@@ -27,8 +27,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.errors import MocapError  # noqa: E402
-from mocap_bench.evaluate import (cue_counts, decision_cues, evaluate_files,  # noqa: E402
-                                  score_gait, tracked_span)
+from mocap_bench.evaluate import (check_summary, cue_counts, decision_checks,  # noqa: E402
+                                  decision_cues, evaluate_files, score_gait, tracked_span)
 from mocap_bench.motion.stepclock import clock_from_json  # noqa: E402
 from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
 from mocap_bench.motion.gait import match_events  # noqa: E402
@@ -133,6 +133,7 @@ def main() -> int:
     per_arms: dict[str, list] = {}
     per_hat: dict[str, list] = {}
     cues: dict[str, list] = {}   # per look, which left/right sources read the right order
+    checks: dict[str, list] = {}  # per look, the decisions read again after them
     strikes = [0, 0]   # foot strikes within +-2 frames of the ground truth, and all
     cadences: list[float] = []   # per walk, % error of the tracked cadence
     for look in looks:
@@ -181,6 +182,8 @@ def main() -> int:
             per_look.setdefault(look, []).append(row)
             cues.setdefault(look, []).extend(decision_cues(
                 gt_post.angles, est_post.angles, summ.get("lr_decisions", [])))
+            checks.setdefault(look, []).extend(decision_checks(
+                gt_post.angles, est_post.angles, summ.get("lr_confirmations", [])))
             if "arms" in meta:   # the arms look, by what her arms do
                 per_arms.setdefault(arms_group(meta, near), []).append(row)
             if "hat" in meta:    # the hats look, by the hat she wears
@@ -217,6 +220,11 @@ def main() -> int:
         for look, cc in list(cues.items()) + [("all", [c for v in cues.values() for c in v])]:
             if cc:
                 print(f"{look:14s} {cue_counts(cc)}")
+        print("the decisions read again on the track after them (the crossing edges' "
+              "log-ratio, + for the mirror; summary.json lr_confirmations):")
+        for look, cc in list(checks.items()) + [("all", [c for v in checks.values() for c in v])]:
+            if cc:
+                print(f"{look:14s} {check_summary(cc)}")
     if strikes[1]:
         print(f"foot strikes within +-2 frames of the walker's own contacts: {strikes[0]} of "
               f"{strikes[1]} ({100 * strikes[0] / strikes[1]:.0f} %)")

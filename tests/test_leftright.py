@@ -131,6 +131,17 @@ def test_decision_cues_say_which_source_read_the_right_order():
     est2 = est.copy()
     est2[:30] = np.nan
     assert len(decision_cues(gt, est2, dec)) == 1
+    # the decisions read again after them (lr_confirmations): right or wrong the same way
+    from mocap_bench.evaluate import check_summary, decision_checks
+
+    chk = [{"first_frame": 0, "frames": 30, "crossing_log_ratio": -0.3, "mirrored": False},
+           {"first_frame": 30, "frames": 30, "crossing_log_ratio": 0.15, "mirrored": False},
+           {"first_frame": 10, "frames": 10, "crossing_log_ratio": 0.5, "mirrored": True}]
+    rows = decision_checks(gt, est, chk)
+    assert [r["right"] for r in rows] == [True, False, True]
+    assert check_summary(rows) == ("3 checks, 1 undone; right tracks up to +0.500, "
+                                   "wrong ones at [+0.150]")
+    assert len(decision_checks(gt, est2, chk)) == 1
 
 
 def test_a_decision_is_undone_only_on_enough_crossing_evidence_for_the_mirror():
