@@ -109,7 +109,7 @@ def decision_undone(cross: np.ndarray, min_ratio: float, min_weight: float) -> b
     few silhouettes): on the real clip's ten copies it read the wrong order in eight,
     and the decision leaves it out where the outlines agree (:func:`log_ratio`).  On
     the converged track the same test reads her order on all ten (log-ratio -0.21 to
-    -0.37 over 30 frames).  On the tuning walks (one plane 221-228 every look, arms
+    -0.51 over 30 frames).  On the tuning walks (one plane 221-228 every look, arms
     261-272, through a lens 241-244; 253 walks) the right ones stayed at or under +0.08
     over their first 30 frames after the decision; of the five mirrored ones, one read
     +1.03, two +0.11 to +0.23 (the +0.23 on an edge weight of 11: her legs hidden) and

@@ -133,7 +133,7 @@ class TrackerSettings:
     # and the held frames mirrored (0 = off; leftright.decision_undone).  During the
     # decision the poses have not converged and the crossing read her jeans' creases
     # the wrong way on 8 of the real clip's 10 copies; on the converged track after it,
-    # -0.21 to -0.37 on all ten (right)
+    # -0.21 to -0.51 on all ten (right)
     confirm_frames: int = 30
     confirm_cross: float = 0.2
     confirm_weight: float = 300.0
