@@ -202,11 +202,11 @@ def test_a_trunk_and_shoes_a_leg_apart_are_one_person_of_the_expected_height():
     when the parts stand side by side, they stay apart."""
     H, W = 220, 400
 
-    def frame(x: int, dx_shoes: int = 0) -> np.ndarray:
+    def frame(x: int, dx_shoes: int = 0, stride: int = 0) -> np.ndarray:
         m = np.zeros((H, W), np.uint8)
         m[30:48, x + 2:x + 16] = 1                       # head
         m[50:140, x - 2:x + 20] = 1                      # trunk and arms
-        m[185:196, x - 12 + dx_shoes:x + 34 + dx_shoes] = 1  # the shoes, heel to toe
+        m[185:196, x - 12 + dx_shoes - stride:x + 34 + dx_shoes + stride] = 1  # the shoes
         return m
 
     blobs, _ = find_blobs(frame(100), 50)
@@ -218,11 +218,13 @@ def test_a_trunk_and_shoes_a_leg_apart_are_one_person_of_the_expected_height():
     assert len(find_blobs(frame(100), 50, person_h=120.0)[0]) == 2   # 166 px > 1.2 x 120
     assert len(find_blobs(frame(100, dx_shoes=70), 50, person_h=150.0)[0]) == 2  # beside
     follower = BlobFollower((W, H))
-    chosen = [follower.update(find_blobs(frame(60 + 4 * t), 50, person_h=150.0)[0])
+    chosen = [follower.update(find_blobs(frame(60 + 4 * t, stride=2 * (t % 5)), 50,
+                                         person_h=150.0)[0])
               for t in range(20)]
     assert any(b is not None and b.h >= 160 for b in chosen) and follower.direction == 1
     follower = BlobFollower((W, H))
-    assert all(follower.update(find_blobs(frame(60 + 4 * t), 50)[0]) is None for t in range(20))
+    assert all(follower.update(find_blobs(frame(60 + 4 * t, stride=2 * (t % 5)), 50)[0]) is None
+               for t in range(20))
 
 
 def test_growing_steadily_is_walking_toward_the_camera():
@@ -249,10 +251,11 @@ def test_a_walker_lost_soon_after_she_was_found_is_refound_at_her_real_pace():
 
     def person(x: int) -> np.ndarray:
         m = np.zeros((H, W), np.uint8)
+        s = _stride(x)
         m[40:60, x:x + 14] = 1                             # head
         m[63:120, x - 6:x + 20] = 1                        # trunk
-        m[120:170, x - 10:x] = 1                           # legs apart
-        m[120:170, x + 14:x + 24] = 1
+        m[120:170, x - 10 - s:x] = 1                       # legs apart
+        m[120:170, x + 14:x + 24 + s] = 1
         return m
 
     def refound_after(slow_frames: int) -> int | None:
@@ -285,10 +288,11 @@ def test_a_walker_clear_of_what_merged_with_her_is_followed_at_her_own_pace():
 
     def person(x: int) -> np.ndarray:
         m = np.zeros((H, W), np.uint8)
+        s = _stride(x)
         m[40:60, x:x + 14] = 1
         m[63:120, x - 6:x + 20] = 1
-        m[120:170, x - 10:x] = 1
-        m[120:170, x + 14:x + 24] = 1
+        m[120:170, x - 10 - s:x] = 1
+        m[120:170, x + 14:x + 24 + s] = 1
         return m
 
     f = BlobFollower((W, H))
@@ -332,6 +336,110 @@ def test_a_panel_carried_past_is_not_the_walker():
             chosen.append(b)
     # (the panel is faster and taller: without the head test it would be chosen)
     assert chosen and all(b.cx > 200 for b in chosen) and follower.direction == -1
+
+
+def test_a_rigid_walker_shape_is_not_chosen_until_its_width_changes():
+    """A panel of her height whose top matched the wall reads as shaped like a person
+    (head fraction 0.3-0.5) and walks steadily sideways; it is as wide in every frame
+    (42 px, dark_on_light seed 284 at 854x480, where it was chosen over her).  A walker's
+    stride widens and narrows her: the same shape with a stride is chosen, without one
+    never (``rigid=1.0`` turns the test off)."""
+    H, W = 200, 400
+
+    def frame(x: int, stride: bool) -> np.ndarray:
+        m = np.zeros((H, W), np.uint8)
+        s = _stride(x) if stride else 4
+        m[40:60, x:x + 14] = 1
+        m[63:120, x - 6:x + 20] = 1
+        m[120:170, x - 10 - s:x] = 1
+        m[120:170, x + 14:x + 24 + s] = 1
+        return m
+
+    def chosen(stride: bool, **kw) -> bool:
+        f = BlobFollower((W, H), **kw)
+        return any(f.update(find_blobs(frame(40 + 4 * t, stride), 50)[0]) is not None
+                   for t in range(30))
+
+    assert chosen(True) and not chosen(False) and chosen(False, rigid=1.0)
+
+
+def test_a_walker_whose_centroid_swings_with_her_stride_is_chosen():
+    """Dark trousers in grey: her legs' pixels come and go with the stride, and her
+    pixel centroid moves by 8 % of her height in six frames while her box's top and
+    bottom stay put (seed 284 at 854x480: she failed the steady-height test, and a panel
+    was chosen).  Walking is judged on her box's middle; one who jumps moves it."""
+    H, W = 220, 400
+
+    def frame(t: int, jump: int = 0) -> np.ndarray:
+        m = np.zeros((H, W), np.uint8)
+        x, y = 40 + 4 * t, (jump if t % 10 >= 5 else 0)
+        s = _stride(x)
+        m[30 - y:48 - y, x + 2:x + 16] = 1                          # head
+        m[50 - y:120 - y, x - 4:x + 22] = 1                         # trunk
+        legs = 60 if t % 10 < 5 else 2                              # legs seen, or lost
+        m[120 - y:122 - y + legs, x - 2 - s:x + 20 + s] = 1
+        m[185 - y:196 - y, x - 8 - s:x + 28 + s] = 1               # shoes
+        return m
+
+    cys = [find_blobs(frame(t), 50, person_h=166.0)[0][0].cy for t in range(12)]
+    assert min(abs(cys[t + 5] - cys[t]) for t in range(6)) > 0.06 * 166   # the old limit
+    f = BlobFollower((W, H))
+    assert any(f.update(find_blobs(frame(t), 50, person_h=166.0)[0]) is not None
+               for t in range(30))
+    f = BlobFollower((W, H))
+    assert all(f.update(find_blobs(frame(t, jump=30), 50, person_h=166.0)[0]) is None
+               for t in range(30))
+
+
+def test_a_merge_ends_only_on_a_blob_of_her_shape():
+    """While a panel carried past is merged with her, a frame whose blob is the panel
+    alone (her height, where she is predicted, its top as wide as its bottom) passed the
+    merge tests now and then: the anchor jumped onto the panel and her pace became its
+    pace (HD occluder walks: the skeleton on the panel for 60 frames).  The merge goes
+    on through such a frame, and ends on her own blob."""
+    blob = _walker_blob
+    f = BlobFollower((640, 240))
+    x = 500
+    for t in range(14):                        # followed clean, 4 px a frame leftward
+        x -= 4
+        s = _stride(x) // 2
+        f.update([blob(x - s, x + 36 + s)])
+    assert f.walker is not None and not f.occluded
+    for t in range(6):                         # the panel joins her: one wide group
+        x -= 4
+        f.update([blob(x - 20, x + 60)])
+        assert f.occluded
+    anchor = f.anchor
+    x -= 4
+    panel = Blob(x, 40, x + 36, 200, 36 * 160, x + 18.0, 120.0, 1, 0.95)
+    assert f.update([panel]) is panel and f.occluded and f.anchor is anchor
+    x -= 4
+    f.update([blob(x, x + 36)])                # she steps out of it, whole
+    assert not f.occluded and f.anchor is not anchor
+
+
+def test_her_centroid_going_down_behind_something_is_not_extrapolated_through_a_merge():
+    """As her top goes behind something her centroid moves down, 4 px a frame on a tuning
+    walk (creases 223, an occluder).  Carried on through the merge after it, the
+    predicted box left her and she was lost when she came out; a side-view walker does
+    not move up or down, so her vertical pace is extrapolated for one frame at most."""
+    f = BlobFollower((640, 240))
+    x = 500
+    for t in range(14):
+        x -= 4
+        s = _stride(x) // 2
+        f.update([_walker_blob(x - s, x + 36 + s)])
+    for top in (52, 64, 76):                   # her top hidden, more and more
+        x -= 4
+        f.update([Blob(x, top, x + 36, 200, 36 * (200 - top) // 2, x + 18.0,
+                       0.5 * (top + 200) + 10, 1, 0.5)])
+    for t in range(18):                        # merged with what hides her
+        x -= 4
+        f.update([Blob(x - 30, 30, x + 60, 200, 90 * 170 // 2, x + 15.0, 115.0, 1, 0.5)])
+        assert f.walker is not None
+    x -= 4
+    assert f.update([_walker_blob(x, x + 36)]) is not None     # she comes out: still hers
+    assert abs(f.predicted()[1] - 120.0) < 20
 
 
 def test_head_fraction_person_against_panel():
@@ -528,6 +636,13 @@ def test_the_box_follows_her_own_blob_when_she_turns():
     assert turned_at is not None and turned_at - 20 <= 6, turned_at
 
 
+def _stride(x: int) -> int:
+    """Pixels her stride adds to a synthetic walker's width at position ``x`` (0-8, up and
+    down every 32 px): a walker's width changes with her step, a panel's does not
+    (``BlobFollower.rigid``)."""
+    return 2 * abs((x // 4) % 8 - 4)
+
+
 def _walker_blob(x0: int, x1: int) -> Blob:
     """A 160-px walker's blob spanning ``x0..x1``, half of its box filled (person-like)."""
     return Blob(x0, 40, x1, 200, (x1 - x0) * 160 // 2, 0.5 * (x0 + x1), 120.0, 1, 0.5)
@@ -548,9 +663,10 @@ def test_her_own_halves_either_side_of_a_pole_are_not_a_merge():
         x, flags = 500, []
         for t in range(30):
             x -= 4
-            bl = [blob(x, x + 36)]
+            s = _stride(x) // 2                            # either side: her pace stays
+            bl = [blob(x - s, x + 36 + s)]
             if t >= 16:
-                bl = bl + [blob(x - 40, x - 14)] if split else [blob(x - 40, x + 36)]
+                bl = bl + [blob(x - 40, x - 14)] if split else [blob(x - 40, x + 36 + s)]
             f.update(bl)
             if t >= 16:
                 flags.append(bool(f.occluded))
@@ -574,8 +690,9 @@ def test_a_walker_going_behind_a_pole_keeps_her_pace():
         x, vx, occ = 100, [], []
         for t in range(30):
             x += 4
-            x1 = x + 70 if t < 16 else min(x + 70, 240)    # a pole's edge at x = 240
-            f.update([blob(x, x1)])
+            s = _stride(x) // 2
+            x1 = x + 70 + s if t < 16 else min(x + 70, 240)   # a pole's edge at x = 240
+            f.update([blob(x - s, x1)])
             vx.append(f.vx)
             occ.append(bool(f.occluded))
         return f, vx, occ

@@ -117,6 +117,14 @@ def _in_labels(lab: np.ndarray, labels: tuple[int, ...]) -> np.ndarray:
     return lab == labels[0] if len(labels) == 1 else np.isin(lab, labels)
 
 
+def _her_shape(b: Blob, h: float, wide: float) -> bool:
+    """A blob that can be the walker alone: her height (+-15 %), narrower than a merge
+    (``wide``), and, when it is one group, a head narrower than what is below it
+    (:func:`head_fraction` under 0.6, as a walker's own blob in :meth:`BlobFollower._follow`)."""
+    return (0.85 * h < b.h < 1.15 * h and b.w < wide
+            and not (np.isfinite(b.head_frac) and b.head_frac >= 0.6))
+
+
 def join_stacked(blobs: list[Blob], max_gap: float = 0.35, min_overlap: float = 0.3,
                  person_h: float | None = None, person_gap: float = 0.5,
                  person_max: float = 1.2) -> list[Blob]:
@@ -270,6 +278,8 @@ class BlobFollower:
     max_head_frac : a candidate whose top is this wide (relative to its widest row, see
         :func:`head_fraction`) in most of its last ``5 confirm`` frames is not a person
         (nor is a walker who has been that shape for ``2 confirm`` frames).
+    rigid : a candidate whose width changed by less than this factor over its last
+        ``2 confirm`` frames (at 25 fps) is a rigid thing carried past, not a walker.
     memory_frames : for this many frames after losing the walker, only a candidate with
         her direction, pace and size can replace her (an occluder moving the other way
         cannot); after that, whoever walks is the walker -- but once she has walked out
@@ -281,7 +291,7 @@ class BlobFollower:
                  min_height_frac: float = 0.12, expected_height: float | None = None,
                  memory_frames: int = 25, max_head_frac: float = 0.8, fps: float = 25.0,
                  person: int = 1, min_wide: float = 0.6, narrow: float = 0.3,
-                 min_part: float = 0.6):
+                 min_part: float = 0.6, rigid: float = 1.1):
         self.W, self.H = frame_size
         # her pieces side by side, up to ``min_wide`` of her height across, are not
         # "something merged with her" when her clean blobs' median width was under
@@ -297,6 +307,7 @@ class BlobFollower:
         # candidate is judged on every ``step``-th frame (1/25 s apart)
         self.step = max(1, int(round(fps / 25.0)))
         self.max_head_frac = max_head_frac
+        self.rigid = rigid
         self.panel = 0  # consecutive followed frames shaped like a panel
         self.confirm = confirm
         self.max_misses = max_misses
@@ -364,6 +375,15 @@ class BlobFollower:
         hf = np.array([b.head_frac for b in t.blobs[-5 * self.confirm * self.step:]])
         if np.isfinite(hf).any() and np.nanmedian(hf) >= self.max_head_frac:
             return 0.0  # as wide at the top as below most of the time: a panel, not a person
+        ws = np.array([b.w for b in t.blobs[-(2 * n - 1):][::self.step]], float)
+        if ws.max() < self.rigid * ws.min():
+            # as wide in every frame for up to twice the span: a rigid thing carried past
+            # (a panel, a board), not a walker, whose stride widens and narrows her (over
+            # twice the span, 0.48 s, by 27-57 % on the real clip and five synthetic
+            # walks; over the span alone by 3 % at the least: the choice may wait a few
+            # frames).  A panel of her height whose top matched the wall read as shaped
+            # like a person and was chosen over her (dark_on_light seed 284, 854x480)
+            return 0.0
         dx = np.diff([b.cx for b in bs])
         hs = np.array([b.h for b in bs])
         if np.any(np.sign(dx) != np.sign(dx.sum())) or abs(dx.mean()) < 0.012 * hs.mean():
@@ -377,8 +397,12 @@ class BlobFollower:
             return 0.0
         if dx.std() > 0.6 * abs(dx.mean()):
             return 0.0  # ... at a steady pace (arms waved on the spot are not)
-        if abs(bs[-1].cy - bs[0].cy) > 0.06 * hs.mean():
-            return 0.0  # ... and at a steady height (jumping or crouching is not walking)
+        if abs(bs[-1].y0 + bs[-1].y1 - bs[0].y0 - bs[0].y1) > 0.12 * hs.mean():
+            # ... and at a steady height (jumping or crouching is not walking): her box's
+            # middle, not her pixels' centroid, which her stride moves by up to 8 % of
+            # her height in six frames (dark trousers in grey, seed 284 at 854x480: the
+            # walker failed this and a panel carried past was chosen)
+            return 0.0
         if _grows_steadily(np.array([b.h for b in t.blobs[-3 * n:]], float)):
             # ... and the same size: one who grows by ~1 % a frame, steadily, walks toward
             # the camera, whatever her centroid does (parts of her joining and leaving
@@ -406,9 +430,15 @@ class BlobFollower:
         return abs(dx.mean()) * hs.mean()
 
     def predicted(self) -> tuple[float, float]:
-        """Constant-velocity prediction from the last blob that was the walker alone."""
+        """Constant-velocity prediction from the last blob that was the walker alone.
+
+        Sideways at her pace; up or down for one frame (1/25 s) at most: a side-view
+        walker barely moves up or down, and her centroid's vertical pace is its jitter
+        with her stride, or her top going behind something (4 px a frame on a tuning
+        walk, which carried on through the merge after it until her box was off her).
+        """
         b, k = self.anchor, self.frame + 1 - self.anchor_frame
-        return b.cx + self.vx * k, b.cy + self.vy * k
+        return b.cx + self.vx * k, b.cy + self.vy * min(k, self.step)
 
     # -- main -----------------------------------------------------------------------------
     def update(self, blobs: list[Blob]) -> Blob | None:
@@ -543,9 +573,8 @@ class BlobFollower:
         # group that wide stays a merge (a panel carried past her joins her blob)
         if len(parts) > 1 and clean_w < self.narrow * h:
             wide = max(wide, self.min_wide * h)
-        own = (0.85 * h < best.h < 1.15 * h and best.w < wide
-               and abs(best.cx - prev_cx) < 0.3 * h
-               and np.isfinite(best.head_frac) and best.head_frac < 0.6)
+        own = (_her_shape(best, h, wide) and np.isfinite(best.head_frac)
+               and abs(best.cx - prev_cx) < 0.3 * h)
         back = along < -0.3 * abs(self.vx) and own
         self.backward = self.backward + 1 if back else 0
         # a part of her only: she is going behind something (a pole, a tree) and the
@@ -559,6 +588,13 @@ class BlobFollower:
         self.occluded = (best.w > wide or best.h > 1.3 * h or best.area < small
                          or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h
                          or along < 0.3 * abs(self.vx) - 0.003 * h)
+        if self.merged_run and not self.occluded and not _her_shape(best, h, wide):
+            # a merge ends only on a blob of her size and shape: a panel carried past
+            # that hid her whole (its top as wide as its bottom), or she and it still
+            # joined, passes the tests above for a frame now and then -- the anchor
+            # then jumped onto it and its pace became hers (HD occluder walks, seeds
+            # 283-284 at 854x480 and 1280x720: the skeleton on the panel for 60 frames)
+            self.occluded = True
         self.merged_run = self.merged_run + 1 if self.occluded else 0
         cleared = False
         if self.occluded and self.merged_run >= self.confirm * self.step:
@@ -588,7 +624,9 @@ class BlobFollower:
             self.vx = 0.7 * self.vx + 0.3 * (best.cx - self.anchor.cx) / k
             self.vy = 0.7 * self.vy + 0.3 * (best.cy - self.anchor.cy) / k
             self.anchor, self.anchor_frame = best, self.frame
-        if best.h > 0.7 * h and self._inside(best):  # partial views do not shrink the walker
+        if best.h > 0.7 * h and self._inside(best) and not self.occluded:
+            # partial views do not shrink the walker, nor does what merged with her (a
+            # taller panel) grow her
             self.height = 0.9 * h + 0.1 * best.h
         self.walker.blobs.append(best)
         self.walker.misses = 0
