@@ -3,11 +3,12 @@
 
     python scripts/eval_heldout.py [--quick] [--seeds 1 2 ...] [--out DIR] [--far-shade K]
         [--radius-scale R] [--fps F] [--height-frac H] [--looks colour gray ... | all] [--pole]
+        [--sizes WxH ...]
 
 Sequences are rendered from motion the default model never saw (``0walk_forward`` and
 the last 4 s of the C3D, see scripts/build_default_model.py), with bodies the model never
 saw (random proportions, clothes, hair per seed), at 384x288 and 768x576, both
-directions, with and without an occluder.  Prints one row per sequence and the means,
+directions, with and without an occluder (``--sizes``: other frame sizes, e.g. HD).  Prints one row per sequence and the means,
 then the frames needed to track again after the occluder.  With ``--looks`` every case is
 rendered in each appearance class (synth/looks.py) and a last table gives one row per
 class (legs, arms, the near arm alone, coverage, swapped frames, body-height error) and
@@ -41,8 +42,10 @@ from mocap_bench.tracking.tracker import TrackerSettings  # noqa: E402
 HELD_OUT = ["deepmimic/0walk_forward.txt", "treadmill_events.c3d@8:"]
 
 
-def cases(quick: bool, seeds: list[int]):
+def cases(quick: bool, seeds: list[int], sizes: list[tuple[int, int]] | None = None):
     """The walks of a seed list: (motion, seed, size, direction, occluder) each.
+
+    ``sizes``: the frame sizes drawn (default 384x288, and 768x576 unless ``quick``).
 
     The direction alternates and every third walk has an occluder, counted over the
     whole list: a seed's walks depend on its place in the list, so ``--seeds 225 226``
@@ -52,7 +55,7 @@ def cases(quick: bool, seeds: list[int]):
     out = []
     for k, seed in enumerate(seeds):
         for motion in HELD_OUT:
-            for size in ((384, 288),) if quick else ((384, 288), (768, 576)):
+            for size in sizes or (((384, 288),) if quick else ((384, 288), (768, 576))):
                 direction = "left" if (k + len(out)) % 2 else "right"
                 occ = (len(out) % 3 == 2)
                 out.append((motion, seed, size, direction, occ))
@@ -104,12 +107,26 @@ def class_row(label: str, rows: list) -> str:
             f"{np.nanmean(x[:, 4]):5.2f}")
 
 
+def _size(text: str) -> tuple[int, int]:
+    """``WxH`` -> (W, H), for ``--sizes``."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not WxH (e.g. 854x480)") from None
+    if w < 64 or h < 64:
+        raise argparse.ArgumentTypeError(f"{text!r}: at least 64x64")
+    return w, h
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", type=int, nargs="+", default=[201, 202, 203],
                     help="the walks depend on each seed's place in this list (cases())")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--sizes", nargs="+", type=_size, default=None, metavar="WxH",
+                    help="frame sizes to draw, e.g. 854x480 1280x720 (default 384x288, "
+                         "and 768x576 without --quick)")
     add_render_flags(ap)   # --fps --pole --far-shade --radius-scale --perspective --lean:
     #                        every walk drawn so, the same walks otherwise
     ap.add_argument("--height-frac", type=float, default=None,
@@ -137,7 +154,7 @@ def main() -> int:
     strikes = [0, 0]   # foot strikes within +-2 frames of the ground truth, and all
     cadences: list[float] = []   # per walk, % error of the tracked cadence
     for look in looks:
-        for motion, seed, size, direction, occ in cases(a.quick, a.seeds):
+        for motion, seed, size, direction, occ in cases(a.quick, a.seeds, a.sizes):
             name = (f"{Path(motion.split('@')[0]).stem}{'@8' if '@' in motion else ''}_{seed}_"
                     f"{size[0]}_{direction}{'_occ' if occ else ''}"
                     f"{'' if look == 'colour' else '_' + look}{'_pole' if a.pole else ''}"

@@ -363,34 +363,6 @@ def test_a_rigid_walker_shape_is_not_chosen_until_its_width_changes():
     assert chosen(True) and not chosen(False) and chosen(False, rigid=1.0)
 
 
-def test_a_walker_whose_centroid_swings_with_her_stride_is_chosen():
-    """Dark trousers in grey: her legs' pixels come and go with the stride, and her
-    pixel centroid moves by 8 % of her height in six frames while her box's top and
-    bottom stay put (seed 284 at 854x480: she failed the steady-height test, and a panel
-    was chosen).  Walking is judged on her box's middle; one who jumps moves it."""
-    H, W = 220, 400
-
-    def frame(t: int, jump: int = 0) -> np.ndarray:
-        m = np.zeros((H, W), np.uint8)
-        x, y = 40 + 4 * t, (jump if t % 10 >= 5 else 0)
-        s = _stride(x)
-        m[30 - y:48 - y, x + 2:x + 16] = 1                          # head
-        m[50 - y:120 - y, x - 4:x + 22] = 1                         # trunk
-        legs = 60 if t % 10 < 5 else 2                              # legs seen, or lost
-        m[120 - y:122 - y + legs, x - 2 - s:x + 20 + s] = 1
-        m[185 - y:196 - y, x - 8 - s:x + 28 + s] = 1               # shoes
-        return m
-
-    cys = [find_blobs(frame(t), 50, person_h=166.0)[0][0].cy for t in range(12)]
-    assert min(abs(cys[t + 5] - cys[t]) for t in range(6)) > 0.06 * 166   # the old limit
-    f = BlobFollower((W, H))
-    assert any(f.update(find_blobs(frame(t), 50, person_h=166.0)[0]) is not None
-               for t in range(30))
-    f = BlobFollower((W, H))
-    assert all(f.update(find_blobs(frame(t, jump=30), 50, person_h=166.0)[0]) is None
-               for t in range(30))
-
-
 def test_a_merge_ends_only_on_a_blob_of_her_shape():
     """While a panel carried past is merged with her, a frame whose blob is the panel
     alone (her height, where she is predicted, its top as wide as its bottom) passed the

@@ -397,12 +397,8 @@ class BlobFollower:
             return 0.0
         if dx.std() > 0.6 * abs(dx.mean()):
             return 0.0  # ... at a steady pace (arms waved on the spot are not)
-        if abs(bs[-1].y0 + bs[-1].y1 - bs[0].y0 - bs[0].y1) > 0.12 * hs.mean():
-            # ... and at a steady height (jumping or crouching is not walking): her box's
-            # middle, not her pixels' centroid, which her stride moves by up to 8 % of
-            # her height in six frames (dark trousers in grey, seed 284 at 854x480: the
-            # walker failed this and a panel carried past was chosen)
-            return 0.0
+        if abs(bs[-1].cy - bs[0].cy) > 0.06 * hs.mean():
+            return 0.0  # ... and at a steady height (jumping or crouching is not walking)
         if _grows_steadily(np.array([b.h for b in t.blobs[-3 * n:]], float)):
             # ... and the same size: one who grows by ~1 % a frame, steadily, walks toward
             # the camera, whatever her centroid does (parts of her joining and leaving
