@@ -338,29 +338,35 @@ def test_a_panel_carried_past_is_not_the_walker():
     assert chosen and all(b.cx > 200 for b in chosen) and follower.direction == -1
 
 
-def test_a_rigid_walker_shape_is_not_chosen_until_its_width_changes():
+def test_a_walker_is_chosen_over_a_rigid_candidate_of_her_height():
     """A panel of her height whose top matched the wall reads as shaped like a person
     (head fraction 0.3-0.5) and walks steadily sideways; it is as wide in every frame
-    (42 px, dark_on_light seed 284 at 854x480, where it was chosen over her).  A walker's
-    stride widens and narrows her: the same shape with a stride is chosen, without one
-    never (``rigid=1.0`` turns the test off)."""
+    (42 px, dark_on_light seed 284 at 854x480, where it was chosen over her: as tall,
+    the first in the list).  A walker's stride widens and narrows her: she is chosen.
+    Alone, the rigid one is still chosen -- a strip of her beside a wide pole is as
+    steady -- and with ``rigid=1.0`` the panel, listed first, is chosen again."""
     H, W = 200, 400
 
-    def frame(x: int, stride: bool) -> np.ndarray:
-        m = np.zeros((H, W), np.uint8)
-        s = _stride(x) if stride else 4
+    def shape(m: np.ndarray, x: int, s: int) -> None:
         m[40:60, x:x + 14] = 1
         m[63:120, x - 6:x + 20] = 1
         m[120:170, x - 10 - s:x] = 1
         m[120:170, x + 14:x + 24 + s] = 1
-        return m
 
-    def chosen(stride: bool, **kw) -> bool:
+    def chosen(walker: bool, **kw) -> float | None:
         f = BlobFollower((W, H), **kw)
-        return any(f.update(find_blobs(frame(40 + 4 * t, stride), 50)[0]) is not None
-                   for t in range(30))
+        for t in range(30):
+            m = np.zeros((H, W), np.uint8)
+            shape(m, 40 + 4 * t, 4)                          # rigid, walking right
+            if walker:
+                x = 340 - 4 * t
+                shape(m, x, _stride(x))                      # her, walking left
+            b = f.update(find_blobs(m, 50)[0])
+            if b is not None:
+                return b.cx
+        return None
 
-    assert chosen(True) and not chosen(False) and chosen(False, rigid=1.0)
+    assert chosen(True) > 200 and chosen(False) < 200 and chosen(True, rigid=1.0) < 200
 
 
 def test_a_merge_ends_only_on_a_blob_of_her_shape():

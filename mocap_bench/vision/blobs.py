@@ -279,7 +279,8 @@ class BlobFollower:
         :func:`head_fraction`) in most of its last ``5 confirm`` frames is not a person
         (nor is a walker who has been that shape for ``2 confirm`` frames).
     rigid : a candidate whose width changed by less than this factor over its last
-        ``2 confirm`` frames (at 25 fps) is a rigid thing carried past, not a walker.
+        ``2 confirm`` frames (at 25 fps) is rigid: chosen only if no other candidate is
+        eligible (a panel carried past beside her).
     memory_frames : for this many frames after losing the walker, only a candidate with
         her direction, pace and size can replace her (an occluder moving the other way
         cannot); after that, whoever walks is the walker -- but once she has walked out
@@ -375,15 +376,6 @@ class BlobFollower:
         hf = np.array([b.head_frac for b in t.blobs[-5 * self.confirm * self.step:]])
         if np.isfinite(hf).any() and np.nanmedian(hf) >= self.max_head_frac:
             return 0.0  # as wide at the top as below most of the time: a panel, not a person
-        ws = np.array([b.w for b in t.blobs[-(2 * n - 1):][::self.step]], float)
-        if ws.max() < self.rigid * ws.min():
-            # as wide in every frame for up to twice the span: a rigid thing carried past
-            # (a panel, a board), not a walker, whose stride widens and narrows her (over
-            # twice the span, 0.48 s, by 27-57 % on the real clip and five synthetic
-            # walks; over the span alone by 3 % at the least: the choice may wait a few
-            # frames).  A panel of her height whose top matched the wall read as shaped
-            # like a person and was chosen over her (dark_on_light seed 284, 854x480)
-            return 0.0
         dx = np.diff([b.cx for b in bs])
         hs = np.array([b.h for b in bs])
         if np.any(np.sign(dx) != np.sign(dx.sum())) or abs(dx.mean()) < 0.012 * hs.mean():
@@ -424,6 +416,15 @@ class BlobFollower:
         if self.exited and not self._at_border(t.blobs[0]):
             return 0.0  # she walked out of the frame: the next walker walks in
         return abs(dx.mean()) * hs.mean()
+
+    def _rigid(self, t: _Track) -> bool:
+        """As wide in every frame (within ``rigid``) over up to ``2 confirm`` frames (at
+        25 fps): a rigid thing carried past, a panel or a board -- or a strip of her that
+        a wide pole leaves.  A whole walker's stride widens and narrows her, over 0.48 s
+        by 27-57 % on the real clip and five synthetic walks."""
+        n = (2 * self.confirm - 1) * self.step + 1
+        ws = np.array([b.w for b in t.blobs[-n:][::self.step]], float)
+        return bool(ws.max() < self.rigid * ws.min())
 
     def predicted(self) -> tuple[float, float]:
         """Constant-velocity prediction from the last blob that was the walker alone.
@@ -476,6 +477,15 @@ class BlobFollower:
         scores = {id(t): self._score(t) for t in self.tracks}   # once each (_score counts)
         ok = [t for t in self.tracks if scores[id(t)] > 0]
         self.most_walkers = max(self.most_walkers, len(ok))
+        # a rigid one waits while someone else person-shaped is in view: a panel of her
+        # height whose top matched the wall read as shaped like a person and was chosen
+        # over her -- as tall (dark_on_light seed 284 at 854x480), or while her
+        # centroid's swing kept her from being chosen (grey, the same seed).  A rigid one
+        # alone is still chosen: the strip of her beside a wide pole is as steady
+        n = (self.confirm - 1) * self.step + 1
+        others = [t for t in self.tracks if len(t.blobs) >= n and not t.misses
+                  and self._person_like(t.blobs[-1]) and self._inside(t.blobs[-1])]
+        ok = [t for t in ok if not (self._rigid(t) and any(o is not t for o in others))]
         if self.memory is not None:
             return max(ok, key=lambda t: scores[id(t)], default=None)
         ok.sort(key=lambda t: -float(np.median([b.h for b in t.blobs[-self.confirm:]])))
