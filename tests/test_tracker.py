@@ -833,7 +833,9 @@ def test_a_phase_rate_guessed_35_percent_fast_is_located_again(tmp_path, assets,
     fast on a held-out low-contrast walk (the legs barely show, so the phase's nudges
     cannot undo it), the decision's frames locate it again (summary.json
     ``rate_relocations``) and the legs are not mirrored; with the relocation off the
-    phase runs away and they are (legs 12 deg, 29 % mirrored)."""
+    phase runs away: the cadence 1.7x hers and the legs 8.9 deg (29 % of the frames
+    mirrored before session 50's follower, 5 % with it: where in her step the runaway
+    phase crosses hers is chance)."""
     import mocap_bench.tracking.tracker as tr
 
     seq = tmp_path / "seq"
@@ -858,7 +860,8 @@ def test_a_phase_rate_guessed_35_percent_fast_is_located_again(tmp_path, assets,
     assert e.swap_rate < 0.05 and e.legs < 7.0, e
     s0, e0 = out[0.0]
     assert s0["rate_relocations"] == []
-    assert e0.swap_rate > 0.2 and e0.legs > 1.5 * e.legs, e0
+    assert s0["gait"]["cadence_spm"] > 1.3 * s["gait"]["cadence_spm"]
+    assert e0.legs > 1.5 * e.legs, e0
 
 
 @pytest.mark.parametrize("seed", [40, 46])   # leaning back 7.9 deg, forward 9.7 deg

@@ -117,12 +117,12 @@ def _in_labels(lab: np.ndarray, labels: tuple[int, ...]) -> np.ndarray:
     return lab == labels[0] if len(labels) == 1 else np.isin(lab, labels)
 
 
-def _her_shape(b: Blob, h: float, wide: float) -> bool:
-    """A blob that can be the walker alone: her height (+-15 %), narrower than a merge
-    (``wide``), and, when it is one group, a head narrower than what is below it
-    (:func:`head_fraction` under 0.6, as a walker's own blob in :meth:`BlobFollower._follow`)."""
-    return (0.85 * h < b.h < 1.15 * h and b.w < wide
-            and not (np.isfinite(b.head_frac) and b.head_frac >= 0.6))
+def _her_shape(b: Blob, wide: float) -> bool:
+    """A blob shaped like the walker alone: narrower than a merge (``wide``) and, when it
+    is one group, a head narrower than what is below it (:func:`head_fraction` under
+    0.6, as a walker's own blob in :meth:`BlobFollower._follow`).  Not her height: a
+    silhouette that loses her legs in low contrast is still her."""
+    return b.w < wide and not (np.isfinite(b.head_frac) and b.head_frac >= 0.6)
 
 
 def join_stacked(blobs: list[Blob], max_gap: float = 0.35, min_overlap: float = 0.3,
@@ -579,8 +579,8 @@ class BlobFollower:
         # group that wide stays a merge (a panel carried past her joins her blob)
         if len(parts) > 1 and clean_w < self.narrow * h:
             wide = max(wide, self.min_wide * h)
-        own = (_her_shape(best, h, wide) and np.isfinite(best.head_frac)
-               and abs(best.cx - prev_cx) < 0.3 * h)
+        own = (_her_shape(best, wide) and 0.85 * h < best.h < 1.15 * h
+               and np.isfinite(best.head_frac) and abs(best.cx - prev_cx) < 0.3 * h)
         back = along < -0.3 * abs(self.vx) and own
         self.backward = self.backward + 1 if back else 0
         # a part of her only: she is going behind something (a pole, a tree) and the
@@ -594,8 +594,8 @@ class BlobFollower:
         self.occluded = (best.w > wide or best.h > 1.3 * h or best.area < small
                          or abs(implied - self.vx) > 0.4 * abs(self.vx) + 0.015 * h
                          or along < 0.3 * abs(self.vx) - 0.003 * h)
-        if self.merged_run and not self.occluded and not _her_shape(best, h, wide):
-            # a merge ends only on a blob of her size and shape: a panel carried past
+        if self.merged_run and not self.occluded and not _her_shape(best, wide):
+            # a merge ends only on a blob of her shape: a panel carried past
             # that hid her whole (its top as wide as its bottom), or she and it still
             # joined, passes the tests above for a frame now and then -- the anchor
             # then jumped onto it and its pace became hers (HD occluder walks, seeds
@@ -630,9 +630,7 @@ class BlobFollower:
             self.vx = 0.7 * self.vx + 0.3 * (best.cx - self.anchor.cx) / k
             self.vy = 0.7 * self.vy + 0.3 * (best.cy - self.anchor.cy) / k
             self.anchor, self.anchor_frame = best, self.frame
-        if best.h > 0.7 * h and self._inside(best) and not self.occluded:
-            # partial views do not shrink the walker, nor does what merged with her (a
-            # taller panel) grow her
+        if best.h > 0.7 * h and self._inside(best):  # partial views do not shrink the walker
             self.height = 0.9 * h + 0.1 * best.h
         self.walker.blobs.append(best)
         self.walker.misses = 0
