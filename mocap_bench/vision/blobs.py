@@ -279,8 +279,8 @@ class BlobFollower:
         :func:`head_fraction`) in most of its last ``5 confirm`` frames is not a person
         (nor is a walker who has been that shape for ``2 confirm`` frames).
     rigid : a candidate whose width changed by less than this factor over its last
-        ``2 confirm`` frames (at 25 fps) is rigid: chosen only if no other candidate is
-        eligible (a panel carried past beside her).
+        ``2 confirm`` frames (at 25 fps) is rigid (a panel carried past beside her): it
+        is not chosen while another person-shaped candidate is in view.
     memory_frames : for this many frames after losing the walker, only a candidate with
         her direction, pace and size can replace her (an occluder moving the other way
         cannot); after that, whoever walks is the walker -- but once she has walked out
