@@ -14,14 +14,6 @@ from pathlib import Path
 from .errors import Interrupted, MocapError
 
 
-def _size(s: str) -> tuple[int, int]:
-    try:
-        w, h = s.lower().split("x")
-        return int(w), int(h)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"size must be WxH, e.g. 384x288, got '{s}'") from None
-
-
 def cmd_synth(a: argparse.Namespace) -> int:
     from .synth.flags import render_settings
     from .synth.sequence import SynthSettings, synthesize
@@ -365,17 +357,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="estimated gait_events.csv (default: gait_events.csv beside --est)")
     p.set_defaults(func=cmd_eval)
 
+    from .synth.flags import add_render_flags, frame_size
+
     p = sub.add_parser("synth", help="render a synthetic walking sequence with ground truth")
     p.add_argument("motion", help="C3D, DeepMimic JSON, BVH or posture.csv")
     p.add_argument("--out", required=True, help="sequence folder to write")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--direction", choices=["left", "right"], default="right")
-    p.add_argument("--size", type=_size, default=(384, 288), help="WxH (default 384x288)")
+    p.add_argument("--size", type=frame_size, default=(384, 288), help="WxH (default 384x288)")
     p.add_argument("--occluder", action="store_true", help="something passes in front")
     p.add_argument("--cycles", type=int, default=None, help="loops of a one-cycle clip")
     p.add_argument("--frames", type=int, default=None, help="at most this many frames")
     from .synth import LOOKS
-    from .synth.flags import add_render_flags
     p.add_argument("--look", choices=LOOKS, default="colour",
                    help="appearance class: grayscale, dark clothes on a light floor, clothes "
                         "the background's colour, a low sun's shadow, other arm behaviour, "

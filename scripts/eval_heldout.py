@@ -33,7 +33,7 @@ from mocap_bench.evaluate import (check_summary, cue_counts, decision_checks,  #
 from mocap_bench.motion.stepclock import clock_from_json  # noqa: E402
 from mocap_bench.io.tables import read_events_csv, read_posture_csv  # noqa: E402
 from mocap_bench.motion.gait import match_events  # noqa: E402
-from mocap_bench.synth.flags import add_render_flags, render_settings  # noqa: E402
+from mocap_bench.synth.flags import add_render_flags, frame_size, render_settings  # noqa: E402
 from mocap_bench.synth.looks import LOOKS  # noqa: E402
 from mocap_bench.synth.sequence import SynthSettings, synthesize  # noqa: E402
 from mocap_bench.tracking.run import track_video  # noqa: E402
@@ -108,11 +108,9 @@ def class_row(label: str, rows: list) -> str:
 
 
 def _size(text: str) -> tuple[int, int]:
-    """``WxH`` -> (W, H), for ``--sizes``."""
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not WxH (e.g. 854x480)") from None
+    """:func:`~mocap_bench.synth.flags.frame_size`, at least 64x64 (the renderer's
+    smallest), for ``--sizes``: said before any walk is drawn."""
+    w, h = frame_size(text)
     if w < 64 or h < 64:
         raise argparse.ArgumentTypeError(f"{text!r}: at least 64x64")
     return w, h

@@ -21,6 +21,7 @@ import cv2
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from mocap_bench.io.atomic import atomic_path  # noqa: E402
+from mocap_bench.synth.flags import frame_size  # noqa: E402
 from mocap_bench.video import iter_frames, open_video  # noqa: E402
 
 
@@ -28,12 +29,9 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("out")
     ap.add_argument("--minutes", type=float, default=10.0)
-    ap.add_argument("--size", default="1920x1080")
+    ap.add_argument("--size", type=frame_size, default="1920x1080")
     a = ap.parse_args()
-    try:
-        w, h = (int(v) for v in a.size.lower().split("x"))
-    except ValueError:
-        ap.error(f"--size {a.size}: not WIDTHxHEIGHT")
+    w, h = a.size
     if a.minutes <= 0 or w < 16 or h < 16:
         ap.error("--minutes must be positive and --size at least 16x16")
     src = ROOT / "assets/sports2d_demo.mp4"

@@ -9,6 +9,16 @@ from __future__ import annotations
 import argparse
 
 
+def frame_size(text: str) -> tuple[int, int]:
+    """``WxH`` -> (W, H), an argparse ``type`` for a frame size (``synth --size``,
+    ``eval_heldout.py --sizes``)."""
+    try:
+        w, h = text.lower().split("x")
+        return int(w), int(h)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must be WxH, e.g. 384x288, got '{text}'") from None
+
+
 def add_render_flags(p: argparse.ArgumentParser) -> None:
     """The renderer's options beside a walk's seed, size and look: frame rate, far
     limbs' shade, build, a pole in her path, a pinhole camera, a leaning trunk."""
