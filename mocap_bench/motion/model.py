@@ -86,7 +86,10 @@ class MotionModel:
 
         A single phase's pair is kept (read-only) for the next asks of it: the tracker
         asks the same two phases a dozen times a frame (eq. 6 for every limb)."""
-        p = np.asarray(phase, dtype=float) % self.T
+        if type(phase) is float or (type(phase) is np.ndarray and phase.ndim == 0):
+            p = np.float64(float(phase) % self.T)   # one phase: no array arithmetic
+        else:
+            p = np.asarray(phase, dtype=float) % self.T
         if p.ndim == 0:
             # kept with the tables it came from: a model whose mean or std is replaced
             # computes again (an id() key could be reused by the new array)

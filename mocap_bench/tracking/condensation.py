@@ -12,7 +12,7 @@ import numpy as np
 
 def normalize(logw: np.ndarray) -> np.ndarray:
     """Normalized weights from log-weights (max-subtracted for stability)."""
-    w = np.exp(logw - np.max(logw))
+    w = np.exp(logw - logw.max())
     return w / w.sum()
 
 

@@ -63,7 +63,7 @@ from ..vision.pef import (PefParams, body_context, frame_contexts, lean_errors, 
 from ..vision.crossing import crossing_costs, crossing_log_ratio
 from ..vision.pipeline import FramePipeline, Observation
 from .armstyle import grid_peak, held_elbow, swing_fit
-from .condensation import ess, normalize, systematic_resample, weighted_mean
+from .condensation import normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate, swung
 from .leftright import (N_EVIDENCE, decision_undone, hypothesis_costs, log_ratio, lr_parts,
                         mirrored)
@@ -1274,12 +1274,19 @@ class Tracker:
         (default: the state's ``depth_used``; an array: one per posture), the principal
         point at the frame's centre; None for the one-plane body."""
         d = s.depth_used if delta is None else delta
-        if np.ndim(d) == 0:
+        if isinstance(d, (float, int, np.floating, np.integer)) or np.ndim(d) == 0:
             if d == 0.0:
                 return None
             d = float(d)
         info = self.pipeline.info
-        return Lens(d, (0.5 * info.width, 0.5 * info.height), self.st.depth_arms)
+        centre = (0.5 * info.width, 0.5 * info.height)
+        hit = getattr(self, "_lens_kept", None)   # asked several times a frame
+        if hit is not None and isinstance(d, float) and hit.delta == d and hit.centre == centre:
+            return hit
+        lens = Lens(d, centre, self.st.depth_arms)
+        if isinstance(d, float):
+            self._lens_kept = lens
+        return lens
 
     def _update_depth(self, o: Observation, s: _State, fps: float, ctxs: dict,
                       apply: bool = True) -> None:
@@ -1381,8 +1388,9 @@ class Tracker:
         cols = [2 + ANGLE_IDX[n] for n in f.names]
         n = len(f.particles)
         parts, logw = f.particles, f.logw
-        if ess(logw) < 0.5 * n:
-            idx = systematic_resample(normalize(logw), self.rng)
+        w = normalize(logw)   # the ESS's weights are those resampled
+        if 1.0 / np.sum(w * w) < 0.5 * n:
+            idx = systematic_resample(w, self.rng)
             parts, logw = parts[idx], np.zeros(n)
         arm = limb.endswith("arm")
         near = limb[0] == near_side(s.direction)
@@ -1396,7 +1404,8 @@ class Tracker:
         lens = self._lens(s)
 
         def weigh(pp: np.ndarray) -> np.ndarray:
-            P = np.tile(base, (len(pp), 1))
+            P = np.empty((len(pp), len(base)))
+            P[:] = base
             P[:, cols] = pp
             lp = log_pef(o.feats, ctx, P, s.shape, s.direction, st.pef, lens=lens)
             if st.linear_weights:  # no radial term: the weight falls linearly with the error
