@@ -183,10 +183,9 @@ def test_written_velocities_are_degrees_per_second(held_out):
     assert np.corrcoef(a, b)[0, 1] > 0.8
 
 
-@pytest.mark.slow
-def test_a_forced_failure_is_recovered(tmp_path, assets):
-    """The walker hidden for a second (her frames replaced by the empty scene): the
-    tracker must give up while she is gone and re-initialize when she is back."""
+def _hidden_walk(tmp_path, assets, frames: int):
+    """A walk whose middle ``frames`` frames are replaced by the empty scene: the
+    sequence folder, the video and the hidden span [a, b)."""
     from mocap_bench.video import iter_frames
 
     seq = tmp_path / "seq"
@@ -195,14 +194,25 @@ def test_a_forced_failure_is_recovered(tmp_path, assets):
     meta = json.loads((seq / "meta.json").read_text())
     bg = cv2.imread(str(seq / "background.png"))
     n = meta["frames"]
-    a, b = n // 2 - 12, n // 2 + 13                        # 25 frames = 1 s at 25 fps
+    a = n // 2 - frames // 2
+    b = a + frames
     video = tmp_path / "hidden.mp4"
     vw = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), meta["fps"],
                          (bg.shape[1], bg.shape[0]))
     for i, f in iter_frames(seq / "video.mp4"):
         vw.write(bg if a <= i < b else f)
     vw.release()
+    return seq, video, a, b
+
+
+@pytest.mark.slow
+def test_a_forced_failure_is_recovered(tmp_path, assets):
+    """The walker hidden for a second (her frames replaced by the empty scene): the
+    tracker must give up while she is gone and re-initialize when she is back; a
+    second is longer than the gaps it fills (``fill_gap_s``)."""
+    seq, video, a, b = _hidden_walk(tmp_path, assets, 25)   # 25 frames = 1 s at 25 fps
     s = track_video(video, tmp_path / "track", progress=False)
+    assert s["gaps_filled"] == []
     assert s["reinitializations"] == 1
     t = read_posture_csv(tmp_path / "track/posture.csv")
     st = np.array(t.status)
@@ -213,6 +223,42 @@ def test_a_forced_failure_is_recovered(tmp_path, assets):
     gt = read_posture_csv(seq / "gt_posture.csv")
     r = evaluate_arrays(gt.angles[after], t.angles[after])
     assert r.legs < 4.0 and r.swap_rate == 0.0             # and tracked well after it
+
+
+@pytest.mark.slow
+def test_a_walker_hidden_whole_for_half_a_second_is_carried_by_the_motion_model(
+        tmp_path, assets):
+    """Hidden whole for 12 frames (0.48 s at 25 fps: a pole, a panel), longer than the
+    tracker coasts: her blob is lost and she is found again by a new initialization,
+    and the frames between are filled by the motion model (``Tracker._fill_gap``)
+    rather than left lost -- near her true pose, since she walked on at her cadence.
+    With ``fill_gap_s=0`` those frames are lost."""
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    seq, video, a, b = _hidden_walk(tmp_path, assets, 12)
+    gt = read_posture_csv(seq / "gt_posture.csv")
+    lost = {}
+    for fill in (True, False):
+        st = TrackerSettings() if fill else TrackerSettings().with_changes(["fill_gap_s=0"])
+        s = track_video(video, tmp_path / f"track_{fill}", progress=False, settings=st)
+        assert s["reinitializations"] == 1   # she was lost and found again either way
+        t = read_posture_csv(tmp_path / f"track_{fill}/posture.csv")
+        st_ = np.array(t.status)
+        lost[fill] = int((st_[a:b] == "lost").sum())
+        if fill:
+            (g,) = s["gaps_filled"]
+            assert g["first"] <= a + 6 and g["last"] >= b - 1   # the hidden frames
+            span = (t.frame >= g["first"]) & (t.frame <= g["last"])
+            assert (st_[span] == "tracking").all()
+            r = evaluate_arrays(gt.angles[span], t.angles[span])
+            assert r.legs < 8.0 and r.swap_rate == 0.0, r
+            # where she is: between the ends, at her pace
+            x = t.posture[span, 0]
+            assert np.all(np.diff(x) > 0)
+            assert np.abs(x - gt.posture[span, 0]).max() < 0.05 * s["body_height_px"]
+        else:
+            assert s["gaps_filled"] == []
+    assert lost[True] == 0 and lost[False] >= 6, lost
 
 
 def test_condensation_pieces():

@@ -135,6 +135,7 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
         "lr_decisions": tracker.lr_decisions,
         "lr_confirmations": tracker.lr_confirmations,
         "rate_relocations": tracker.rate_relocations,
+        "gaps_filled": tracker.gaps_filled,
         "reinitializations": tracker.reinitializations,
         "seed": st.seed, "settings": st.to_dict(), "video": str(video),
         "video_fps": tracker.pipeline.info.fps, "model": str(model or DEFAULT_MODEL),

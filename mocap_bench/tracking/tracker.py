@@ -162,6 +162,13 @@ class TrackerSettings:
     fail_error: float = 0.7    # body error (eq. 8's a E_b + (1 - a) E_r) of a failed fit
     fail_frames: int = 3
     coast_frames: int = 6      # frames without her blob before a failure (0.24 s at 25 fps)
+    # a whole occlusion (a pole, a panel that hides her for longer than the tracker
+    # coasts): when her blob was lost and she is found again within this many seconds,
+    # walking the same way at a pace that carries her there, the frames between are
+    # filled by the motion model (Tracker._fill_gap) instead of left lost (0 = off).
+    # Behind a pole at 30 fps tuning walks were hidden 0.3-0.65 s; a walker gone for a
+    # whole second is not filled (something else happened there)
+    fill_gap_s: float = 0.8
     search_x: int = 4          # global search half-width, working pixels
     search_y: int = 2
     beta: float = 0.35         # weights = PEF^beta: tempers eq. 8's sharp peak
@@ -400,6 +407,7 @@ class Tracker:
         self.lr_decisions: list[dict] = []  # each left/right decision's evidence (summary.json)
         self.lr_confirmations: list[dict] = []  # each decision read again after it (summary.json)
         self.rate_relocations: list[dict] = []  # phase rates located again (summary.json)
+        self.gaps_filled: list[dict] = []  # whole occlusions filled by the model (summary.json)
         self.direction = 0
         self.pipeline: FramePipeline | None = None
         self._follower = None
@@ -453,13 +461,34 @@ class Tracker:
         buffer: list[Observation] = []
         stopped = 0
         initialized_once = False
+        # a whole occlusion that may be filled: {"last": the last result before her blob
+        # was lost, "pending": the lost results since}, held back until she is found
+        gap: dict | None = None
+        last_good: FrameResult | None = None   # the last result with her blob in view
+        coast: list[FrameResult] = []          # results coasted since (no blob)
+        max_gap = int(round(self.st.fill_gap_s * fps))
+
+        def lost_out(rs: list[FrameResult]) -> list[FrameResult]:
+            """Lost results to yield now: none while a gap is open and short enough."""
+            nonlocal gap
+            if gap is None:
+                return rs
+            gap["pending"].extend(rs)
+            if len(gap["pending"]) <= max_gap:
+                return []
+            out, gap = gap["pending"], None
+            return out
+
+        def open_gap(last: FrameResult | None) -> dict | None:
+            return {"last": last, "pending": []} if max_gap > 0 and last is not None else None
+
         for i, frame, frame_scale in pipe.source.frames():
             obs = pipe.observe(i, frame, follower, frame_scale=frame_scale)
             if not keep_frames:
                 obs.frame = None
             if stopped:
                 stopped -= 1
-                yield _lost(obs, fps)
+                yield from lost_out([_lost(obs, fps)])
                 continue
             if hyps is not None:  # both half-cycle hypotheses run until one wins
                 self._gap_frames += int(self._no_legs(obs))
@@ -481,6 +510,17 @@ class Tracker:
                     _, results = self._conclude(hyps, fps)
                     hyps = None
                     results[-1] = _lost(obs, fps, "failure (lost blob)")
+                    if gap is not None:   # found and lost again: the gap before stays lost
+                        yield from gap["pending"]
+                    # the last result with her blob in view; the coast after it and
+                    # the failure are the gap's first frames
+                    seen = [j for j, x in enumerate(results)
+                            if x.obs is not None and x.obs.feats is not None]
+                    gap = (None if follower.out_of_frame or not seen
+                           else open_gap(results[seen[-1]]))
+                    if gap is not None:
+                        gap["pending"].extend(results[seen[-1] + 1:])
+                        results = results[:seen[-1] + 1]
                     yield from results
                     stopped = self.st.stop_frames * self._k
                     follower.lose()
@@ -489,6 +529,11 @@ class Tracker:
                     state, results = self._conclude(hyps, fps)
                     self._full_counts(state)
                     hyps = None
+                    if gap is not None:   # found again after a whole occlusion
+                        yield from self._fill_gap(gap, results, state, fps)
+                        gap = None
+                    last_good = next((x for x in reversed(results)
+                                      if x.obs is not None and x.obs.feats is not None), None)
                     if self.st.confirm_frames > 0:   # held while the decision is read again
                         held = [results, np.zeros(3), self.st.confirm_frames * self._k]
                     else:
@@ -496,10 +541,8 @@ class Tracker:
                 continue
             if state is None:
                 if obs.feats is None:
-                    for b in buffer:
-                        yield _lost(b, fps)
+                    yield from lost_out([_lost(b, fps) for b in buffer] + [_lost(obs, fps)])
                     buffer = []
-                    yield _lost(obs, fps)
                     continue
                 buffer.append(obs)
                 if len(buffer) < self.st.init_frames * self._k:
@@ -524,22 +567,123 @@ class Tracker:
                 state = None
                 follower.turn()   # found again at once, walking the other way
             elif failed and not self.st.no_recovery:
+                if not state.bad and not follower.out_of_frame:   # perhaps a whole occlusion
+                    gap = open_gap(last_good)
                 r = _lost(obs, fps, f"failure ({'error' if state.bad else 'lost blob'})")
                 state = None
                 stopped = self.st.stop_frames * self._k
                 follower.lose()  # re-find her from scratch, at her remembered pace
-            if held is not None:   # this frame too is mirrored if the decision is undone
-                held[0].append(r)
-                held[2] -= 1
+            elif obs.feats is None and max_gap > 0:
+                # coasting: held until her blob is back (out as they are) or the
+                # tracker fails (the coast is then part of a gap that may be filled)
+                coast.append(r)
+                continue
+            else:
+                last_good = r
+            out, coast = coast + [r], []
+            if gap is not None and state is None:
+                if held is not None:   # the decision read again on what was held so far
+                    held[0].extend(out[:-1])
+                    yield from self._confirm(held, state)
+                    held, out = None, out[-1:]
+                gap["pending"].extend(out)   # the coast and the failure: the gap's first
+                continue
+            if held is not None:   # these frames too are mirrored if the decision is undone
+                held[0].extend(out)
+                held[2] -= len(out)
                 if held[2] <= 0 or state is None:
                     yield from self._confirm(held, state)
                     held = None
                 continue
-            yield r
+            yield from out
+        if coast:   # the video ended while coasting
+            if held is not None:
+                held[0].extend(coast)
+            else:
+                yield from coast
         if hyps is not None:  # the video ended while deciding
-            yield from self._conclude(hyps, fps)[1]
+            end_state, results = self._conclude(hyps, fps)
+            if gap is not None:
+                yield from self._fill_gap(gap, results, end_state, fps)
+                gap = None
+            yield from results
+        if gap is not None:   # she was not found again
+            yield from gap["pending"]
         if held is not None:  # ... or while a decision was read again
             yield from self._confirm(held, state)
+
+    def _fill_gap(self, gap: dict, results: list[FrameResult], state: _State, fps: float
+                  ) -> list[FrameResult]:
+        """The lost frames of a whole occlusion, filled by the motion model when she is
+        found again as the walker she was; else as they were.
+
+        A pole or a panel can hide her whole for longer than the tracker coasts
+        (``coast_frames``; behind a pole at 30 fps, tuning walks were hidden 8-19
+        frames), and a pace measured as she went behind it is the slowed pace of the
+        part that still showed, so she comes out ahead of the prediction and is found
+        again by a new initialization, some frames after she is back in view.
+        Between the last result with her blob (``gap["last"]``, a) and the first of the
+        new pass (``results``, b), the motion model carries the walk, as it carries the
+        limbs the trunk hides (paper §3): her place and phase counted back from b at
+        the new pass's own pace and cadence (``state.dphi``; the coasted frames'
+        pace was the slowed one), her height on the line between a and b, and the
+        angles the model's mean walk at that phase plus each end's own deviation
+        from it, blended linearly.  Filled only when the gap lasts at most
+        ``fill_gap_s``, the new pass walks her way at her height and ground line, at
+        a pace that brings her from a to b within 50 %, and at a cadence that brings
+        her phase from a to b within a quarter cycle (not the other leg ahead); the
+        frames carry no particles (posture_sd.csv leaves them empty, and a contact
+        sheet draws them faint).
+        """
+        pend, last = gap["pending"], gap["last"]
+        ok = [r for r in results if np.isfinite(r.posture).all()]
+        if not pend or last is None or len(ok) < 2 or not np.isfinite(last.posture).all():
+            return pend
+        first = ok[0]
+        a, b = last.index, first.index
+        H = state.shape.height
+        idx = [r.index for r in pend]
+        if (idx != list(range(idx[0], b)) or idx[0] <= a
+                or b - a > self.st.fill_gap_s * fps + 1
+                or last.direction != state.direction
+                or abs(first.posture[1] - last.posture[1]) > 0.1 * H
+                or not 0.85 < last.body_height / H < 1.15):
+            return pend
+        vx = (ok[-1].posture[0] - first.posture[0]) / max(ok[-1].index - first.index, 1)
+        expected = vx * (b - a)
+        dx = first.posture[0] - last.posture[0]
+        if expected == 0 or not 0.5 <= dx / expected <= 1.5:
+            return pend
+        T = self.model.T
+        rate = abs(state.dphi)     # phase units a frame, at her cadence
+        miss = (first.phase - rate * (b - a) - last.phase + T / 2) % T - T / 2
+        if abs(miss) > T / 4:      # the other leg ahead: not the walk she was
+            return pend
+        u_a, _ = self.model.at_phase(np.array(last.phase))
+        u_b, _ = self.model.at_phase(np.array(first.phase))
+        dev_a, dev_b = last.posture[2:] - u_a, first.posture[2:] - u_b
+        lens = self._lens(state)
+        out = []
+        for r in pend:
+            t = (r.index - a) / (b - a)
+            ph = float((first.phase - rate * (b - r.index)) % T)
+            u, _ = self.model.at_phase(np.array(ph))
+            post = np.r_[first.posture[0] - vx * (b - r.index),
+                         last.posture[1] + t * (first.posture[1] - last.posture[1]),
+                         self.model.clamp(u + (1.0 - t) * dev_a + t * dev_b)]
+            kps = forward_keypoints(post[None], state.shape, state.direction)[0]
+            o = r.obs
+            out.append(FrameResult(
+                r.index, r.time_s, "tracking", post, ph,
+                kps if lens is None else lens.keypoints(kps, state.direction), post.copy(),
+                {}, None, None, float("nan"), H, state.direction, r.event, None,
+                o.scale if o is not None else float("nan"), o, state.shape, lens))
+        note = f"filled through an occlusion (the motion model, frames {idx[0]}-{b - 1})"
+        out[0].event = f"{out[0].event}; {note}" if out[0].event else note
+        self.gaps_filled.append({"first": int(idx[0]), "last": int(b - 1),
+                                 "pace_ratio": float(dx / expected),
+                                 "phase_miss": float(miss)})
+        return out
 
     def _blob_lost(self, s: _State, follower) -> bool:
         """Her blob has been missing longer than the tracker coasts, or she walked out."""
