@@ -38,8 +38,14 @@ def _qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return _qmul(_qmul(q, p), qc)[1:]
 
 
-def _confidence(folder: Path, n: int) -> dict[str, np.ndarray]:
-    """Per limb, (n,) opacity per frame from the folder's posture_sd.csv (1 where unknown)."""
+def _confidence(folder: Path, n: int, known: np.ndarray | None = None
+                ) -> dict[str, np.ndarray]:
+    """Per limb, (n,) opacity per frame from the folder's posture_sd.csv (1 where unknown).
+
+    ``known`` (n,) bool, the frames with a tracked posture: such a frame without any
+    spread (filled through an occlusion by the motion model, ``Tracker._fill_gap``: no
+    particles) is drawn at the floor, as the contact sheet and the rerun recording draw
+    it (:func:`~.draw.limb_confidence`)."""
     from .draw import limb_confidence
     from .io.tables import read_sd_csv
 
@@ -54,7 +60,7 @@ def _confidence(folder: Path, n: int) -> dict[str, np.ndarray]:
     for limb in ("l_arm", "r_arm", "l_leg", "r_leg"):
         out[limb] = np.ones(n)
     for f, row in zip(frames, sd):
-        if 0 <= f < n and np.isfinite(row).any():
+        if 0 <= f < n and (np.isfinite(row).any() or (known is not None and known[f])):
             for limb, a in limb_confidence(row).items():
                 out[limb][f] = a
     return out
@@ -195,7 +201,7 @@ def serve(src: str | Path, host: str = "127.0.0.1", port: int = 8080, gt: str | 
     server.scene.set_up_direction("+y")
     server.scene.add_grid("/ground", width=30.0, height=30.0, plane="xz", cell_size=0.5,
                           position=(0.0, 0.0, float(m.root[:, 2].mean())))
-    avatar = AvatarScene(server, m, "/avatar", confidence=_confidence(folder, len(m.times)))
+    avatar = AvatarScene(server, m, "/avatar", confidence=_confidence(folder, n, m.known))
     server.scene.add_label("/avatar/label", "estimate", position=(0.0, 2.0, float(m.root[0, 2])))
     gt_path = _find_gt(folder, gt)
     gt_av = None

@@ -29,6 +29,36 @@ def test_avatar_pose_follows_the_angles(track):
     assert np.sign(knee[2]) == np.sign(hip) or abs(hip) < 1
 
 
+def test_a_tracked_frame_without_particles_is_drawn_faint(track, tmp_path):
+    """A frame filled by the motion model through an occlusion has a posture but no
+    particle spread (posture_sd.csv empty there): the viewer draws it at the floor
+    opacity, as the contact sheet does; a lost frame (no posture) keeps 1."""
+    from mocap_bench.draw import limb_confidence
+    from mocap_bench.io.tables import read_sd_csv, write_sd_csv
+    from mocap_bench.viewer import _confidence
+
+    folder = tmp_path / "t"
+    shutil.copytree(track / "track", folder)
+    m = motion_from_posture(folder / "posture.csv")
+    frames, sd, ess = read_sd_csv(folder / "posture_sd.csv")
+    i = int(np.flatnonzero(m.known)[10])
+    sd[frames == i] = np.nan   # as Tracker._fill_gap leaves it
+    ess[frames == i] = np.nan
+    write_sd_csv(folder / "posture_sd.csv", frames, sd, ess)
+    n = len(m.times)
+    floor = limb_confidence(np.full(10, np.nan))["l_leg"]
+    assert floor < 0.5
+    conf = _confidence(folder, n, m.known)
+    assert all(conf[limb][i] == floor for limb in conf)
+    j = int(np.flatnonzero(m.known)[11])   # its neighbour keeps its spread's opacity
+    assert conf["l_leg"][j] > floor
+    plain = _confidence(folder, n)          # without the known frames: unknown is 1
+    assert all(plain[limb][i] == 1.0 for limb in plain)
+    lost = np.flatnonzero(~m.known)
+    if lost.size:
+        assert all(conf[limb][lost[0]] == 1.0 for limb in conf)
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="needs Debian's chromium (.ci/run installs it)")
 def test_viewer_in_headless_chromium(track, tmp_path):
     from playwright.sync_api import sync_playwright
