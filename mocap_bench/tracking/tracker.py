@@ -573,7 +573,7 @@ class Tracker:
                 state = None
                 stopped = self.st.stop_frames * self._k
                 follower.lose()  # re-find her from scratch, at her remembered pace
-            elif obs.feats is None and max_gap > 0:
+            elif obs.feats is None and max_gap > 0 and not self.st.no_recovery:
                 # coasting: held until her blob is back (out as they are) or the
                 # tracker fails (the coast is then part of a gap that may be filled)
                 coast.append(r)
