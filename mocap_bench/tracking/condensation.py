@@ -18,7 +18,11 @@ def normalize(logw: np.ndarray) -> np.ndarray:
 
 def ess(logw: np.ndarray) -> float:
     """Effective sample size ``1 / sum(w^2)`` of normalized weights (Kong et al. 1994)."""
-    w = normalize(logw)
+    return ess_of(normalize(logw))
+
+
+def ess_of(w: np.ndarray) -> float:
+    """:func:`ess` of weights already normalized (a caller that also resamples them)."""
     return float(1.0 / np.sum(w * w))
 
 

@@ -63,7 +63,7 @@ from ..vision.pef import (PefParams, body_context, frame_contexts, lean_errors, 
 from ..vision.crossing import crossing_costs, crossing_log_ratio
 from ..vision.pipeline import FramePipeline, Observation
 from .armstyle import grid_peak, held_elbow, swing_fit
-from .condensation import normalize, systematic_resample, weighted_mean
+from .condensation import ess_of, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate, swung
 from .leftright import (N_EVIDENCE, decision_undone, hypothesis_costs, log_ratio, lr_parts,
                         mirrored)
@@ -382,6 +382,11 @@ def _lost(o: Observation, fps: float, event: str = "") -> FrameResult:
     return r
 
 
+def _saw_her(r: FrameResult) -> bool:
+    """Whether a result's frame had her blob (not a coasted or lost frame)."""
+    return r.obs is not None and r.obs.feats is not None
+
+
 def _foot_drop(angles: np.ndarray, shape: BodyShape) -> float:
     """How far below the pelvis the lowest foot point is (video px) in a pose."""
     k = forward_keypoints(np.r_[0.0, 0.0, angles][None], shape, 1)
@@ -514,8 +519,7 @@ class Tracker:
                         yield from gap["pending"]
                     # the last result with her blob in view; the coast after it and
                     # the failure are the gap's first frames
-                    seen = [j for j, x in enumerate(results)
-                            if x.obs is not None and x.obs.feats is not None]
+                    seen = [j for j, x in enumerate(results) if _saw_her(x)]
                     gap = (None if follower.out_of_frame or not seen
                            else open_gap(results[seen[-1]]))
                     if gap is not None:
@@ -532,8 +536,7 @@ class Tracker:
                     if gap is not None:   # found again after a whole occlusion
                         yield from self._fill_gap(gap, results, state, fps)
                         gap = None
-                    last_good = next((x for x in reversed(results)
-                                      if x.obs is not None and x.obs.feats is not None), None)
+                    last_good = next((x for x in reversed(results) if _saw_her(x)), None)
                     if self.st.confirm_frames > 0:   # held while the decision is read again
                         held = [results, np.zeros(3), self.st.confirm_frames * self._k]
                     else:
@@ -1418,19 +1421,17 @@ class Tracker:
         (default: the state's ``depth_used``; an array: one per posture), the principal
         point at the frame's centre; None for the one-plane body."""
         d = s.depth_used if delta is None else delta
-        if isinstance(d, (float, int, np.floating, np.integer)) or np.ndim(d) == 0:
-            if d == 0.0:
-                return None
-            d = float(d)
         info = self.pipeline.info
         centre = (0.5 * info.width, 0.5 * info.height)
+        if not (isinstance(d, (float, int, np.floating, np.integer)) or np.ndim(d) == 0):
+            return Lens(d, centre, self.st.depth_arms)   # one per posture
+        if d == 0.0:
+            return None
+        d = float(d)
         hit = getattr(self, "_lens_kept", None)   # asked several times a frame
-        if hit is not None and isinstance(d, float) and hit.delta == d and hit.centre == centre:
-            return hit
-        lens = Lens(d, centre, self.st.depth_arms)
-        if isinstance(d, float):
-            self._lens_kept = lens
-        return lens
+        if hit is None or hit.delta != d or hit.centre != centre:
+            hit = self._lens_kept = Lens(d, centre, self.st.depth_arms)
+        return hit
 
     def _update_depth(self, o: Observation, s: _State, fps: float, ctxs: dict,
                       apply: bool = True) -> None:
@@ -1533,7 +1534,7 @@ class Tracker:
         n = len(f.particles)
         parts, logw = f.particles, f.logw
         w = normalize(logw)   # the ESS's weights are those resampled
-        if 1.0 / np.sum(w * w) < 0.5 * n:
+        if ess_of(w) < 0.5 * n:
             idx = systematic_resample(w, self.rng)
             parts, logw = parts[idx], np.zeros(n)
         arm = limb.endswith("arm")
@@ -1576,14 +1577,14 @@ class Tracker:
             logw = weigh(parts)
         w = normalize(logw)
         if arm:  # the image disagrees with the prediction: look further next frame
-            collapsed = 1.0 / np.sum(w * w) < st.collapse_ess * n
+            collapsed = ess_of(w) < st.collapse_ess * n
             e = 1.0 / self._k   # the same growth and decay per 1/25 s at any frame rate
             s.spread[limb] = (min(st.max_spread, 1.5 ** e * spread) if collapsed
                               else max(1.0, 0.85 ** e * spread))
         est = weighted_mean(parts, w)
         if arm and near and st.arm_offset_tau > 0:
             self._learn_offset(s, limb, [c - 2 for c in cols], est)
-        s.filters[limb] = LimbState(limb, f.names, parts, logw - logw.max(), 1.0 / np.sum(w * w), est)
+        s.filters[limb] = LimbState(limb, f.names, parts, logw - logw.max(), ess_of(w), est)
         out = base.copy()
         out[cols] = est
         return out
