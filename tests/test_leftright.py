@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from mocap_bench.tracking.leftright import (N_EVIDENCE, decision_undone, hypothesis_costs,
-                                            log_ratio, lr_parts, lr_sums, mirrored)
+                                            log_ratio, lr_parts, lr_sums, mirrored,
+                                            own_contour_log_ratio)
 
 
 def _ev(contour=(0.0, 0.0, 0.0, 0.0), arm=(0.0, 0.0, 0.0), cross=(0.0, 0.0, 0.0)):
@@ -153,3 +154,20 @@ def test_a_decision_is_undone_only_on_enough_crossing_evidence_for_the_mirror():
     assert not decision_undone(np.array([16.0, 10.0, 299.0]), t, 300.0)   # too little seen
     assert not decision_undone(np.array([10.0, 16.0, 500.0]), t, 300.0)   # its own order
     assert not decision_undone(np.zeros(3), -1.0, 0.0)                    # nothing seen
+    # the ratio's spread falls as 1/sqrt(weight): log 1.6 = 0.47 is 10.5 on 500 of weight,
+    # 2.1 on 20, 1.5 on 10
+    assert decision_undone(np.array([16.0, 10.0, 500.0]), t, 0.0, 5.0)
+    assert not decision_undone(np.array([16.0, 10.0, 20.0]), t, 0.0, 5.0)
+    assert decision_undone(np.array([16.0, 10.0, 20.0]), t, 0.0, 2.0)
+    assert not decision_undone(np.array([16.0, 10.0, 10.0]), t, 0.0, 2.0)
+
+
+def test_one_tracks_contour_evidence_is_the_log_ratio_of_its_mean_costs():
+    """(cost, points) of the track's pose, then of its mirror: log(mean own / mean
+    mirror), negative when its own depth order fits the outlines better; nothing to say
+    (0) when either side has no points."""
+    assert own_contour_log_ratio(np.array([2.0, 10.0, 6.0, 12.0])) == pytest.approx(
+        np.log(0.2 / 0.5))
+    assert own_contour_log_ratio(np.array([6.0, 12.0, 2.0, 10.0])) > 0
+    assert own_contour_log_ratio(np.array([2.0, 10.0, 0.0, 0.0])) == 0.0
+    assert own_contour_log_ratio(np.zeros(4)) == 0.0

@@ -9,7 +9,7 @@ import pytest
 from mocap_bench.evaluate import evaluate_arrays, evaluate_files
 from mocap_bench.io.tables import JOINTS_HEADER, POSTURE_HEADER, read_posture_csv
 from mocap_bench.motion.model import MotionModel
-from mocap_bench.pose import ANGLE_IDX, mirror_angles
+from mocap_bench.pose import ANGLE_IDX, ANGLE_NAMES, mirror_angles
 from mocap_bench.synth.sequence import SynthSettings, synthesize
 from mocap_bench.tracking.condensation import ess, normalize, systematic_resample
 from mocap_bench.tracking.dynamics import DynamicsParams, propagate
@@ -1040,7 +1040,8 @@ def test_a_decision_undone_after_it_mirrors_the_frames_held_and_holding_changes_
 
     runs = {}
     for name, changes in (("held", []), ("off", ["confirm_frames=0"]),
-                          ("undone", ["confirm_cross=-10", "confirm_weight=0"])):
+                          ("undone", ["confirm_cross=-10", "confirm_weight=0",
+                                      "confirm_z=-1e9"])):
         s = track_video(synth_right / "video.mp4", tmp_path / name, progress=False,
                         settings=TrackerSettings().with_changes(changes))
         runs[name] = (s, read_posture_csv(tmp_path / name / "posture.csv"))
@@ -1057,6 +1058,36 @@ def test_a_decision_undone_after_it_mirrors_the_frames_held_and_holding_changes_
     assert ok.sum() > 30
     np.testing.assert_array_equal(undone[1].angles[a:b][ok], mirror_angles(held[1].angles[a:b][ok]))
     np.testing.assert_array_equal(undone[1].xy[a:b][ok], held[1].xy[a:b][ok])
+
+
+def test_a_wrong_decision_is_undone_by_the_crossing_edges_read_after_it(synth_right, tmp_path):
+    """The ablation ``lr_choose_worse`` takes the hypothesis the decision's evidence reads
+    worse: without the confirmation (``confirm_frames=0``) the walk is then tracked
+    mirrored; with it, the crossing edges read on the converged track after the decision
+    say so, and the held frames and the state are mirrored back (the left leg is the
+    left leg again)."""
+    from mocap_bench.tracking.run import track_video
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    gt = read_posture_csv(synth_right / "gt_posture.csv")
+    legs = [i for i, n in enumerate(ANGLE_NAMES) if n.endswith(("hip", "knee", "ankle"))]
+
+    def run(name: str, changes: list[str]):
+        s = track_video(synth_right / "video.mp4", tmp_path / name, progress=False,
+                        settings=TrackerSettings().with_changes(changes))
+        p = read_posture_csv(tmp_path / name / "posture.csv")
+        ok = np.isfinite(p.angles).all(1)
+        own = np.abs(p.angles[ok][:, legs] - gt.angles[ok][:, legs]).mean()
+        mir = np.abs(mirror_angles(p.angles[ok])[:, legs] - gt.angles[ok][:, legs]).mean()
+        return s, own, mir
+
+    s0, own0, mir0 = run("unconfirmed", ["lr_choose_worse=True", "confirm_frames=0"])
+    assert mir0 < 0.5 * own0        # tracked mirrored: its mirror is the walk
+    s1, own1, mir1 = run("confirmed", ["lr_choose_worse=True", "confirm_contour_read=True"])
+    c = s1["lr_confirmations"][0]
+    assert c["mirrored"] and c["crossing_log_ratio"] > TrackerSettings().confirm_cross
+    assert "contour_log_ratio" in c
+    assert own1 < 0.5 * mir1 and own1 < 5.0   # tracked right
 
 
 def test_results_keep_the_video_frame_only_when_asked(synth_right, assets):

@@ -99,7 +99,18 @@ def log_ratio(a: np.ndarray, b: np.ndarray, arm_weight: float = 1.0,
     return contour + armed + (cross_weight * cross if cross_weight > 0 else 0.0)
 
 
-def decision_undone(cross: np.ndarray, min_ratio: float, min_weight: float) -> bool:
+def own_contour_log_ratio(ev: np.ndarray) -> float:
+    """One track's occluding-contour evidence (cost, points of its pose, then of its
+    mirror; :meth:`~.tracker.Tracker._depth_evidence` summed over frames) as the
+    log-ratio of the mean costs (negative: its own depth order is the better; 0 when
+    either has no points)."""
+    if not (ev[1] > 0 and ev[3] > 0):
+        return 0.0
+    return float(np.log(max(ev[0] / ev[1], 1e-6) / max(ev[2] / ev[3], 1e-6)))
+
+
+def decision_undone(cross: np.ndarray, min_ratio: float, min_weight: float,
+                    min_z: float = -np.inf) -> bool:
     """Whether the crossing edges read on the decided track say the decision was wrong.
 
     ``cross``: :func:`~mocap_bench.vision.crossing.crossing_costs` of the tracked pose
@@ -114,6 +125,17 @@ def decision_undone(cross: np.ndarray, min_ratio: float, min_weight: float) -> b
     over their first 30 frames after the decision; of the five mirrored ones, one read
     +1.03, two +0.11 to +0.23 (the +0.23 on an edge weight of 11: her legs hidden) and
     two under +0.02.  ``min_weight`` keeps a few crossing pixels from deciding.
+
+    ``min_z``: the log-ratio times the square root of the edge weight must pass it too.
+    The log-ratio is a mean over the crossing pixels, whose spread falls as one over the
+    root of their number: +0.18 on a weight of 188 (a right track through a lens) is as
+    likely by chance as +0.06 on 1819 (another), while +1.5 on 284 is not.  On 157
+    tuning walks and the same walks mirrored from the start (``scripts/confirm_check.py``)
+    right tracks stay under 1.7 (2.6 through a lens), mirrored ones are over 6.5 in nine
+    of ten.
     """
-    return bool(cross[2] > 0 and cross[2] >= min_weight
-                and crossing_log_ratio(cross) > min_ratio)
+    w = float(cross[2])
+    if not (w > 0 and w >= min_weight):
+        return False
+    ratio = crossing_log_ratio(cross)
+    return bool(ratio > min_ratio and ratio * np.sqrt(w) > min_z)

@@ -66,7 +66,7 @@ from .armstyle import grid_peak, held_elbow, swing_fit
 from .condensation import ess_of, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate, swung
 from .leftright import (N_EVIDENCE, decision_undone, hypothesis_costs, log_ratio, lr_parts,
-                        mirrored)
+                        mirrored, own_contour_log_ratio)
 from .refcycle import locate_phase, locate_rate, normalized_silhouette, step_frames
 from .results import FrameResult, LimbState
 from .steps import StepCheck
@@ -135,8 +135,27 @@ class TrackerSettings:
     # the wrong way on 8 of the real clip's 10 copies; on the converged track after it,
     # -0.21 to -0.51 on all ten (right)
     confirm_frames: int = 30
+    # the occluding contours (as in the decision) read too on those frames and kept in
+    # summary.json lr_confirmations (contour_log_ratio); and an ablation: the decision
+    # takes the hypothesis its evidence reads worse, a wrong track to study the test on
+    confirm_contour_read: bool = False
+    lr_choose_worse: bool = False
+    # the threshold.  On 157 tuning walks (one plane 221-228, every look) tracked as
+    # usual and mirrored from the start by lr_choose_worse (scripts/confirm_check.py) the
+    # right tracks read at most +0.034 (+0.06 through a lens, 241-244) and the mirrored
+    # ones are caught 142 times at 0.12, 123 at 0.2; but on new report walks (seeds
+    # 361-373, every look) 0.12 undid a right creases walk (+0.148: the creases read as
+    # a crossing) as it righted a gray one (+0.150), so 0.2 stays.  The occluding
+    # contours on the converged track part the two less well (right up to +0.39,
+    # mirrored down to -0.43) and stay out of the test
     confirm_cross: float = 0.2
-    confirm_weight: float = 300.0
+    # ... and that log-ratio times the root of the edge weight over confirm_z (its
+    # spread falls as one over that root; leftright.decision_undone), instead of a floor
+    # of 300 on the weight alone, under which a report walk read +1.5 on 284 and stayed
+    # mirrored: right tracks read up to 1.7 (2.6 through a lens), mirrored ones over 6.5
+    # in nine of ten.  confirm_weight: a floor of a few frames of crossing edges
+    confirm_z: float = 5.0
+    confirm_weight: float = 50.0
     # frames (at 25 fps) after an initialization that are tracked again backward in time
     # from the chosen hypothesis's state there (0 = off): the first frames are tracked
     # from a phase located on a few silhouettes and lag the image until it has converged;
@@ -538,7 +557,8 @@ class Tracker:
                         gap = None
                     last_good = next((x for x in reversed(results) if _saw_her(x)), None)
                     if self.st.confirm_frames > 0:   # held while the decision is read again
-                        held = [results, np.zeros(3), self.st.confirm_frames * self._k]
+                        held = [results, np.zeros(3), self.st.confirm_frames * self._k,
+                                np.zeros(4)]
                     else:
                         yield from results
                 continue
@@ -562,6 +582,8 @@ class Tracker:
             r = self._step(obs, state, fps, "tracking")
             if held is not None:
                 held[1] += self._crossing_evidence(obs, state)
+                if self.st.confirm_contour_read and self._shows_depth_order(obs):
+                    held[3] += self._depth_evidence(obs, state)
             turned = follower.turned   # she walks back: a new pass in the other direction
             failed = (state.bad >= self.st.fail_frames * self._k
                       or self._blob_lost(state, follower))
@@ -1006,6 +1028,8 @@ class Tracker:
         total = self._log_ratio(hyps)
         if st.lr_combine == "log":
             best = hyps[0] if total <= 0 else hyps[1]
+            if st.lr_choose_worse:   # ablation: the other one (to study the confirmation)
+                best = hyps[1] if best is hyps[0] else hyps[0]
         else:
             best = hyps[int(np.argmin(hypothesis_costs(*ev, st.lr_arm_weight)))]
         contour, arm, cross, frames = lr_parts(*ev)
@@ -1154,13 +1178,18 @@ class Tracker:
 
     def _confirm(self, held: list, state: "_State | None") -> list[FrameResult]:
         """The results held after a decision, mirrored with the state when the crossing
-        edges read on them undo the decision (:func:`~.leftright.decision_undone`)."""
-        results, cross, _ = held
-        undo = decision_undone(cross, self.st.confirm_cross, self.st.confirm_weight)
+        edges read on them undo the decision (:func:`~.leftright.decision_undone`).
+        ``held``: [results, crossing evidence (3,), frames left, contour evidence (4,)
+        of the tracked pose and its mirror, read only with ``confirm_contour_read``]."""
+        results, cross, _, contour = held
+        undo = decision_undone(cross, self.st.confirm_cross, self.st.confirm_weight,
+                               self.st.confirm_z)
         self.lr_confirmations.append({
             "first_frame": int(results[0].index), "frames": len(results),
             "crossing_log_ratio": crossing_log_ratio(cross),
             "crossing_weight": float(cross[2]), "mirrored": undo})
+        if self.st.confirm_contour_read:
+            self.lr_confirmations[-1]["contour_log_ratio"] = own_contour_log_ratio(contour)
         if undo:
             for r in results:
                 self._mirror_result(r)
