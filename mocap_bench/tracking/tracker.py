@@ -143,12 +143,14 @@ class TrackerSettings:
     # the threshold.  On 157 tuning walks (one plane 221-228, every look) tracked as
     # usual and mirrored from the start by lr_choose_worse (scripts/confirm_check.py) the
     # right tracks read at most +0.034 (+0.06 through a lens, 241-244) and the mirrored
-    # ones are caught 142 times at 0.12, 123 at 0.2; but on new report walks (seeds
-    # 361-373, every look) 0.12 undid a right creases walk (+0.148: the creases read as
-    # a crossing) as it righted a gray one (+0.150), so 0.2 stays.  The occluding
-    # contours on the converged track part the two less well (right up to +0.39,
-    # mirrored down to -0.43) and stay out of the test
-    confirm_cross: float = 0.2
+    # ones are caught 142 times at 0.12, 123 at 0.2.  The real clip's ten variants
+    # (scripts/real_variants.py) read -0.17 to -0.54 right and +0.12 to +0.62 mirrored:
+    # 10 caught at 0.12, 5 at 0.2.  The cost: on 120 new report walks (seeds 361-373,
+    # every look) 0.12 undid a right creases walk (+0.148: the creases read as a
+    # crossing) as it righted a gray one (+0.150).  The occluding contours on the
+    # converged track part the two less well (right up to +0.39, mirrored down to
+    # -0.43) and stay out of the test
+    confirm_cross: float = 0.12
     # ... and that log-ratio times the root of the edge weight over confirm_z (its
     # spread falls as one over that root; leftright.decision_undone), instead of a floor
     # of 300 on the weight alone, under which a report walk read +1.5 on 284 and stayed
