@@ -545,10 +545,6 @@ def test_real_video_in_grey_has_her_right_foot_forward(tmp_path, assets):
     read her jeans' creases the wrong way while the contours and the near arm say the
     right order, and summed at weight 2 the crossing had the walk mirrored throughout
     (the forward foot agreeing in 2 % of frames; ``lr_cross_tiebreak``)."""
-    from conftest import load_script
-    rvc = load_script("real_video_check")
-    from mocap_bench.io.tables import read_joints_csv
-
     cap = cv2.VideoCapture(str(assets / "sports2d_demo.mp4"))
     fps = cap.get(cv2.CAP_PROP_FPS)
     w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
@@ -562,6 +558,19 @@ def test_real_video_in_grey_has_her_right_foot_forward(tmp_path, assets):
     vw.release()
     out = tmp_path / "track"
     summary = track_video(grey, out, progress=False)
+    agree, apart = _forward_foot_agreement(out, summary, assets)
+    assert apart >= 80
+    assert agree >= 0.9, agree
+
+
+def _forward_foot_agreement(out, summary: dict, assets) -> tuple[float, int]:
+    """The real clip's track in ``out`` against MediaPipe's keypoints (docs/reference),
+    frames 59-185: the share of the frames with the feet apart in both where the same
+    foot is ahead, and how many such frames."""
+    from conftest import load_script
+    rvc = load_script("real_video_check")
+    from mocap_bench.io.tables import read_joints_csv
+
     rf, rk, _ = rvc.read_reference(assets.parent / "docs/reference/sports2d_mediapipe_joints2d.csv")
     jf, jk = read_joints_csv(out / "joints2d.csv")
     frames = np.arange(59, 186)
@@ -573,8 +582,26 @@ def test_real_video_in_grey_has_her_right_foot_forward(tmp_path, assets):
     ff_e = rvc.forward_foot(est, summary["direction"], gap)
     ff_r = rvc.forward_foot(ref, summary["direction"], gap)
     apart = (ff_e != 0) & (ff_r != 0)
-    assert apart.sum() >= 80
-    assert np.mean(ff_e[apart] == ff_r[apart]) >= 0.9, np.mean(ff_e[apart] == ff_r[apart])
+    return float(np.mean(ff_e[apart] == ff_r[apart])), int(apart.sum())
+
+
+@pytest.mark.slow
+def test_real_video_decided_the_wrong_way_is_righted_after_the_decision(tmp_path, assets):
+    """The real clip with its left/right decision forced the wrong way (the ablation
+    ``lr_choose_worse``): the crossing edges read on the converged track after it say
+    the mirror's order, the decision is undone, and her right foot is forward where
+    MediaPipe's is.  Over the clip's variants these read +0.12 to +0.62 where a right
+    track reads -0.17 to -0.54; at the old threshold of 0.2 half of them stayed
+    mirrored."""
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    out = tmp_path / "track"
+    summary = track_video(assets / "sports2d_demo.mp4", out, progress=False,
+                          settings=TrackerSettings(lr_choose_worse=True))
+    assert summary["lr_confirmations"][0]["mirrored"]
+    agree, apart = _forward_foot_agreement(out, summary, assets)
+    assert apart >= 80
+    assert agree >= 0.9, agree
 
 
 @pytest.mark.slow
