@@ -37,7 +37,10 @@ def first_confirmations(folder: Path) -> dict[str, dict]:
     """Each walk's first decision and confirmation, by track folder name."""
     out = {}
     for d in sorted(folder.glob("*_track")):
-        s = json.loads((d / "summary.json").read_text())
+        try:
+            s = json.loads((d / "summary.json").read_text())
+        except (OSError, ValueError) as e:
+            raise SystemExit(f"confirm_check.py: {d / 'summary.json'}: {e}") from None
         if s.get("lr_decisions") and s.get("lr_confirmations"):
             out[d.name[:-6]] = {"decision": s["lr_decisions"][0]["log_ratio"],
                                 **s["lr_confirmations"][0]}
@@ -62,6 +65,8 @@ def main() -> int:
     for p in procs:
         _, err = p.communicate()
         if p.returncode:
+            for q in procs:   # the other run is not left going
+                q.kill()
             print(err.strip().splitlines()[-1] if err.strip() else "eval failed", file=sys.stderr)
             return 1
     right, wrong = first_confirmations(a.out / "right"), first_confirmations(a.out / "wrong")

@@ -9,7 +9,7 @@ import pytest
 from mocap_bench.evaluate import evaluate_arrays, evaluate_files
 from mocap_bench.io.tables import JOINTS_HEADER, POSTURE_HEADER, read_posture_csv
 from mocap_bench.motion.model import MotionModel
-from mocap_bench.pose import ANGLE_IDX, ANGLE_NAMES, mirror_angles
+from mocap_bench.pose import ANGLE_IDX, mirror_angles
 from mocap_bench.synth.sequence import SynthSettings, synthesize
 from mocap_bench.tracking.condensation import ess, normalize, systematic_resample
 from mocap_bench.tracking.dynamics import DynamicsParams, propagate
@@ -1093,28 +1093,20 @@ def test_a_wrong_decision_is_undone_by_the_crossing_edges_read_after_it(synth_ri
     mirrored; with it, the crossing edges read on the converged track after the decision
     say so, and the held frames and the state are mirrored back (the left leg is the
     left leg again)."""
-    from mocap_bench.tracking.run import track_video
     from mocap_bench.tracking.tracker import TrackerSettings
-
-    gt = read_posture_csv(synth_right / "gt_posture.csv")
-    legs = [i for i, n in enumerate(ANGLE_NAMES) if n.endswith(("hip", "knee", "ankle"))]
 
     def run(name: str, changes: list[str]):
         s = track_video(synth_right / "video.mp4", tmp_path / name, progress=False,
                         settings=TrackerSettings().with_changes(changes))
-        p = read_posture_csv(tmp_path / name / "posture.csv")
-        ok = np.isfinite(p.angles).all(1)
-        own = np.abs(p.angles[ok][:, legs] - gt.angles[ok][:, legs]).mean()
-        mir = np.abs(mirror_angles(p.angles[ok])[:, legs] - gt.angles[ok][:, legs]).mean()
-        return s, own, mir
+        return s, evaluate_files(synth_right / "gt_posture.csv", tmp_path / name / "posture.csv")
 
-    s0, own0, mir0 = run("unconfirmed", ["lr_choose_worse=True", "confirm_frames=0"])
-    assert mir0 < 0.5 * own0        # tracked mirrored: its mirror is the walk
-    s1, own1, mir1 = run("confirmed", ["lr_choose_worse=True", "confirm_contour_read=True"])
+    _, e0 = run("unconfirmed", ["lr_choose_worse=True", "confirm_frames=0"])
+    assert e0.swap_rate > 0.5, e0        # tracked mirrored
+    s1, e1 = run("confirmed", ["lr_choose_worse=True", "confirm_contour_read=True"])
     c = s1["lr_confirmations"][0]
     assert c["mirrored"] and c["crossing_log_ratio"] > TrackerSettings().confirm_cross
     assert "contour_log_ratio" in c
-    assert own1 < 0.5 * mir1 and own1 < 5.0   # tracked right
+    assert e1.swap_rate < 0.1 and e1.legs < 5.0, e1   # tracked right
 
 
 def test_results_keep_the_video_frame_only_when_asked(synth_right, assets):
