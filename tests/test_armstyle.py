@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from mocap_bench.tracking.armstyle import grid_lookup, held_elbow, swing_fit
+from mocap_bench.tracking.armstyle import SwingFit, grid_lookup, held_choice, held_elbow, swing_fit
 
 SH = np.arange(-60.0, 71.0, 10.0)
 EL = np.arange(0.0, 131.0, 10.0)
@@ -47,3 +47,20 @@ def test_a_held_arm_and_a_swinging_one():
     half = _grid(centre + 0.5 * (model - centre) + [0.0, 10.0])
     fit = swing_fit(half, SH, EL, model, centre)
     assert fit.gain == 0.5 and fit.offset == (0.0, 10.0) and fit.over_model > 0
+
+
+def test_the_held_prior_chosen():
+    """Tracker._measure_held's choice at the settings' thresholds (40, 45)."""
+    th = (40.0, 45.0)
+    pockets = SwingFit(0.0, (-5.0, 25.0), 50.0)
+    # beyond any walking arm's bend: the elbow alone, whatever the fit says
+    assert held_choice(45.0, pockets, *th) == "elbow"
+    # a swing far better than the model's (in the pockets, a still arm): the fit
+    assert held_choice(28.0, pockets, *th) == "swing"
+    assert held_choice(-8.0, SwingFit(0.0, (5.0, -10.0), 46.0), *th) == "swing"
+    # neither far enough: the model's arm
+    assert held_choice(38.0, SwingFit(0.25, (-10.0, 30.0), 44.0), *th) is None
+    # a threshold of 0 turns its branch off
+    assert held_choice(45.0, pockets, 0.0, 45.0) == "swing"
+    assert held_choice(45.0, pockets, 0.0, 0.0) is None
+    assert held_choice(28.0, pockets, 40.0, 0.0) is None

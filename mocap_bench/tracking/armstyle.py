@@ -18,6 +18,9 @@ Two fits of those frames (pure functions on the arrays):
   explains the frames far better than the model's own swing (gain 1); a walker's arm
   seldom does (up to 40 in summed log-PEF on the tuning walks, a held arm 18-68: the
   two overlap, so only the far end is taken).
+
+:func:`held_choice` reads the two into the prior the pass starts from (summary.json
+``body_height_evidence.held_choice``).
 """
 
 from __future__ import annotations
@@ -105,3 +108,21 @@ def swing_fit(lp: np.ndarray, shoulders: np.ndarray, elbows: np.ndarray,
             best = (float(w[k]), g, float(ds[k]), float(de[k]), v[:, k])
     return SwingFit(best[1], (best[2], best[3]), best[0] - at_model[0],
                     tuple(float(x) for x in best[4] - at_model[1]))
+
+
+def held_choice(elbow_off: float, fit: SwingFit, elbow_min: float, swing_min: float
+                ) -> str | None:
+    """Which prior her near arm's pass starts from: ``"elbow"`` (her held elbow alone),
+    ``"swing"`` (the swing fit's offset and gain) or None (the model's arm).
+
+    ``elbow_off``: :func:`held_elbow` less the model's mean elbow at those frames.
+    ``"elbow"`` when it is held beyond any walking arm's bend (``elbow_off >
+    elbow_min``); else ``"swing"`` when a swing explains the frames far better than the
+    model's own (``fit.over_model > swing_min``: in the pockets, hanging still).  A
+    threshold of 0 turns its branch off.
+    """
+    if elbow_min > 0 and elbow_off > elbow_min:
+        return "elbow"
+    if swing_min > 0 and fit.over_model > swing_min:
+        return "swing"
+    return None

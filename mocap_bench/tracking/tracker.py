@@ -62,7 +62,7 @@ from ..vision.pef import (PefParams, body_context, frame_contexts, lean_errors, 
                           log_pef, occluding_contour_cost, torso_template)
 from ..vision.crossing import crossing_costs, crossing_log_ratio
 from ..vision.pipeline import FramePipeline, Observation
-from .armstyle import grid_peak, held_elbow, swing_fit
+from .armstyle import grid_peak, held_choice, held_elbow, swing_fit
 from .condensation import ess_of, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate, swung
 from .leftright import (N_EVIDENCE, decision_undone, hypothesis_costs, log_ratio, lr_parts,
@@ -918,11 +918,13 @@ class Tracker:
         self.body_evidence["arm_swing"] = {"gain": fit.gain, "offset": list(fit.offset),
                                            "over_model": fit.over_model,
                                            "per_frame": list(fit.per_frame)}
-        if st.held_elbow_min > 0 and off > st.held_elbow_min:
+        choice = held_choice(off, fit, st.held_elbow_min, st.held_swing_min)
+        self.body_evidence["held_choice"] = choice
+        if choice == "elbow":
             o = state.offset.get(limb, np.zeros(2)).copy()
             o[1] = off
             state.offset[limb] = o
-        elif st.held_swing_min > 0 and fit.over_model > st.held_swing_min:
+        elif choice == "swing":   # the swing fit: her offset and her swing's gain
             state.offset[limb] = np.array(fit.offset)
             state.swing[limb] = (fit.gain, centre)
 
