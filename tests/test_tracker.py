@@ -166,6 +166,28 @@ def test_an_arm_held_bent_is_found(tmp_path, assets):
 
 
 @pytest.mark.slow
+def test_a_panel_carried_past_the_other_way_is_no_turn(tmp_path, assets):
+    """A panel as tall as she is carried past her the other way: as it leaves her, its
+    blob and hers moving back together read as her turning back, and the pass ends.
+    She is found again walking her way 9 frames later; the frames between are a gap
+    filled by the motion model (Tracker._fill_gap), not frames lost.  (The walk is
+    report walk 0walk_forward_422_384_right_occ_matched, where this was found.)"""
+    seq = tmp_path / "seq"
+    synthesize(assets / "deepmimic/0walk_forward.txt", seq,
+               SynthSettings(seed=422, direction="right", occluder=True, look="matched"))
+    s = track_video(seq / "video.mp4", tmp_path / "t", progress=False)
+    est = read_posture_csv(tmp_path / "t" / "posture.csv")
+    first = next(i for i, x in enumerate(est.status) if x != "lost")
+    assert all(x != "lost" for x in est.status[first:]), est.status
+    assert [p["direction"] for p in s["passes"]] == [1]   # one pass, the gap in it
+    assert len(s["gaps_filled"]) == 1
+    gt = read_posture_csv(seq / "gt_posture.csv")
+    gap = slice(s["gaps_filled"][0]["first"], s["gaps_filled"][0]["last"] + 1)
+    # carried where she walked: her place within a tenth of her height
+    assert np.abs(est.xy[gap, 0] - gt.xy[gap, 0]).max() < 0.1 * s["body_height_px"]
+
+
+@pytest.mark.slow
 def test_written_velocities_are_degrees_per_second(held_out):
     """posture.csv ``_vel`` against finite differences of its own angles over time_s."""
     _, out, _ = held_out
