@@ -383,6 +383,19 @@ class _Reversed:
     occluded: bool
 
 
+@dataclass
+class _Held:
+    """The results after a left/right decision, held while it is read again on the
+    converged track (:meth:`Tracker._confirm`): the crossing edges' evidence (3,), the
+    frames still to read, and the occluding contours' (4,) of the tracked pose and its
+    mirror (read only with ``confirm_contour_read``)."""
+
+    results: list
+    left: int
+    cross: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    contour: np.ndarray = field(default_factory=lambda: np.zeros(4))
+
+
 def _sides_exchanged(limbs: dict) -> dict:
     """The left and right limbs' particle sets exchanged (each keeps its own angle
     names: the left leg's hip, knee, ankle carry what the right leg's did), for the
@@ -483,7 +496,7 @@ class Tracker:
         self._follower = follower
         state: _State | None = None
         hyps: list[list] | None = None      # [state, results, score] per L/R hypothesis
-        held: list | None = None  # [results, crossing evidence, frames left] after a decision
+        held: _Held | None = None  # a decision's results while it is read again
         buffer: list[Observation] = []
         stopped = 0
         initialized_once = False
@@ -559,8 +572,7 @@ class Tracker:
                         gap = None
                     last_good = next((x for x in reversed(results) if _saw_her(x)), None)
                     if self.st.confirm_frames > 0:   # held while the decision is read again
-                        held = [results, np.zeros(3), self.st.confirm_frames * self._k,
-                                np.zeros(4)]
+                        held = _Held(results, self.st.confirm_frames * self._k)
                     else:
                         yield from results
                 continue
@@ -583,9 +595,9 @@ class Tracker:
                 continue
             r = self._step(obs, state, fps, "tracking")
             if held is not None:
-                held[1] += self._crossing_evidence(obs, state)
+                held.cross += self._crossing_evidence(obs, state)
                 if self.st.confirm_contour_read and self._shows_depth_order(obs):
-                    held[3] += self._depth_evidence(obs, state)
+                    held.contour += self._depth_evidence(obs, state)
             turned = follower.turned   # she walks back: a new pass in the other direction
             failed = (state.bad >= self.st.fail_frames * self._k
                       or self._blob_lost(state, follower))
@@ -616,22 +628,22 @@ class Tracker:
             out, coast = coast + [r], []
             if gap is not None and state is None:
                 if held is not None:   # the decision read again on what was held so far
-                    held[0].extend(out[:-1])
+                    held.results.extend(out[:-1])
                     yield from self._confirm(held, state)
                     held, out = None, out[-1:]
                 gap["pending"].extend(out)   # the coast and the failure: the gap's first
                 continue
             if held is not None:   # these frames too are mirrored if the decision is undone
-                held[0].extend(out)
-                held[2] -= len(out)
-                if held[2] <= 0 or state is None:
+                held.results.extend(out)
+                held.left -= len(out)
+                if held.left <= 0 or state is None:
                     yield from self._confirm(held, state)
                     held = None
                 continue
             yield from out
         if coast:   # the video ended while coasting
             if held is not None:
-                held[0].extend(coast)
+                held.results.extend(coast)
             else:
                 yield from coast
         if hyps is not None:  # the video ended while deciding
@@ -1186,12 +1198,10 @@ class Tracker:
             return np.zeros(3)
         return crossing_costs(o.feats, s.posture, s.shape, s.direction)
 
-    def _confirm(self, held: list, state: "_State | None") -> list[FrameResult]:
+    def _confirm(self, held: _Held, state: "_State | None") -> list[FrameResult]:
         """The results held after a decision, mirrored with the state when the crossing
-        edges read on them undo the decision (:func:`~.leftright.decision_undone`).
-        ``held``: [results, crossing evidence (3,), frames left, contour evidence (4,)
-        of the tracked pose and its mirror, read only with ``confirm_contour_read``]."""
-        results, cross, _, contour = held
+        edges read on them undo the decision (:func:`~.leftright.decision_undone`)."""
+        results, cross, contour = held.results, held.cross, held.contour
         undo = decision_undone(cross, self.st.confirm_cross, self.st.confirm_weight,
                                self.st.confirm_z)
         self.lr_confirmations.append({
