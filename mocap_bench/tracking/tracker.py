@@ -602,15 +602,15 @@ class Tracker:
             failed = (state.bad >= self.st.fail_frames * self._k
                       or self._blob_lost(state, follower))
             if turned and not self.st.no_recovery:
-                r = _lost(obs, fps, "she turned back")
-                state = None
-                follower.turn()   # found again at once, walking the other way
-                # ... or a panel carried past the other way, its blob taken for hers
+                # a turn, or a panel carried past the other way, its blob taken for hers
                 # turning (report walk 0walk_forward_422_384_right_occ_matched: lost for
                 # 9 frames, then found walking on her way): a gap, filled only if the
                 # new pass walks her way, at her pace and phase (_fill_gap)
-                if not follower.out_of_frame:
+                if not follower.out_of_frame:   # asked before turn() forgets her
                     gap = open_gap(last_good)
+                r = _lost(obs, fps, "she turned back")
+                state = None
+                follower.turn()   # found again at once, walking the other way
             elif failed and not self.st.no_recovery:
                 if not state.bad and not follower.out_of_frame:   # perhaps a whole occlusion
                     gap = open_gap(last_good)
