@@ -261,24 +261,29 @@ def _raster(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape, dire
 
 
 def _depth_paint(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape,
-                 direction: int, order: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """The frontmost and the backmost segment over each pixel, uint8 (``1 + `` its index
-    in ``order``, 0 where none covers): the painter's algorithm drawn both ways.
+                 direction: int, order: tuple[str, ...], firsts: tuple[int, ...] = ()
+                 ) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    """The frontmost segment over each pixel, uint8 (``1 + `` its index in ``order``,
+    0 where none covers: the painter's algorithm), and for each index ``i`` of
+    ``firsts`` the union of the segments before it (bool; all False for 0).
 
     Every union :func:`frame_contexts` needs is a comparison away, because each limb's
     segments are consecutive in the depth order: the pixels a part in front of the limb
     covers are those whose frontmost index is past the limb's, and the pixels any other
-    part covers are those, and those whose backmost index is before the limb's.  Two
-    passes of fills instead of one label image OR-ed together per segment.
+    part covers are those and the union of the parts behind it -- the painting as it
+    stood before the limb's first segment.  One pass of fills, a copy per limb.
     """
     draws = _draws(kps, shape_w, direction, list(order))
     front = np.zeros(shape_hw, np.uint8)
-    back = np.zeros(shape_hw, np.uint8)
+    before = {}
     for i, d in enumerate(draws):
+        if i in firsts:
+            before[i] = front > 0
         _fill(front, d, i + 1)
-    for i in range(len(draws) - 1, -1, -1):
-        _fill(back, draws[i], i + 1)
-    return front, back
+    for i in firsts:
+        if i not in before:    # past the last segment: all of them
+            before[i] = front > 0
+    return front, before
 
 
 def to_working(postures: np.ndarray, feats: FrameFeatures) -> np.ndarray:
@@ -384,17 +389,22 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     order = depth_order(direction)
     # the painter's algorithm both ways: every union below is a comparison away (one
     # limb too: its two unions were two rasters, whose geometry cost more than the fills)
-    front_i, back_i = _depth_paint(feats.shape, kps, shape_w, direction, order)
+    spans = {}
+    for limb in limbs:
+        pos = [order.index(s) for s in LIMB_SEGMENTS[limb]]
+        first, last = min(pos), max(pos)
+        if last - first + 1 != len(pos):
+            raise ValueError(f"{limb}: its segments are not consecutive in the depth order")
+        spans[limb] = first, last
+    front_i, before = _depth_paint(feats.shape, kps, shape_w, direction, order,
+                                   tuple(sorted({f for f, _ in spans.values()})))
     h, w = feats.shape
     out = {}
     for limb in limbs:
         own = LIMB_SEGMENTS[limb]
-        pos = [order.index(s) for s in own]
-        first, last = min(pos), max(pos)
-        if last - first + 1 != len(pos):
-            raise ValueError(f"{limb}: its segments are not consecutive in the depth order")
+        first, last = spans[limb]
         occl = front_i > last + 1                    # a part drawn in front of it
-        im, om = _stack(feats, None, occl, keep=~(occl | ((back_i > 0) & (back_i < first + 1))))
+        im, om = _stack(feats, None, occl, keep=~(occl | before[first]))
         residual = im[1:-1, 1:-1, 1]                 # the silhouette less the other parts
         root = kps[KP[LIMBS[limb][0]]]
         reach = 1.1 * {"arm": shape_w.upper_arm + shape_w.forearm,
