@@ -3,7 +3,7 @@
 
     python scripts/eval_heldout.py [--quick] [--seeds 1 2 ...] [--out DIR] [--far-shade K]
         [--radius-scale R] [--fps F] [--height-frac H] [--looks colour gray ... | all] [--pole]
-        [--sizes WxH ...]
+        [--perspective] [--lean] [--noise SD] [--sizes WxH ...]
 
 Sequences are rendered from motion the default model never saw (``0walk_forward`` and
 the last 4 s of the C3D, see scripts/build_default_model.py), with bodies the model never

@@ -13,7 +13,7 @@ from mocap_bench.vision.background import median_background
 from mocap_bench.vision.blobs import Blob, BlobFollower, find_blobs
 from mocap_bench.vision.pef import LIMB_SEGMENTS, limb_context, log_pef
 from mocap_bench.vision.pipeline import FramePipeline
-from mocap_bench.vision.silhouette import SilhouetteParams, foreground_mask
+from mocap_bench.vision.silhouette import SilhouetteParams, foreground_mask, smoothed, smoothing_sigma
 
 
 @pytest.fixture(scope="module")
@@ -750,3 +750,37 @@ def test_a_blob_near_the_frames_edge_is_as_tall_as_its_pixels(gap):
     assert abs(tall.h - 150) <= 2 and abs(tall.x0 - 100) <= 1 and abs(tall.x1 - 130) <= 1
     top = min(blobs, key=lambda b: b.h)
     assert abs(top.y0 - gap) <= 1 and abs(top.y1 - (gap + 20)) <= 1
+
+
+def test_smoothing_starts_above_the_noise_it_is_set_for():
+    """No smoothing of clean video (our renderer's 2-4 grey levels, the real clip's 4);
+    above ``smooth_noise`` a sigma growing with the noise, up to ``smooth_max``."""
+    p = SilhouetteParams(smooth_noise=6.0, smooth_max=3.0)
+    assert smoothing_sigma(4.2, p) == 0.0 and smoothing_sigma(6.0, p) == 0.0
+    assert abs(smoothing_sigma(9.0, p) - 1.5) < 1e-9
+    assert smoothing_sigma(40.0, p) == 3.0
+    assert smoothing_sigma(30.0, SilhouetteParams(smooth_noise=0.0)) == 0.0
+    # the defaults leave the noise our renderer draws and the real clip's (1.4826 x a
+    # whole grey level: at most 4.45 on either) alone, and smooth its noisier copy's
+    assert smoothing_sigma(1.4826 * 3) == 0.0 < smoothing_sigma(1.4826 * 4)
+    assert smoothing_sigma(float("nan"), p) == 0.0
+    img = np.zeros((9, 9), np.uint8)
+    img[4, 4] = 255
+    assert smoothed(img, 0.0) is img
+    s = smoothed(img, 1.0)
+    assert s[4, 4] < 255 and s[4, 5] > 0 and s.sum() > 0.9 * 255
+
+
+@pytest.mark.slow
+def test_a_noisy_video_keeps_the_walkers_legs_and_height(tmp_path, assets):
+    """Sensor noise of 14 grey levels (a dark scene): thresholds of 4x the noise lose
+    her dark trousers and the set-up measures a shirt; smoothed frames find her whole."""
+    d = tmp_path / "noisy"
+    meta = synthesize(assets / "deepmimic/humanoid3d_walk.txt", d,
+                      SynthSettings(seed=5, max_frames=30, noise=14.0))
+    assert meta["sensor_noise"] == 14.0
+    fp = FramePipeline(d / "video.mp4")
+    assert fp.smooth > 0 and fp.noise_level > 10
+    assert abs(fp.body_height_guess / meta["body_height_px"] - 1) < 0.06
+    raw = FramePipeline(d / "video.mp4", sil_params=SilhouetteParams(smooth_noise=0.0))
+    assert raw.smooth == 0 and raw.body_height_guess < 0.8 * meta["body_height_px"]

@@ -38,9 +38,12 @@ def add_render_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--lean", action="store_true",
                    help="her trunk leans (-8 to +10 deg per seed, pitching with the step; "
                         "synth/lean.py); default upright")
+    p.add_argument("--noise", type=float, default=None,
+                   help="sensor noise in grey levels (sd per channel and frame, 0 to 40; "
+                        "default: 2 to 5 per seed; a dark scene or a cheap sensor: 10-20)")
 
 
 def render_settings(a: argparse.Namespace) -> dict:
     """The :class:`~mocap_bench.synth.sequence.SynthSettings` fields those flags set."""
     return dict(fps=a.fps, pole=a.pole, far_shade=a.far_shade, radius_scale=a.radius_scale,
-                perspective=a.perspective, lean=a.lean)
+                perspective=a.perspective, lean=a.lean, noise=a.noise)

@@ -59,6 +59,8 @@ class SynthSettings:
     #                                    (synth/perspective.py; default: orthographic)
     lean: bool = False                 # her trunk leans per seed, pitching with the step
     #                                    (synth/lean.py; default: upright)
+    noise: float | None = None         # sensor noise, grey levels (sd per channel and frame;
+    #                                    default: U(2, 5) per seed; a dark scene's ~10-20)
 
 
 def standing_height(shape: BodyShape) -> float:
@@ -95,6 +97,8 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     direction = {"right": 1, "left": -1}.get(st.direction)
     if direction is None:
         raise MocapError(f"--direction must be left or right, got {st.direction}")
+    if st.noise is not None and not (0.0 <= st.noise <= 40.0):
+        raise MocapError(f"--noise {st.noise} out of range (0 to 40 grey levels)")
     if st.look not in LOOKS:
         raise MocapError(f"--look must be one of {', '.join(LOOKS)}, got {st.look}")
     rng = np.random.default_rng(st.seed)
@@ -150,7 +154,9 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
     occ = make_occluder(rng, W, Himg, xy[:, 0], body_h, ground_y, direction) if st.occluder else None
     pole = make_pole(st.seed, W, Himg, xy[:, 0], body_h, ground_y) if st.pole else None
     blur = float(rng.uniform(0.4, 0.9))
-    noise = float(rng.uniform(2.0, 5.0))
+    noise = float(rng.uniform(2.0, 5.0))   # drawn either way: the seed's walk stays the same
+    if st.noise is not None:
+        noise = float(st.noise)
     vig = vignette_map(W, Himg, float(rng.uniform(0.0, 0.25)))
     occluded = []
     out = Path(out)
@@ -213,7 +219,7 @@ def synthesize(motion: str | Path | MotionSequence, out: str | Path,
             "ground_y": round(ground_y, 2), "speed_px_s": round(speed, 2),
             "occluder_frames": occluded, "look": st.look, "far_shade": far_shade,
             "appearance": {k: v for k, v in asdict(app).items() if k != "extra"},
-            "generator": "mocap-bench synth",
+            "generator": "mocap-bench synth", "sensor_noise": round(noise, 3),
         }
         if look.arms is not None:   # what the arms look drew (eval_heldout groups by it)
             held = look.arm_params.get("side")

@@ -62,6 +62,7 @@ from ..vision.pef import (PefParams, body_context, frame_contexts, lean_errors, 
                           log_pef, occluding_contour_cost, torso_template)
 from ..vision.crossing import crossing_costs, crossing_log_ratio
 from ..vision.pipeline import FramePipeline, Observation
+from ..vision.silhouette import SilhouetteParams
 from .armstyle import grid_peak, held_choice, held_elbow, swing_fit
 from .condensation import ess_of, normalize, systematic_resample, weighted_mean
 from .dynamics import DynamicsParams, predict_mean, propagate, swung
@@ -317,6 +318,7 @@ class TrackerSettings:
     depth_search: bool = True    # and the whole body in the global position's search
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     pef: PefParams = field(default_factory=PefParams)
+    silhouette: SilhouetteParams = field(default_factory=SilhouetteParams)
     no_recovery: bool = False
     model_only: bool = False   # ablation: no sampling, the motion model's mean pose
     linear_weights: bool = False  # ablation: weights 1 - E instead of eq. 8's exp(-E/s^2)
@@ -327,12 +329,12 @@ class TrackerSettings:
         return asdict(self)
 
     def with_changes(self, pairs: list[str]) -> "TrackerSettings":
-        """These settings with ``KEY=VALUE`` changes (``dynamics.g=0.85`` and ``pef.s2=...``
-        reach the nested ones), each value of its field's type; ValueError names a bad
+        """These settings with ``KEY=VALUE`` changes (``dynamics.g=0.85``, ``pef.s2=...`` and
+        ``silhouette.smooth_noise=0`` reach the nested ones), each value of its field's type; ValueError names a bad
         pair.  What the evaluation scripts' ``--set`` / ``--track-with`` take."""
 
         top: dict = {}
-        nested: dict = {"dynamics": {}, "pef": {}}
+        nested: dict = {"dynamics": {}, "pef": {}, "silhouette": {}}
         for kv in pairs:
             k, _, v = kv.partition("=")
             group, _, name = k.rpartition(".")
@@ -346,7 +348,8 @@ class TrackerSettings:
                 raise ValueError(f"{kv}: {name} takes a {kind.__name__}") from None
             (nested[group] if group else top)[name] = val
         return replace(self, dynamics=replace(self.dynamics, **nested["dynamics"]),
-                       pef=replace(self.pef, **nested["pef"]), **top)
+                       pef=replace(self.pef, **nested["pef"]),
+                       silhouette=replace(self.silhouette, **nested["silhouette"]), **top)
 
 
 RELOCATE_MIN_S = 1.2
@@ -484,7 +487,7 @@ class Tracker:
         held back while a left/right decision runs and is read again (up to 90 frames
         at 25 fps); of an HD video that would be up to half a gigabyte of frames.
         """
-        pipe = FramePipeline(video, background, threads=threads)
+        pipe = FramePipeline(video, background, sil_params=self.st.silhouette, threads=threads)
         self.pipeline = pipe
         fps = pipe.info.fps
         # the settings' frame counts are for ~25 fps video: at 60 or 120 fps they mean

@@ -8,7 +8,10 @@ noise and the walker's height from their person-like blobs, which fixes the work
 scale (features.WORK_HEIGHT pixels per body height).  Then :meth:`FramePipeline.frames`
 yields an :class:`Observation` per frame: the held frames first, then the rest of the
 video as it is decoded (never the whole video in memory).  A walker so small that the
-analysis scale is too coarse for her costs a second pass at full resolution.
+analysis scale is too coarse for her costs a second pass at full resolution.  A noisy
+video (the background's median temporal spread above ``SilhouetteParams.smooth_noise``)
+has its frames and background smoothed for the silhouette only
+(:func:`~.silhouette.smoothing_sigma`).
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ from .background import load_background, median_background, temporal_median, tem
 from .resample import halvings, scale_frame, scale_region, target_size
 from .blobs import Blob, BlobFollower, find_blobs, person_fill
 from .features import FrameFeatures, crop_box, extract_features, working_scale
-from .silhouette import SilhouetteParams, compensate_exposure, foreground_mask, noise_floors
+from .silhouette import (SilhouetteParams, compensate_exposure, foreground_mask, noise_floors,
+                         smoothed, smoothing_sigma)
 
 
 @dataclass
@@ -187,7 +191,17 @@ class FramePipeline:
         # a camera that is not still: each sampled frame's shift against the median
         # (phase correlation, at the analysis scale); reported, not compensated
         self.camera_shift_px = camera_shift(sampled, bg0) / s0
-        h0 = estimate_walker_height(sampled, bg0, sil_params, noise0, self.source.threads)
+        # a noisy video: frames and background smoothed before the difference, here and
+        # in every frame (silhouette.smoothing_sigma; 0 for clean video)
+        self.noise_level = float(np.median(noise0))
+        self.smooth = smoothing_sigma(self.noise_level, sil_params)
+        if self.smooth > 0:
+            look = [smoothed(f, self.smooth) for f in sampled]
+            bg_s = smoothed(bg0, self.smooth)
+            h0 = estimate_walker_height(look, bg_s, sil_params, temporal_spread(look, bg_s),
+                                        self.source.threads)
+        else:
+            h0 = estimate_walker_height(sampled, bg0, sil_params, noise0, self.source.threads)
         if h0 is None:
             if camera_moves(self.camera_shift_px, H):
                 raise MocapError(f"{self.video}: {camera_moves_text(self.camera_shift_px)}: "
@@ -206,7 +220,16 @@ class FramePipeline:
         if small:
             self.source.restart()  # decode again at full resolution (a second pass)
         self.size_w = (self.bg.shape[1], self.bg.shape[0])
-        self.noise = cv2.resize(noise0, self.size_w, interpolation=cv2.INTER_LINEAR)
+        self.bg_edges = self.bg   # the background the edges are read against
+        if self.smooth > 0:   # the noise of the smoothed working-scale frames themselves
+            self.bg = smoothed(self.bg, self.smooth)
+            if self.sil_params.smooth_edges:
+                self.bg_edges = self.bg
+            self.noise = temporal_spread(
+                [smoothed(self._reduce(f, self.scale / s0, self.size_w), self.smooth)
+                 for f in sampled], self.bg)
+        else:
+            self.noise = cv2.resize(noise0, self.size_w, interpolation=cv2.INTER_LINEAR)
         self.floors = noise_floors(self.noise, self.sil_params)
         self.min_area = int(0.0015 * self.size_w[0] * self.size_w[1])
 
@@ -256,8 +279,15 @@ class FramePipeline:
             fw = scale_frame(frame, self.scale / frame_scale)
             if fw.shape[:2] != self.bg.shape[:2]:
                 fw = cv2.resize(fw, self.size_w, interpolation=cv2.INTER_LINEAR)
+        region = fw[ry0:ry1, rx0:rx1]
+        if self.smooth > 0:   # a noisy video: the window smoothed as its background was
+            region = smoothed(region, self.smooth)
+            if self.sil_params.smooth_edges:
+                if np.shares_memory(fw, frame):   # (at scale 1: the frame itself, as read)
+                    fw = fw.copy()
+                fw[ry0:ry1, rx0:rx1] = region
         # a cloud or auto-exposure: the window back to the background's brightness
-        region = compensate_exposure(fw[ry0:ry1, rx0:rx1], self.bg[ry0:ry1, rx0:rx1])
+        region = compensate_exposure(region, self.bg[ry0:ry1, rx0:rx1])
         mask = foreground_mask(region, self.bg[ry0:ry1, rx0:rx1], self.sil_params,
                                self.noise[ry0:ry1, rx0:rx1], self.floors[ry0:ry1, rx0:rx1])
         # the height of the person looked for: the followed walker's, else the set-up's
@@ -272,7 +302,7 @@ class FramePipeline:
                              and box[3] <= ry1):
                 fw[box[1]:box[3], box[0]:box[2]] = scale_region(frame, self.size_w, box)
             feats = extract_features(fw, lab.mask_of(blob, mask, box), box, self.scale,
-                                     bg_w=self.bg)
+                                     bg_w=self.bg_edges)
         full = None
         if self.keep_mask:
             full = np.zeros((H, W), np.uint8)

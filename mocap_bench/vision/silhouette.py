@@ -33,6 +33,13 @@ edge, partly covered pixels) are opened away first so the outline does not grow.
 filled (a person has none in profile).
 
 A small opening removes speckle; a closing fills thin gaps between limbs and clothes.
+
+**Noisy video** (a dark scene, a cheap sensor): every threshold above is a multiple of
+the noise, so at a temporal spread of 15 grey levels dark trousers ~50 levels off the
+floor fall apart into speckle and the body ends at the shirt.  Where the background's
+median spread exceeds ``smooth_noise``, the pipeline smooths the frames and the
+background by :func:`smoothing_sigma` before the difference (and measures the noise
+on the smoothed frames); the edges are read on the frame as it is.
 """
 
 from __future__ import annotations
@@ -69,6 +76,25 @@ class SilhouetteParams:
     fill_holes: bool = True
     open_px: int = 2
     close_px: int = 3
+    # a noisy video (a dark scene, a cheap sensor): where the median temporal spread of
+    # the background exceeds smooth_noise grey levels, frames and background are
+    # smoothed (a Gaussian of sigma noise / smooth_noise working pixels, at most
+    # smooth_max) before the difference, so that clothes ~50 grey levels off the floor
+    # are not lost under thresholds of 4x a noise of 15 (0 = never; see smoothing_sigma).
+    # Tuning walks at --noise 12 (eval_heldout.py --quick --seeds 401-406, looks colour
+    # gray dark_on_light low_contrast low_sun, 60 walks), none / the silhouette's frames
+    # smoothed (smooth_noise 6; 5) / the edges' too (smooth_edges, at 6): legs 7.68 /
+    # 3.09; 3.35 / 5.19 deg, swapped frames 19.4 / 1.5; 3.3 / 13.2 %, |height error|
+    # 18.1 / 2.7; 3.0 / 2.6 % -- smoothed edges blur the legs' crossing, whose
+    # confirmation then undid 9 of 60 decisions.  The
+    # spread is 1.4826 x a whole grey level (the median of integer differences): 5 lies
+    # between 4.45 -- the most of 276 walks of our renderer's own noise, and the shipped
+    # real clip's -- and 5.93, the clip's noisier copy (real_variants.py noise; smoothed
+    # there as at 4: legs 7.3 -> 7.6, arms 8.8 -> 7.6 deg against MediaPipe); at --noise 8
+    # (the walks above) 6 / 5: legs 3.65 / 3.24 deg, swapped 4.9 / 3.3 % (none: 4.13, 6.7)
+    smooth_noise: float = 5.0
+    smooth_max: float = 3.0
+    smooth_edges: bool = False
 
 
 def difference(frame: np.ndarray, bg: np.ndarray) -> np.ndarray:
@@ -272,6 +298,29 @@ def foreground_mask(frame: np.ndarray, bg: np.ndarray,
     if p.fill_holes:
         m = _fill_holes(m)
     return m
+
+
+def smoothing_sigma(noise: float, p: SilhouetteParams = SilhouetteParams()) -> float:
+    """The Gaussian sigma (working pixels) that frames and background are smoothed by
+    before :func:`foreground_mask`, for a video whose background's median temporal
+    spread is ``noise`` grey levels; 0 (no smoothing) up to ``p.smooth_noise``.
+
+    The mask's thresholds are multiples of the noise (``k_noise``, ``k_pixel``): at a
+    spread of 15 they are 60 grey levels, and dark trousers on a mid-grey floor (~50
+    off) fall apart into speckle that the opening removes -- the body then ends at the
+    shirt.  Averaging over a few pixels (white noise falls as ``1 / (2 sqrt(pi) sigma)``)
+    brings the noise back under the clothes' contrast; a limb (~10 working pixels wide)
+    keeps its outline at these sigmas.  Clean video (our renderer's 2-3 grey levels, the
+    shipped real clip's 4) is left as it is.
+    """
+    if p.smooth_noise <= 0 or not noise > p.smooth_noise:
+        return 0.0
+    return float(min(p.smooth_max, noise / p.smooth_noise))
+
+
+def smoothed(img: np.ndarray, sigma: float) -> np.ndarray:
+    """``img`` smoothed by a Gaussian of ``sigma`` pixels (itself when 0)."""
+    return cv2.GaussianBlur(img, (0, 0), sigma) if sigma > 0 else img
 
 
 def _sum3(a: np.ndarray) -> np.ndarray:
