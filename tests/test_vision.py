@@ -760,9 +760,9 @@ def test_smoothing_starts_above_the_noise_it_is_set_for():
     assert abs(smoothing_sigma(9.0, p) - 1.5) < 1e-9
     assert smoothing_sigma(40.0, p) == 3.0
     assert smoothing_sigma(30.0, SilhouetteParams(smooth_noise=0.0)) == 0.0
-    # the defaults leave the noise our renderer draws and the real clip's (1.4826 x a
-    # whole grey level: at most 4.45 on either) alone, and smooth its noisier copy's
-    assert smoothing_sigma(1.4826 * 3) == 0.0 < smoothing_sigma(1.4826 * 4)
+    # the defaults leave the noise our renderer draws, the real clip's and its noisier
+    # copy's (1.4826 x a whole grey level: 4.45, 5.93) alone, and smooth the next level
+    assert smoothing_sigma(1.4826 * 4) == 0.0 < smoothing_sigma(1.4826 * 5)
     assert smoothing_sigma(float("nan"), p) == 0.0
     img = np.zeros((9, 9), np.uint8)
     img[4, 4] = 255

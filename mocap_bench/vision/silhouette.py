@@ -87,12 +87,13 @@ class SilhouetteParams:
     # 3.09; 3.35 / 5.19 deg, swapped frames 19.4 / 1.5; 3.3 / 13.2 %, |height error|
     # 18.1 / 2.7; 3.0 / 2.6 % -- smoothed edges blur the legs' crossing, whose
     # confirmation then undid 9 of 60 decisions.  The
-    # spread is 1.4826 x a whole grey level (the median of integer differences): 5 lies
-    # between 4.45 -- the most of 276 walks of our renderer's own noise, and the shipped
-    # real clip's -- and 5.93, the clip's noisier copy (real_variants.py noise; smoothed
-    # there as at 4: legs 7.3 -> 7.6, arms 8.8 -> 7.6 deg against MediaPipe); at --noise 8
-    # (the walks above) 6 / 5: legs 3.65 / 3.24 deg, swapped 4.9 / 3.3 % (none: 4.13, 6.7)
-    smooth_noise: float = 5.0
+    # spread is 1.4826 x a whole grey level (the median of integer differences): the
+    # most of 276 walks of our renderer's own noise and the shipped real clip's is 4.45,
+    # its noisier copy's (real_variants.py noise) 5.93, and smoothed there (at 5) its legs
+    # against MediaPipe went 7.3 -> 7.6-7.9 deg over tracker seeds 0-3 (arms 7.9-10.0 ->
+    # 7.8-8.0): mild noise is left alone.  At --noise 8 (the walks above) 6 / 5: legs
+    # 3.65 / 3.24 deg, swapped 4.9 / 3.3 % (none: 4.13, 6.7 %)
+    smooth_noise: float = 6.0
     smooth_max: float = 3.0
     smooth_edges: bool = False
 
@@ -310,8 +311,10 @@ def smoothing_sigma(noise: float, p: SilhouetteParams = SilhouetteParams()) -> f
     off) fall apart into speckle that the opening removes -- the body then ends at the
     shirt.  Averaging over a few pixels (white noise falls as ``1 / (2 sqrt(pi) sigma)``)
     brings the noise back under the clothes' contrast; a limb (~10 working pixels wide)
-    keeps its outline at these sigmas.  Clean video (our renderer's 2-3 grey levels, the
-    shipped real clip's 4) is left as it is.
+    keeps its outline at these sigmas.  Clean and mildly noisy video (our renderer's own
+    1.5-4.5 grey levels, the shipped real clip's 4.45 and its noisier copy's 5.93) is
+    left as it is: a smoothed silhouette rounds her legs' outline, which cost the real
+    clip's noisy copy ~0.4 deg of legs.
     """
     if p.smooth_noise <= 0 or not noise > p.smooth_noise:
         return 0.0
