@@ -166,6 +166,29 @@ def test_an_arm_held_bent_is_found(tmp_path, assets):
 
 
 @pytest.mark.slow
+def test_a_noisy_video_is_tracked_whole(tmp_path, assets):
+    """Sensor noise of 14 grey levels (a dark scene; our renderer's own is 2-5): with
+    the silhouette's frames smoothed (``SilhouetteParams.smooth_noise``) her legs and
+    height are tracked as in a clean video; without, thresholds of 4x the noise lose
+    her trousers, the body is measured a fifth short and the legs drift."""
+    from mocap_bench.tracking.tracker import TrackerSettings
+
+    seq = tmp_path / "seq"
+    meta = synthesize(assets / "deepmimic/0walk_forward.txt", seq,
+                      SynthSettings(seed=402, direction="right", noise=14.0, max_frames=60))
+    res = {}
+    for on in (True, False):
+        st = TrackerSettings().with_changes([] if on else ["silhouette.smooth_noise=0"])
+        s = track_video(seq / "video.mp4", tmp_path / f"t{on}", progress=False, settings=st)
+        res[on] = (s["body_height_px"] / meta["body_height_px"] - 1.0,
+                   evaluate_files(seq / "gt_posture.csv", tmp_path / f"t{on}/posture.csv"))
+    (h_on, r_on), (h_off, r_off) = res[True], res[False]
+    assert abs(h_on) < 0.06 and r_on.legs < 3.5 and r_on.coverage > 0.98, (h_on, r_on)
+    assert r_on.swap_rate < 0.05
+    assert h_off < -0.12 and r_off.legs > r_on.legs + 1.0, (h_off, r_off)
+
+
+@pytest.mark.slow
 def test_a_panel_carried_past_the_other_way_is_no_turn(tmp_path, assets):
     """A panel as tall as she is carried past her the other way: as it leaves her, its
     blob and hers moving back together read as her turning back, and the pass ends.
