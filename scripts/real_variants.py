@@ -2,7 +2,7 @@
 """The real clip as other cameras would give it, each against the same reference.
 
     python scripts/real_variants.py [--out DIR] [--only copy mirror gray half quarter fps15 dim
-        noise blur tilt] [--set KEY=VALUE ...]
+        noise noise16 noise24 blur tilt] [--set KEY=VALUE ...]
 
 A tracker judged on real clips it has never seen should not hang on this clip's
 direction, colour, size, frame rate or exposure.  Each variant of
@@ -31,7 +31,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "assets/sports2d_demo.mp4"
 REF = ROOT / "docs/reference/sports2d_mediapipe_joints2d.csv"
-VARIANTS = ("copy", "mirror", "gray", "half", "quarter", "fps15", "dim", "noise", "blur", "tilt")
+VARIANTS = ("copy", "mirror", "gray", "half", "quarter", "fps15", "dim", "noise", "noise16",
+            "noise24", "blur", "tilt")
 TILT_DEG = 3.0
 SCALE = {"half": 2, "quarter": 4}   # the smaller copies' size divisor
 
@@ -53,8 +54,9 @@ def frame_fn(name: str):
                                         flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
     if name == "dim":  # underexposed and flat: 45 % of the light, lifted blacks
         return lambda f: np.clip(f.astype(np.float32) * 0.45 + 12, 0, 255).astype(np.uint8)
-    if name == "noise":  # sensor noise, sigma 8 grey levels, new every frame
-        return lambda f: np.clip(f + rng.normal(0, 8, f.shape), 0, 255).astype(np.uint8)
+    if name.startswith("noise"):  # sensor noise, sigma 8 (or 16, 24) grey levels, new every frame
+        sd = float(name[5:] or 8)
+        return lambda f: np.clip(f + rng.normal(0, sd, f.shape), 0, 255).astype(np.uint8)
     return lambda f: f
 
 
