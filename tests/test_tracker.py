@@ -182,6 +182,7 @@ def test_a_noisy_video_is_tracked_whole(tmp_path, assets):
         s = track_video(seq / "video.mp4", tmp_path / f"t{on}", progress=False, settings=st)
         res[on] = (s["body_height_px"] / meta["body_height_px"] - 1.0,
                    evaluate_files(seq / "gt_posture.csv", tmp_path / f"t{on}/posture.csv"))
+        assert (s["noise"]["smoothing_px"] > 0) == on and s["noise"]["level"] > 10
     (h_on, r_on), (h_off, r_off) = res[True], res[False]
     assert abs(h_on) < 0.06 and r_on.legs < 3.5 and r_on.coverage > 0.98, (h_on, r_on)
     assert r_on.swap_rate < 0.05

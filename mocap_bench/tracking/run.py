@@ -141,6 +141,10 @@ def track_video(video, out, model=None, background=None, arm_particles: int | No
         "video_fps": tracker.pipeline.info.fps, "model": str(model or DEFAULT_MODEL),
         "working_scale": tracker.pipeline.scale,
         "camera_shift_px": tracker.pipeline.camera_shift_px,
+        # the background's median temporal spread (grey levels) and the smoothing it
+        # called for (working px; 0 for clean video: silhouette.smoothing_sigma)
+        "noise": {"level": round(tracker.pipeline.noise_level, 3),
+                  "smoothing_px": round(tracker.pipeline.smooth, 3)},
         "video_size": [tracker.pipeline.info.width, tracker.pipeline.info.height],
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
