@@ -190,6 +190,21 @@ def test_a_noisy_video_is_tracked_whole(tmp_path, assets):
 
 
 @pytest.mark.slow
+def test_the_backward_pass_keeps_the_left_right_decision(tmp_path, assets):
+    """At 10 fps a step is five frames: tracked again backward from the decision's end,
+    the legs of this walk once read the same foot ahead twice, and the step check
+    mirrored the backward pass's state -- unseen (those frames keep the forward pass's
+    events), so the pass's first 12 frames came out mirrored (legs 12 deg, 57 % of
+    frames swapped).  The step check is the forward pass's alone."""
+    seq = tmp_path / "seq"
+    synthesize(str(assets / "treadmill_events.c3d") + "@8:", seq,
+               SynthSettings(seed=402, direction="right", fps=10.0))
+    track_video(seq / "video.mp4", tmp_path / "t", progress=False)
+    r = evaluate_files(seq / "gt_posture.csv", tmp_path / "t/posture.csv")
+    assert r.swap_rate < 0.05 and r.legs < 4.0, r
+
+
+@pytest.mark.slow
 def test_a_panel_carried_past_the_other_way_is_no_turn(tmp_path, assets):
     """A panel as tall as she is carried past her the other way: as it leaves her, its
     blob and hers moving back together read as her turning back, and the pass ends.

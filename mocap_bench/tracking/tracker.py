@@ -996,7 +996,7 @@ class Tracker:
                 # her pace reversed; whether something merged with her, as seen forward
                 self._follower = _Reversed(-live.vx, o.occluded)
                 fwd = results[j]
-                r = self._step(o, s, fps, "tracking", xy=fwd.posture[:2].copy())
+                r = self._step(o, s, fps, "tracking", xy=fwd.posture[:2].copy(), backward=True)
                 r.status, r.event = fwd.status, fwd.event
                 r.xy_logpef, r.xy_offsets, r.error = fwd.xy_logpef, fwd.xy_offsets, fwd.error
                 results[j] = r
@@ -1308,11 +1308,13 @@ class Tracker:
 
     # --- one frame -----------------------------------------------------------------------------
     def _step(self, o: Observation, s: _State, fps: float, status: str, first: bool = False,
-              deciding: bool = False, xy: np.ndarray | None = None) -> FrameResult:
+              deciding: bool = False, xy: np.ndarray | None = None,
+              backward: bool = False) -> FrameResult:
         """One frame: eq. 6 prediction, the global position, each limb's filter.
 
         ``xy``: the global position is known (the backward pass reuses the forward
-        pass's): no search, and no failure test.
+        pass's): no search, and no failure test.  ``backward``: a frame of that pass (no
+        step check: the left/right decision stands on the frames it was made on).
         """
         st, model = self.st, self.model
         phase_prev = s.phase
@@ -1360,7 +1362,11 @@ class Tracker:
         event = self._check_swap(o, s) if status == "tracking" and not deciding else ""
         if event:
             s.steps.mirrored()
-        if status == "tracking" and not deciding and self.st.step_check:
+        # not while the first frames are tracked again backward (_retrack_backward): a
+        # mirror there would undo the left/right decision on them unseen (their events
+        # stay the forward pass's); it fired on three of 252 walks looked at, each then
+        # tracked mirrored from that frame back (10 and 12.5 fps, a noisy low-contrast one)
+        if status == "tracking" and not deciding and not backward and self.st.step_check:
             # the feet's signed separation in body heights, from the angles alone (the
             # tracker's body has the Winter thigh and shank that ankle_forward assumes)
             a = s.posture[None, 2:]
