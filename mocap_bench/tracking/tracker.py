@@ -330,8 +330,9 @@ class TrackerSettings:
 
     def with_changes(self, pairs: list[str]) -> "TrackerSettings":
         """These settings with ``KEY=VALUE`` changes (``dynamics.g=0.85``, ``pef.s2=...`` and
-        ``silhouette.smooth_noise=0`` reach the nested ones), each value of its field's type; ValueError names a bad
-        pair.  What the evaluation scripts' ``--set`` / ``--track-with`` take."""
+        ``silhouette.smooth_noise=0`` reach the nested ones), each value of its field's
+        type; ValueError names a bad pair.  What the evaluation scripts' ``--set`` /
+        ``--track-with`` take."""
 
         top: dict = {}
         nested: dict = {"dynamics": {}, "pef": {}, "silhouette": {}}

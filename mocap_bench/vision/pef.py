@@ -265,7 +265,8 @@ def _depth_paint(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape,
                  ) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     """The frontmost segment over each pixel, uint8 (``1 + `` its index in ``order``,
     0 where none covers: the painter's algorithm), and for each index ``i`` of
-    ``firsts`` the union of the segments before it (bool; all False for 0).
+    ``firsts`` (indices into ``order``) the union of the segments before it (bool; all
+    False for 0).
 
     Every union :func:`frame_contexts` needs is a comparison away, because each limb's
     segments are consecutive in the depth order: the pixels a part in front of the limb
@@ -280,9 +281,6 @@ def _depth_paint(shape_hw: tuple[int, int], kps: np.ndarray, shape_w: BodyShape,
         if i in firsts:
             before[i] = front > 0
         _fill(front, d, i + 1)
-    for i in firsts:
-        if i not in before:    # past the last segment: all of them
-            before[i] = front > 0
     return front, before
 
 
@@ -387,8 +385,9 @@ def frame_contexts(feats: FrameFeatures, base: np.ndarray, shape: BodyShape, dir
     if lens is not None and not lens.is_flat():
         kps = lens.keypoints(kps, direction, _lens_centre(lens, feats))
     order = depth_order(direction)
-    # the painter's algorithm both ways: every union below is a comparison away (one
-    # limb too: its two unions were two rasters, whose geometry cost more than the fills)
+    # the painter's algorithm once, with each limb's union of the parts behind it kept on
+    # the way: every union below is a comparison away (one limb too: its two unions were
+    # two rasters, whose geometry cost more than the fills)
     spans = {}
     for limb in limbs:
         pos = [order.index(s) for s in LIMB_SEGMENTS[limb]]

@@ -192,7 +192,9 @@ class FramePipeline:
         # (phase correlation, at the analysis scale); reported, not compensated
         self.camera_shift_px = camera_shift(sampled, bg0) / s0
         # a noisy video: frames and background smoothed before the difference, here and
-        # in every frame (silhouette.smoothing_sigma; 0 for clean video)
+        # in every frame (silhouette.smoothing_sigma; 0 for clean video).  The same
+        # sigma in pixels at both scales: here the analysis scale's, only to find her
+        # height (the working scale is not known yet)
         self.noise_level = float(np.median(noise0))
         self.smooth = smoothing_sigma(self.noise_level, sil_params)
         if self.smooth > 0:
